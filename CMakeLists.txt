@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.20)
+project(granary VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -O3 without -ffast-math: results must stay bit-reproducible and IEEE-exact.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+
+# Engine version (git hash) for provenance.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE GRANARY_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT GRANARY_GIT_HASH)
+  set(GRANARY_GIT_HASH "unknown")
+endif()
+add_compile_definitions(GRANARY_GIT_HASH="${GRANARY_GIT_HASH}")
+
+enable_testing()
+add_subdirectory(engine)
+add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(bench)
+add_subdirectory(tests)

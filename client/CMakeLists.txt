@@ -1,0 +1,1 @@
+# Owned by the service work (issue 4): the granary CLI.

@@ -1,0 +1,15 @@
+# Three layers, each a library; data flows dem <- silo, analysis is standalone.
+file(GLOB DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
+add_library(granary_dem STATIC ${DEM_SOURCES})
+target_include_directories(granary_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granary_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+
+file(GLOB ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cpp)
+add_library(granary_analysis STATIC ${ANALYSIS_SOURCES})
+target_include_directories(granary_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granary_analysis PUBLIC nlohmann_json::nlohmann_json)
+
+file(GLOB SILO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/silo/*.cpp)
+add_library(granary_silo STATIC ${SILO_SOURCES})
+target_include_directories(granary_silo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granary_silo PUBLIC granary_dem granary_analysis nlohmann_json::nlohmann_json)

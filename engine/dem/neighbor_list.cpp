@@ -1,0 +1,168 @@
+#include "dem/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace granary::dem {
+
+bool NeighborList::needs_rebuild(const ParticleStore& p) const {
+    if (position_at_build.size() != p.size()) return true;
+    const double limit2 = 0.25 * skin_ * skin_;
+    const std::size_t n = p.size();
+    bool moved = false;
+#pragma omp parallel for reduction(|| : moved) schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+        moved = moved || (p.position[i] - position_at_build[i]).squaredNorm() > limit2;
+    return moved;
+}
+
+namespace {
+
+struct CellGrid {
+    Vec3 origin;
+    double cell = 0.0;
+    std::int64_t nx = 1, ny = 1, nz = 1;
+    std::vector<std::int32_t> cell_start;  // CSR over particles sorted by cell
+
+    std::int64_t coord(double v, double o, std::int64_t n) const {
+        return std::clamp<std::int64_t>(static_cast<std::int64_t>((v - o) / cell), 0, n - 1);
+    }
+    std::int64_t index(const Vec3& x) const {
+        return (coord(x.z(), origin.z(), nz) * ny + coord(x.y(), origin.y(), ny)) * nx +
+               coord(x.x(), origin.x(), nx);
+    }
+};
+
+CellGrid make_grid(const ParticleStore& p, double skin) {
+    CellGrid g;
+    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::max());
+    Vec3 hi = -lo;
+    double r_min = std::numeric_limits<double>::max();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        lo = lo.cwiseMin(p.position[i]);
+        hi = hi.cwiseMax(p.position[i]);
+        r_min = std::min(r_min, p.radius[i]);
+    }
+    g.cell = 2.0 * r_min + skin;
+    // Never more cells than a few per particle: a sparse cloud (e.g. while filling) gets
+    // bigger cells rather than a huge empty grid.
+    const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(g.cell));
+    const double max_cells = 8.0 * static_cast<double>(p.size()) + 64.0;
+    while ((extent.x() / g.cell + 1) * (extent.y() / g.cell + 1) * (extent.z() / g.cell + 1) > max_cells)
+        g.cell *= 1.25;
+    g.origin = lo;
+    g.nx = static_cast<std::int64_t>(extent.x() / g.cell) + 1;
+    g.ny = static_cast<std::int64_t>(extent.y() / g.cell) + 1;
+    g.nz = static_cast<std::int64_t>(extent.z() / g.cell) + 1;
+    return g;
+}
+
+// Pair owner rule: the larger particle, ties broken by the lower id (stable under sorting).
+inline bool owns(const ParticleStore& p, std::int32_t i, std::int32_t j) {
+    return p.radius[i] > p.radius[j] || (p.radius[i] == p.radius[j] && p.id[i] < p.id[j]);
+}
+
+struct OldContact {
+    std::int64_t partner_id;
+    ContactHistory history;
+};
+
+}  // namespace
+
+std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
+    const std::size_t n = p.size();
+    ++builds_;
+
+    // 1. Remember the live histories by (owner id, partner id) before anything moves.
+    std::vector<std::int64_t> old_owner_id;
+    std::vector<OldContact> old_contacts;
+    for (std::size_t i = 0; i + 1 < first.size(); ++i)
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
+            if (!history[k].empty()) {
+                old_owner_id.push_back(ids_at_build[i]);
+                old_contacts.push_back({ids_at_build[partner[k]], history[k]});
+            }
+
+    // 2. Sort particles by cell.
+    CellGrid grid = make_grid(p, skin_);
+    const std::int64_t cells = grid.nx * grid.ny * grid.nz;
+    std::vector<std::int64_t> cell_of(n);
+    for (std::size_t i = 0; i < n; ++i) cell_of[i] = grid.index(p.position[i]);
+    grid.cell_start.assign(cells + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[cell_of[i] + 1];
+    for (std::int64_t c = 0; c < cells; ++c) grid.cell_start[c + 1] += grid.cell_start[c];
+    std::vector<std::int32_t> order(n);
+    {
+        std::vector<std::int32_t> fill(grid.cell_start.begin(), grid.cell_start.end() - 1);
+        for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
+    }
+    p.permute(order);
+
+    // 3. Old histories bucketed by the owner's new index.
+    std::int64_t max_id = p.next_id;
+    std::vector<std::int32_t> index_of_id(max_id, -1);
+    for (std::size_t i = 0; i < n; ++i) index_of_id[p.id[i]] = static_cast<std::int32_t>(i);
+    std::vector<std::int32_t> bucket_start(n + 1, 0);
+    std::vector<std::int32_t> owner_of_old(old_contacts.size(), -1);
+    for (std::size_t c = 0; c < old_contacts.size(); ++c) {
+        const std::int32_t i = old_owner_id[c] < max_id ? index_of_id[old_owner_id[c]] : -1;
+        owner_of_old[c] = i;
+        if (i >= 0) ++bucket_start[i + 1];
+    }
+    for (std::size_t i = 0; i < n; ++i) bucket_start[i + 1] += bucket_start[i];
+    std::vector<std::int32_t> bucket(bucket_start.back());
+    {
+        std::vector<std::int32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
+        for (std::size_t c = 0; c < old_contacts.size(); ++c)
+            if (owner_of_old[c] >= 0) bucket[fill[owner_of_old[c]]++] = static_cast<std::int32_t>(c);
+    }
+
+    // 4. Pair lists, one particle at a time, in parallel over contiguous blocks.
+    std::vector<std::vector<std::int32_t>> partners_of(n);
+    std::vector<std::int32_t> count(n + 1, 0);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3& xi = p.position[i];
+        const double ri = p.radius[i];
+        const std::int64_t reach = static_cast<std::int64_t>(std::ceil((2.0 * ri + skin_) / grid.cell));
+        const std::int64_t cx = grid.coord(xi.x(), grid.origin.x(), grid.nx);
+        const std::int64_t cy = grid.coord(xi.y(), grid.origin.y(), grid.ny);
+        const std::int64_t cz = grid.coord(xi.z(), grid.origin.z(), grid.nz);
+        auto& list = partners_of[i];
+        for (std::int64_t z = std::max<std::int64_t>(0, cz - reach); z <= std::min(grid.nz - 1, cz + reach); ++z)
+            for (std::int64_t y = std::max<std::int64_t>(0, cy - reach); y <= std::min(grid.ny - 1, cy + reach); ++y) {
+                const std::int64_t row = (z * grid.ny + y) * grid.nx;
+                const std::int64_t x0 = std::max<std::int64_t>(0, cx - reach);
+                const std::int64_t x1 = std::min(grid.nx - 1, cx + reach);
+                for (std::int32_t j = grid.cell_start[row + x0]; j < grid.cell_start[row + x1 + 1]; ++j) {
+                    if (!owns(p, static_cast<std::int32_t>(i), j)) continue;
+                    const double cut = ri + p.radius[j] + skin_;
+                    if ((p.position[j] - xi).squaredNorm() < cut * cut) list.push_back(j);
+                }
+            }
+        count[i + 1] = static_cast<std::int32_t>(list.size());
+    }
+    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+    first.swap(count);
+    partner.assign(first.back(), 0);
+    history.assign(first.back(), ContactHistory{});
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+        std::copy(partners_of[i].begin(), partners_of[i].end(), partner.begin() + first[i]);
+        // Carry over histories: few contacts per owner, so a linear search is cheapest.
+        for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) {
+            const OldContact& old = old_contacts[bucket[b]];
+            for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
+                if (p.id[partner[k]] == old.partner_id) {
+                    history[k] = old.history;
+                    break;
+                }
+        }
+    }
+    position_at_build = p.position;
+    ids_at_build = p.id;
+    return order;
+}
+
+}  // namespace granary::dem

@@ -1,0 +1,67 @@
+#include "dem/particles.hpp"
+
+#include <numbers>
+
+namespace granary::dem {
+
+std::int64_t ParticleStore::add(const Vec3& x, const Vec3& v, double radius_m, int type_index,
+                                double density_kg_m3) {
+    const double m = density_kg_m3 * (4.0 / 3.0) * std::numbers::pi * radius_m * radius_m * radius_m;
+    position.push_back(x);
+    velocity.push_back(v);
+    angular_velocity.push_back(Vec3::Zero());
+    force.push_back(Vec3::Zero());
+    torque.push_back(Vec3::Zero());
+    radius.push_back(radius_m);
+    mass.push_back(m);
+    inv_mass.push_back(1.0 / m);
+    inv_inertia.push_back(1.0 / (0.4 * m * radius_m * radius_m));
+    type.push_back(type_index);
+    id.push_back(next_id);
+    return next_id++;
+}
+
+namespace {
+template <class T>
+void apply_order(std::vector<T>& a, const std::vector<std::int32_t>& order) {
+    std::vector<T> out(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) out[k] = a[order[k]];
+    a.swap(out);
+}
+template <class T>
+void drop_flagged(std::vector<T>& a, const std::vector<char>& flag) {
+    std::size_t w = 0;
+    for (std::size_t r = 0; r < a.size(); ++r)
+        if (!flag[r]) a[w++] = a[r];
+    a.resize(w);
+}
+template <class F>
+void for_each_array(ParticleStore& p, F&& f) {
+    f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque);
+    f(p.radius); f(p.mass); f(p.inv_mass); f(p.inv_inertia); f(p.type); f(p.id);
+}
+}  // namespace
+
+void ParticleStore::permute(const std::vector<std::int32_t>& order) {
+    for_each_array(*this, [&](auto& a) { apply_order(a, order); });
+}
+
+void ParticleStore::remove_flagged(const std::vector<char>& flag) {
+    for_each_array(*this, [&](auto& a) { drop_flagged(a, flag); });
+}
+
+double ParticleStore::kinetic_energy() const {
+    double e = 0.0;
+    for (std::size_t i = 0; i < size(); ++i)
+        e += 0.5 * mass[i] * velocity[i].squaredNorm() +
+             0.5 / inv_inertia[i] * angular_velocity[i].squaredNorm();
+    return e;
+}
+
+double ParticleStore::total_mass() const {
+    double m = 0.0;
+    for (double mi : mass) m += mi;
+    return m;
+}
+
+}  // namespace granary::dem

@@ -1,0 +1,333 @@
+#include "dem/system.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <istream>
+#include <ostream>
+#include <stdexcept>
+
+#include "dem/binary_io.hpp"
+
+namespace granary::dem {
+
+System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
+    if (s.time_step_s <= 0) throw std::invalid_argument("time_step_s must be > 0");
+    if (s.force_lanes < 1) throw std::invalid_argument("force_lanes must be >= 1");
+    if (s.skin_m < 0) throw std::invalid_argument("skin_m must be >= 0");
+    set_threads(s.threads);
+}
+
+void System::set_threads(int t) {
+    settings_.threads = std::max(1, t);
+    omp_set_num_threads(settings_.threads);  // also used by the neighbour build
+}
+
+std::int64_t System::add_particle(const Vec3& x, const Vec3& v, double radius_m, int type) {
+    if (radius_m <= 0) throw std::invalid_argument("particle radius must be > 0");
+    rebuild_pending_ = true;
+    forces_current_ = false;
+    return particles.add(x, v, radius_m, type, materials.material(type).density_kg_m3);
+}
+
+int System::add_wall(std::unique_ptr<Wall> w) {
+    walls_.push_back(std::move(w));
+    rebuild_pending_ = true;
+    forces_current_ = false;
+    return wall_count() - 1;
+}
+
+void System::set_wall_active(int wall, bool active) {
+    walls_.at(wall)->set_active(active);
+    rebuild_pending_ = true;
+    forces_current_ = false;
+}
+
+void System::rebuild() {
+    std::vector<char> remove(particles.size(), 0);
+    for (StepHook* h : hooks_) h->select_removals(*this, remove);
+    if (std::find(remove.begin(), remove.end(), 1) != remove.end()) particles.remove_flagged(remove);
+    neighbors_.build(particles);
+    wall_contacts_.build(particles, walls_, settings_.skin_m);
+
+    // Lane boundaries balance the pair entries, not the particle count.
+    const int lanes = settings_.force_lanes;
+    const std::size_t n = particles.size();
+    lane_begin_.assign(lanes + 1, static_cast<std::int32_t>(n));
+    lane_begin_[0] = 0;
+    const double per_lane = static_cast<double>(neighbors_.pair_count()) / lanes;
+    int lane = 1;
+    for (std::size_t i = 0; i < n && lane < lanes; ++i)
+        while (lane < lanes && neighbors_.first[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
+    lane_force_.resize(lanes - 1);
+    lane_torque_.resize(lanes - 1);
+    rebuild_pending_ = false;
+}
+
+namespace {
+
+ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j, const Vec3& d,
+                        double dist) {
+    ContactState s;
+    s.normal = d / dist;
+    s.overlap = p.radius[i] + p.radius[j] - dist;
+    s.radius_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+    s.mass_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+    s.lever_i = p.radius[i] - 0.5 * s.overlap;
+    s.lever_j = p.radius[j] - 0.5 * s.overlap;
+    s.relative_velocity = p.velocity[i] - p.velocity[j];
+    s.omega_i = p.angular_velocity[i];
+    s.omega_j = p.angular_velocity[j];
+    s.rolling_rate = s.omega_i - s.omega_j;
+    const double ai = p.mass[i] * p.radius[i] * p.radius[i];
+    const double aj = p.mass[j] * p.radius[j] * p.radius[j];
+    s.rolling_inertia = 1.4 * ai * aj / (ai + aj);
+    return s;
+}
+
+ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d, double dist) {
+    ContactState s;
+    s.normal = d / dist;
+    s.overlap = p.radius[i] - dist;
+    s.radius_eff = p.radius[i];
+    s.mass_eff = p.mass[i];
+    s.lever_i = p.radius[i] - 0.5 * s.overlap;
+    s.lever_j = 0.0;
+    s.relative_velocity = p.velocity[i];
+    s.omega_i = p.angular_velocity[i];
+    s.omega_j = Vec3::Zero();
+    s.rolling_rate = s.omega_i * (s.lever_i / (p.radius[i] - s.overlap));
+    s.rolling_inertia = 1.4 * p.mass[i] * p.radius[i] * p.radius[i];
+    return s;
+}
+
+}  // namespace
+
+template <class Rolling>
+void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
+    ParticleStore& p = particles;
+    const double dt = settings_.time_step_s;
+    const int types = materials.type_count();
+    std::vector<PairConstants> pair_table(types * types);
+    for (int a = 0; a < types; ++a)
+        for (int b = 0; b < types; ++b) pair_table[a * types + b] = materials.pair(a, b);
+
+    for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
+        const Vec3 xi = p.position[i];
+        const double ri = p.radius[i];
+        for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) {
+            const std::int32_t j = neighbors_.partner[k];
+            const Vec3 d = xi - p.position[j];
+            const double sum_r = ri + p.radius[j];
+            const double dist2 = d.squaredNorm();
+            ContactHistory& h = neighbors_.history[k];
+            if (dist2 >= sum_r * sum_r) {
+                h = ContactHistory{};  // contact open: history reset
+                continue;
+            }
+            const ContactState s = pair_state(p, i, j, d, std::sqrt(dist2));
+            const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
+                pair_table[p.type[i] * types + p.type[j]], s, dt, settings_.rolling_parameters, h);
+            force[i] += r.force_i;
+            force[j] -= r.force_i;
+            torque[i] += r.torque_i;
+            torque[j] += r.torque_j;
+        }
+    }
+}
+
+template <class Rolling>
+void System::wall_forces_and_gravity() {
+    ParticleStore& p = particles;
+    const double dt = settings_.time_step_s;
+    const Vec3 g = settings_.gravity_m_s2;
+    const std::int64_t n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel num_threads(settings_.threads)
+    {
+        std::vector<WallTouch> touches;
+        std::vector<char> used;
+#pragma omp for schedule(static)
+        for (std::int64_t i = 0; i < n; ++i) {
+            for (std::size_t l = 0; l < lane_force_.size(); ++l) {  // fixed lane order
+                p.force[i] += lane_force_[l][i];
+                p.torque[i] += lane_torque_[l][i];
+            }
+            const std::int32_t begin = wall_contacts_.first[i], end = wall_contacts_.first[i + 1];
+            if (begin < end) {
+                used.assign(end - begin, 0);
+                WallSlot* slots = &wall_contacts_.slots[begin];
+                // Candidates of one wall are contiguous.
+                for (std::int32_t c = begin; c < end;) {
+                    const std::int32_t w = wall_contacts_.candidate_wall[c];
+                    std::int32_t c_end = c;
+                    while (c_end < end && wall_contacts_.candidate_wall[c_end] == w) ++c_end;
+                    touches.clear();
+                    walls_[w]->touches(p.position[i], p.radius[i],
+                                       {wall_contacts_.candidate_primitive.data() + c, static_cast<std::size_t>(c_end - c)},
+                                       touches);
+                    for (const WallTouch& t : touches) {
+                        int slot = -1;
+                        for (int k = 0; k < end - begin; ++k)
+                            if (slots[k].wall == w && slots[k].feature == t.feature) { slot = k; break; }
+                        if (slot < 0)
+                            for (int k = 0; k < end - begin; ++k)
+                                if (slots[k].wall < 0 && !used[k]) { slot = k; break; }
+                        if (slot < 0) continue;  // more touches than candidates: cannot happen
+                        used[slot] = 1;
+                        slots[slot].wall = w;
+                        slots[slot].feature = t.feature;
+                        const Vec3 d = p.position[i] - t.point;
+                        const double dist = d.norm();
+                        if (dist <= 0.0) continue;
+                        const ContactState s = wall_state(p, static_cast<std::int32_t>(i), d, dist);
+                        const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
+                            materials.pair(p.type[i], walls_[w]->material_type()), s, dt,
+                            settings_.rolling_parameters, slots[slot].history);
+                        p.force[i] += r.force_i;
+                        p.torque[i] += r.torque_i;
+                    }
+                    c = c_end;
+                }
+                for (int k = 0; k < end - begin; ++k)
+                    if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
+            }
+            p.force[i] += p.mass[i] * g;
+        }
+    }
+}
+
+template <class Rolling>
+void System::compute_forces_with() {
+    ParticleStore& p = particles;
+    const std::size_t n = p.size();
+    const int lanes = settings_.force_lanes;
+    for (auto& f : lane_force_) f.assign(n, Vec3::Zero());
+    for (auto& t : lane_torque_) t.assign(n, Vec3::Zero());
+    std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
+    std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+#pragma omp parallel for schedule(static, 1) num_threads(std::min(settings_.threads, lanes))
+    for (int lane = 0; lane < lanes; ++lane) {
+        Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
+        Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
+        pair_forces_lane<Rolling>(lane, f, t);
+    }
+    wall_forces_and_gravity<Rolling>();
+}
+
+void System::compute_forces() {
+    switch (settings_.rolling) {
+        case RollingModel::none: compute_forces_with<NoRolling>(); break;
+        case RollingModel::epsd2: compute_forces_with<Epsd2Rolling>(); break;
+        case RollingModel::cdt: compute_forces_with<CdtRolling>(); break;
+        case RollingModel::epsd: compute_forces_with<EpsdRolling>(); break;
+    }
+    forces_current_ = true;
+}
+
+void System::half_kick() {
+    ParticleStore& p = particles;
+    const double h = 0.5 * settings_.time_step_s;
+    const std::int64_t n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static) num_threads(settings_.threads)
+    for (std::int64_t i = 0; i < n; ++i) {
+        p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
+        p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
+    }
+}
+
+void System::drift() {
+    ParticleStore& p = particles;
+    const double dt = settings_.time_step_s;
+    const std::int64_t n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static) num_threads(settings_.threads)
+    for (std::int64_t i = 0; i < n; ++i) p.position[i] += dt * p.velocity[i];
+}
+
+void System::step() {
+    if (rebuild_pending_) rebuild();
+    if (!forces_current_) compute_forces();
+    half_kick();
+    drift();
+    time_s_ = static_cast<double>(++step_) * settings_.time_step_s;
+    for (StepHook* h : hooks_) h->after_drift(*this);
+    if (rebuild_pending_ || neighbors_.needs_rebuild(particles)) rebuild();
+    compute_forces();
+    half_kick();
+}
+
+void System::run(long long steps) {
+    for (long long s = 0; s < steps; ++s) step();
+}
+
+int System::contact_count() const {
+    int c = 0;
+    const ParticleStore& p = particles;
+    for (std::size_t i = 0; i + 1 < neighbors_.first.size(); ++i)
+        for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) {
+            const std::int32_t j = neighbors_.partner[k];
+            const double r = p.radius[i] + p.radius[j];
+            if ((p.position[i] - p.position[j]).squaredNorm() < r * r) ++c;
+        }
+    return c;
+}
+
+void System::save(std::ostream& out) const {
+    BinaryWriter w(out);
+    w.tag("GSYS");
+    w.value(step_);
+    w.value(time_s_);
+    w.value(rebuild_pending_);
+    w.value(forces_current_);
+    w.value(rng_.state());
+    const ParticleStore& p = particles;
+    w.tag("PART");
+    w.value(p.next_id);
+    w.vector(p.position); w.vector(p.velocity); w.vector(p.angular_velocity);
+    w.vector(p.force); w.vector(p.torque); w.vector(p.radius); w.vector(p.mass);
+    w.vector(p.inv_mass); w.vector(p.inv_inertia); w.vector(p.type); w.vector(p.id);
+    w.tag("NEIG");
+    w.value(neighbors_.builds());
+    w.vector(neighbors_.first); w.vector(neighbors_.partner); w.vector(neighbors_.history);
+    w.vector(neighbors_.position_at_build); w.vector(neighbors_.ids_at_build);
+    w.tag("WALL");
+    std::vector<char> active;
+    for (const auto& wall : walls_) active.push_back(wall->active());
+    w.vector(active);
+    w.vector(wall_contacts_.first); w.vector(wall_contacts_.candidate_wall);
+    w.vector(wall_contacts_.candidate_primitive); w.vector(wall_contacts_.slots);
+    w.vector(wall_contacts_.ids_at_build);
+    w.vector(lane_begin_);
+}
+
+void System::load(std::istream& in) {
+    BinaryReader r(in);
+    r.tag("GSYS");
+    r.value(step_);
+    r.value(time_s_);
+    r.value(rebuild_pending_);
+    r.value(forces_current_);
+    rng_.set_state(r.value<std::array<std::uint64_t, 4>>());
+    ParticleStore& p = particles;
+    r.tag("PART");
+    r.value(p.next_id);
+    r.vector(p.position); r.vector(p.velocity); r.vector(p.angular_velocity);
+    r.vector(p.force); r.vector(p.torque); r.vector(p.radius); r.vector(p.mass);
+    r.vector(p.inv_mass); r.vector(p.inv_inertia); r.vector(p.type); r.vector(p.id);
+    r.tag("NEIG");
+    neighbors_.set_builds(r.value<long long>());
+    r.vector(neighbors_.first); r.vector(neighbors_.partner); r.vector(neighbors_.history);
+    r.vector(neighbors_.position_at_build); r.vector(neighbors_.ids_at_build);
+    r.tag("WALL");
+    std::vector<char> active;
+    r.vector(active);
+    if (active.size() != walls_.size()) throw std::runtime_error("checkpoint: wall count differs from the set-up");
+    for (std::size_t i = 0; i < walls_.size(); ++i) walls_[i]->set_active(active[i]);
+    r.vector(wall_contacts_.first); r.vector(wall_contacts_.candidate_wall);
+    r.vector(wall_contacts_.candidate_primitive); r.vector(wall_contacts_.slots);
+    r.vector(wall_contacts_.ids_at_build);
+    r.vector(lane_begin_);
+    lane_force_.resize(settings_.force_lanes - 1);
+    lane_torque_.resize(settings_.force_lanes - 1);
+}
+
+}  // namespace granary::dem

@@ -1,0 +1,100 @@
+#pragma once
+// A DEM system and its ordered step (velocity Verlet, fix nve/sphere order):
+//   half kick -> drift -> hooks (outlet counting, insertion) -> rebuild if needed
+//   -> pair forces -> wall forces + gravity -> half kick.
+//
+// Determinism: pair forces are accumulated in a fixed number of "force lanes" (contiguous
+// blocks of owners, each summed by one thread in a fixed order, then added lane by lane),
+// so results are bit-identical for any thread count with the same force_lanes.
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <vector>
+
+#include "dem/contact_law.hpp"
+#include "dem/material.hpp"
+#include "dem/neighbor_list.hpp"
+#include "dem/particles.hpp"
+#include "dem/rng.hpp"
+#include "dem/wall.hpp"
+#include "dem/wall_contacts.hpp"
+
+namespace granary::dem {
+
+struct SystemSettings {
+    double time_step_s = 1e-5;
+    Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
+    double skin_m = 5e-4;
+    RollingModel rolling = RollingModel::epsd2;
+    RollingParameters rolling_parameters{};
+    int threads = 1;
+    int force_lanes = 2;
+};
+
+class System;
+
+// Scenario code plugs into the step through hooks (LAMMPS "fixes").
+class StepHook {
+public:
+    virtual ~StepHook() = default;
+    virtual void after_drift(System&) {}
+    // At each neighbour rebuild: set flags[i] to remove particle i (e.g. far below the outlet).
+    virtual void select_removals(const System&, std::vector<char>& /*flags*/) {}
+};
+
+class System {
+public:
+    explicit System(const SystemSettings& s);
+
+    ParticleStore particles;
+    MaterialTable materials;
+
+    std::int64_t add_particle(const Vec3& x, const Vec3& v, double radius_m, int type);
+    int add_wall(std::unique_ptr<Wall> w);            // returns the wall index (stable)
+    void set_wall_active(int wall, bool active);      // e.g. remove the stopper
+    const Wall& wall(int i) const { return *walls_[i]; }
+    int wall_count() const { return static_cast<int>(walls_.size()); }
+    void add_hook(StepHook* h) { hooks_.push_back(h); }
+
+    void step();
+    void run(long long steps);
+
+    double time() const { return time_s_; }
+    long long step_count() const { return step_; }
+    const SystemSettings& settings() const { return settings_; }
+    void set_threads(int t);
+    const NeighborList& neighbors() const { return neighbors_; }
+    long long rebuild_count() const { return neighbors_.builds(); }
+    Rng& rng() { return rng_; }
+    double kinetic_energy() const { return particles.kinetic_energy(); }
+    int contact_count() const;                        // pairs currently overlapping
+
+    // Whole dynamic state: particles, forces, histories, neighbour list, wall flags, RNG,
+    // clock. Materials and wall geometry are set up again by the caller before load().
+    void save(std::ostream& out) const;
+    void load(std::istream& in);
+
+private:
+    void rebuild();
+    void compute_forces();
+    template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
+    template <class Rolling> void wall_forces_and_gravity();
+    template <class Rolling> void compute_forces_with();
+    void half_kick();
+    void drift();
+
+    SystemSettings settings_;
+    std::vector<std::unique_ptr<Wall>> walls_;
+    std::vector<StepHook*> hooks_;
+    NeighborList neighbors_;
+    WallContactList wall_contacts_;
+    std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
+    std::vector<std::int32_t> lane_begin_;
+    Rng rng_;
+    double time_s_ = 0.0;
+    long long step_ = 0;
+    bool rebuild_pending_ = true;
+    bool forces_current_ = false;
+};
+
+}  // namespace granary::dem

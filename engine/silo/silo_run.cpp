@@ -1,0 +1,1 @@
+#include "silo/silo_run.hpp"

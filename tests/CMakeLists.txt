@@ -1,0 +1,16 @@
+include(GoogleTest)
+# One test executable per layer, so a layer's tests build against that layer only.
+function(granary_test_suite name dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(sources)
+    add_executable(${name} ${sources})
+    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE GRANARY_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                               GRANARY_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
+  endif()
+endfunction()
+granary_test_suite(test_dem dem granary_dem)
+granary_test_suite(test_analysis analysis granary_analysis)
+granary_test_suite(test_silo silo granary_silo)
+granary_test_suite(test_server server granary_server)
