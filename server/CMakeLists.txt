@@ -1,8 +1,45 @@
 # Owned by the service work (issue 4): store, queue, worker, HTTP.
+get_filename_component(GRANARY_ROOT ${CMAKE_CURRENT_SOURCE_DIR} DIRECTORY)
+
+# cpp-httplib: a CMake package where one exists, else Debian's compiled library via pkg-config
+# (its Cflags carry the feature macros the library was built with, which the header must match).
+find_package(httplib CONFIG QUIET)
+if(TARGET httplib::httplib)
+  set(GRANARY_HTTPLIB httplib::httplib)
+else()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  set(GRANARY_HTTPLIB PkgConfig::CPP_HTTPLIB)
+endif()
+find_package(OpenSSL REQUIRED)   # SHA-256 of study files, random lease tokens
+
+# Migrations are compiled in (see embed_migrations.cmake).
+file(GLOB MIGRATION_FILES CONFIGURE_DEPENDS ${GRANARY_ROOT}/schema/migrations/*.sql)
+set(MIGRATIONS_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/granary_migrations.hpp)
+add_custom_command(
+  OUTPUT ${MIGRATIONS_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DSQL_DIR=${GRANARY_ROOT}/schema/migrations -DOUT=${MIGRATIONS_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_migrations.cmake
+  DEPENDS ${MIGRATION_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_migrations.cmake
+  COMMENT "Embedding schema migrations"
+  VERBATIM)
+
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
-if(SERVER_SOURCES)
-  add_library(granary_server STATIC ${SERVER_SOURCES})
-  target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(granary_server PUBLIC granary_silo SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads)
-endif()
+add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER})
+target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                          PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(granary_server PUBLIC granary_silo SQLite::SQLite3 nlohmann_json::nlohmann_json
+                                            Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto)
+
+add_executable(granary-server server_main.cpp)
+target_link_libraries(granary-server PRIVATE granary_server)
+add_executable(granary-worker worker_main.cpp)
+target_link_libraries(granary-worker PRIVATE granary_server)
+
+# Test-only: the worker binary with a fake runner, so process-level queue tests (racing workers,
+# SIGKILL mid-job) run in seconds and without the engine. Never installed.
+add_executable(granary-worker-fake ${GRANARY_ROOT}/tests/server/support/fake_worker_main.cpp)
+target_include_directories(granary-worker-fake PRIVATE ${GRANARY_ROOT}/tests/server)
+target_link_libraries(granary-worker-fake PRIVATE granary_server)
+set_target_properties(granary-worker-fake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

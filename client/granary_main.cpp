@@ -1,0 +1,168 @@
+// granary: the command-line client. Talks to a granary-server (--server, $GRANARY_SERVER) or,
+// with --db, straight to a local database file; "granary run" needs neither.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "backend.hpp"
+#include "cli_args.hpp"
+#include "digest.hpp"
+#include "errors.hpp"
+#include "exit_codes.hpp"
+#include "printing.hpp"
+#include "run_command.hpp"
+#include "silo/silo_run.hpp"
+#include "worker_cli.hpp"
+
+namespace {
+
+using namespace granary;
+using namespace granary::client;
+using nlohmann::json;
+using server::CliArgs;
+using server::UsageError;
+
+const char* const kUsage =
+    "usage: granary COMMAND [options]\n"
+    "  run FILE [--db PATH] [--out DIR]   run a study here: local database, no server (see granary run --help)\n"
+    "  submit FILE [--key KEY]            submit a study file to the server; prints its id and jobs\n"
+    "  status [ID]                        all studies, or one study with its jobs, progress and ETA\n"
+    "  job ID                             one job: state, attempts, progress, error, provenance\n"
+    "  results ID [--csv] [--segregation] a study's results per case (table, or CSV)\n"
+    "  cancel ID [--study]                cancel a job (or with --study, every unfinished job of study ID)\n"
+    "  retry ID [--study]                 re-queue a failed or cancelled job (or all of study ID's)\n"
+    "  worker [options]                   run a worker (see granary worker --help)\n"
+    "common options:\n"
+    "  --server URL   granary-server to talk to (default $GRANARY_SERVER, else http://127.0.0.1:8080)\n"
+    "  --token TOKEN  bearer token for writes (default $GRANARY_TOKEN)\n"
+    "  --db PATH      use this database file directly instead of a server\n"
+    "  --json         print the API's JSON instead of a table\n"
+    "exit codes: 0 ok, 1 error, 2 usage, 3 refused (bad input, wrong state, bad token), 4 not found,\n"
+    "            5 server unreachable, 6 some jobs failed (run), 130 interrupted\n";
+
+long long parse_id(const std::string& text, const char* what) {
+    try {
+        std::size_t used = 0;
+        long long id = std::stoll(text, &used);
+        if (used == text.size() && id > 0) return id;
+    } catch (const std::exception&) {
+    }
+    throw UsageError(std::string(what) + " must be a positive integer, not '" + text + "'");
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw UsageError("cannot read '" + path + "'");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::unique_ptr<Backend> connect(const CliArgs& cli) {
+    if (auto db = cli.value("db")) {
+        if (cli.value("server")) throw UsageError("give either --db or --server, not both");
+        if (!std::filesystem::exists(*db)) throw UsageError("no database file '" + *db + "'");
+        return local_backend(*db);
+    }
+    std::string url = cli.value("server").value_or(server::env("GRANARY_SERVER").value_or("http://127.0.0.1:8080"));
+    std::string token = cli.value("token").value_or(server::env("GRANARY_TOKEN").value_or(""));
+    return http_backend(url, token);
+}
+
+int print(const CliArgs& cli, const json& j, const std::string& table) {
+    std::printf("%s", cli.flag("json") ? (j.dump(2) + "\n").c_str() : table.c_str());
+    return exit_code::ok;
+}
+
+int dispatch(const std::string& command, const std::vector<std::string>& args) {
+    if (command == "run") {
+        return run_command(args, [](const silo::SiloCase& c, const silo::RunHooks& h) { return silo::run_silo_case(c, h); });
+    }
+    if (command == "worker") {
+        return server::run_worker_cli("granary worker", args,
+                                      [](const silo::SiloCase& c, const silo::RunHooks& h) { return silo::run_silo_case(c, h); });
+    }
+    CliArgs cli(args, {"server", "token", "db", "key"}, {"json", "csv", "segregation", "study"});
+    const auto& pos = cli.positionals();
+    auto one_id = [&](const char* what) {
+        if (pos.size() != 1) throw UsageError("granary " + command + " needs one " + what);
+        return parse_id(pos[0], what);
+    };
+    if (command == "submit") {
+        if (pos.size() != 1) throw UsageError("granary submit needs one study FILE");
+        std::string text = read_file(pos[0]);
+        // A fresh key per invocation: a retry after a lost reply cannot create the study twice.
+        std::string key = cli.value("key").value_or("submit-" + server::random_hex(12));
+        auto backend = connect(cli);
+        json out = backend->submit(text, std::filesystem::path(pos[0]).filename().string(), key);
+        std::string note = out["created"].get<bool>() ? "submitted" : "already submitted with this key";
+        return print(cli, out, note + ": " + format_study(out));
+    }
+    if (command == "status") {
+        if (pos.size() > 1) throw UsageError("granary status takes at most one study ID");
+        auto backend = connect(cli);
+        if (pos.empty()) {
+            json list = backend->studies();
+            return print(cli, list, format_studies(list));
+        }
+        json s = backend->study(parse_id(pos[0], "study ID"));
+        return print(cli, s, format_study(s));
+    }
+    if (command == "job") {
+        auto id = one_id("job ID");
+        json j = connect(cli)->job(id);
+        return print(cli, j, format_job(j));
+    }
+    if (command == "results") {
+        auto id = one_id("study ID");
+        auto backend = connect(cli);
+        if (cli.flag("csv") || cli.flag("segregation")) {
+            std::printf("%s", backend->results_csv(id, cli.flag("segregation") ? "segregation" : "cases").c_str());
+            return exit_code::ok;
+        }
+        json r = backend->results(id);
+        return print(cli, r, format_results(r));
+    }
+    if (command == "cancel" || command == "retry") {
+        bool study = cli.flag("study");
+        auto id = one_id(study ? "study ID" : "job ID");
+        auto backend = connect(cli);
+        bool cancel = command == "cancel";
+        if (study) {
+            json out = cancel ? backend->cancel_study(id) : backend->retry_study(id);
+            std::string line = std::string(cancel ? "cancelled " : "re-queued ") + std::to_string(out["changed"].get<int>()) +
+                               " job(s)\n" + format_study(out["study"]);
+            return print(cli, out, line);
+        }
+        json out = cancel ? backend->cancel_job(id) : backend->retry_job(id);
+        return print(cli, out, "job " + std::to_string(id) + " is now " + out["state"].get<std::string>() + "\n");
+    }
+    throw UsageError("unknown command '" + command + "'");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    auto args = server::to_args(argc, argv, 2);
+    std::string command = argc >= 2 ? argv[1] : "";
+    if (command.empty() || command == "--help" || command == "-h" || command == "help") {
+        std::printf("%s", kUsage);
+        return command.empty() ? exit_code::usage : exit_code::ok;
+    }
+    try {
+        return dispatch(command, args);
+    } catch (const UsageError& e) {
+        std::fprintf(stderr, "granary: %s\n%s", e.what(), command == "run" ? kRunUsage : kUsage);
+        return exit_code::usage;
+    } catch (const server::ServiceError& e) {
+        std::fprintf(stderr, "granary: %s%s%s\n", e.field.c_str(), e.field.empty() ? "" : ": ", e.reason.c_str());
+        return e.kind == server::ErrorKind::not_found ? exit_code::not_found : exit_code::rejected;
+    } catch (const Unreachable& e) {
+        std::fprintf(stderr, "granary: %s; is granary-server running? (--server or GRANARY_SERVER)\n", e.what());
+        return exit_code::unreachable;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "granary: %s\n", e.what());
+        return exit_code::failure;
+    }
+}

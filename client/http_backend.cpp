@@ -1,0 +1,103 @@
+#include <httplib.h>
+
+#include <chrono>
+#include <thread>
+
+#include "backend.hpp"
+#include "errors.hpp"
+
+namespace granary::client {
+
+using nlohmann::json;
+using server::ErrorKind;
+using server::ServiceError;
+
+namespace {
+
+ErrorKind kind_of(int status) {
+    switch (status) {
+        case 401:
+        case 403: return ErrorKind::unauthorized;
+        case 404: return ErrorKind::not_found;
+        case 409: return ErrorKind::conflict;
+        case 413: return ErrorKind::payload_too_large;
+        case 501: return ErrorKind::not_implemented;
+        default: return ErrorKind::bad_request;
+    }
+}
+
+class HttpBackend : public Backend {
+public:
+    HttpBackend(const std::string& url, const std::string& token) : url_(url), client_(url) {
+        if (!client_.is_valid()) throw std::runtime_error("invalid server URL '" + url + "'");
+        client_.set_connection_timeout(5, 0);
+        client_.set_read_timeout(120, 0);
+        client_.set_write_timeout(60, 0);
+        if (!token.empty()) client_.set_bearer_token_auth(token.c_str());
+    }
+
+    json submit(const std::string& text, const std::string& file_name,
+                const std::optional<std::string>& key) override {
+        httplib::Headers headers;
+        if (key) headers.emplace("Idempotency-Key", *key);
+        std::string path = "/api/studies";
+        if (!file_name.empty()) path += "?file=" + httplib::detail::encode_query_param(file_name);
+        // The key makes a retry after a lost reply safe: the server creates the study once.
+        for (int attempt = 1;; ++attempt) {
+            auto res = client_.Post(path.c_str(), headers, text, "application/json");
+            if (res || attempt == 3 || !key) return as_json(checked(res, path));
+            std::this_thread::sleep_for(std::chrono::milliseconds(500 * attempt));
+        }
+    }
+    json studies() override { return get_json("/api/studies"); }
+    json study(std::int64_t id) override { return get_json("/api/studies/" + std::to_string(id)); }
+    json job(std::int64_t id) override { return get_json("/api/jobs/" + std::to_string(id)); }
+    json results(std::int64_t id) override { return get_json("/api/studies/" + std::to_string(id) + "/results"); }
+    std::string results_csv(std::int64_t id, const std::string& table) override {
+        return get("/api/studies/" + std::to_string(id) + "/results?format=csv&table=" + table);
+    }
+    std::string plot_svg(std::int64_t id, const std::string& name) override {
+        return get("/api/studies/" + std::to_string(id) + "/plots/" + name + ".svg");
+    }
+    std::string timeseries_csv(std::int64_t id) override {
+        return get("/api/jobs/" + std::to_string(id) + "/timeseries.csv");
+    }
+    json cancel_job(std::int64_t id) override { return post_json("/api/jobs/" + std::to_string(id) + "/cancel"); }
+    json retry_job(std::int64_t id) override { return post_json("/api/jobs/" + std::to_string(id) + "/retry"); }
+    json cancel_study(std::int64_t id) override {
+        return post_json("/api/studies/" + std::to_string(id) + "/cancel");
+    }
+    json retry_study(std::int64_t id) override { return post_json("/api/studies/" + std::to_string(id) + "/retry"); }
+
+private:
+    std::string checked(const httplib::Result& res, const std::string& path) {
+        if (!res) throw Unreachable("cannot reach " + url_ + " (" + httplib::to_string(res.error()) + ")");
+        if (res->status < 400) return res->body;
+        json body = json::parse(res->body, nullptr, false);
+        if (body.is_object() && body.contains("error") && body["error"].is_object())
+            throw ServiceError(kind_of(res->status), body["error"].value("field", ""),
+                               body["error"].value("reason", ""));
+        throw ServiceError(kind_of(res->status), "", "HTTP " + std::to_string(res->status) + " from " + path);
+    }
+    static json as_json(const std::string& text) {
+        json j = json::parse(text, nullptr, false);
+        if (j.is_discarded()) throw std::runtime_error("the server sent malformed JSON");
+        return j;
+    }
+    std::string get(const std::string& path) { return checked(client_.Get(path.c_str()), path); }
+    json get_json(const std::string& path) { return as_json(get(path)); }
+    json post_json(const std::string& path) {
+        return as_json(checked(client_.Post(path.c_str(), "{}", "application/json"), path));
+    }
+
+    std::string url_;
+    httplib::Client client_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> http_backend(const std::string& url, const std::string& token) {
+    return std::make_unique<HttpBackend>(url, token);
+}
+
+}  // namespace granary::client

@@ -1,0 +1,59 @@
+#include "backend.hpp"
+#include "queue.hpp"
+#include "results_report.hpp"
+#include "store.hpp"
+#include "study_catalog.hpp"
+
+namespace granary::client {
+
+using nlohmann::json;
+using namespace granary::server;
+
+namespace {
+
+class LocalBackend : public Backend {
+public:
+    explicit LocalBackend(const std::string& db_path) : store_(db_path) {}
+
+    json submit(const std::string& text, const std::string& file_name,
+                const std::optional<std::string>& key) override {
+        return StudyCatalog(store_).submit({text, file_name, key}, SubmitPolicy{});
+    }
+    json studies() override { return StudyCatalog(store_).list(); }
+    json study(std::int64_t id) override { return StudyCatalog(store_).study(id); }
+    json job(std::int64_t id) override { return StudyCatalog(store_).job(id); }
+    json results(std::int64_t id) override { return ResultsReport::load(store_, id).to_json(); }
+    std::string results_csv(std::int64_t id, const std::string& table) override {
+        auto report = ResultsReport::load(store_, id);
+        return table == "segregation" ? report.segregation_csv() : report.cases_csv();
+    }
+    std::string plot_svg(std::int64_t id, const std::string& name) override {
+        return ResultsReport::load(store_, id).plot_svg(store_, name);
+    }
+    std::string timeseries_csv(std::int64_t job_id) override { return StudyCatalog(store_).timeseries_csv(job_id); }
+    json cancel_job(std::int64_t id) override {
+        JobQueue(store_).cancel_job(id);
+        return job(id);
+    }
+    json retry_job(std::int64_t id) override {
+        JobQueue(store_).retry_job(id);
+        return job(id);
+    }
+    json cancel_study(std::int64_t id) override {
+        int changed = JobQueue(store_).cancel_study(id);
+        return {{"changed", changed}, {"study", study(id)}};
+    }
+    json retry_study(std::int64_t id) override {
+        int changed = JobQueue(store_).retry_study(id);
+        return {{"changed", changed}, {"study", study(id)}};
+    }
+
+private:
+    Store store_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> local_backend(const std::string& db_path) { return std::make_unique<LocalBackend>(db_path); }
+
+}  // namespace granary::client

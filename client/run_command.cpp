@@ -1,0 +1,154 @@
+#include "run_command.hpp"
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "backend.hpp"
+#include "cli_args.hpp"
+#include "digest.hpp"
+#include "errors.hpp"
+#include "exit_codes.hpp"
+#include "local_job_source.hpp"
+#include "printing.hpp"
+#include "results_report.hpp"
+#include "stop_signals.hpp"
+#include "store.hpp"
+#include "study_catalog.hpp"
+
+namespace granary::client {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* const kRunUsage =
+    "usage: granary run FILE [--db PATH] [--out DIR] [--fresh] [--lease S] [--checkpoint-every S]\n"
+    "Runs a study on this machine: local database, in-process worker, no server.\n"
+    "Running the same file again against the same --db resumes it (finished jobs are kept);\n"
+    "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
+    "  --db PATH              database file (default granary.db)\n"
+    "  --out DIR              where results go (default results): results.json, results.csv,\n"
+    "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/\n"
+    "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
+    "  --lease S              lease of the in-process worker (default 30)\n";
+
+namespace {
+
+void write_file(const fs::path& path, const std::string& content) {
+    fs::create_directories(path.parent_path());
+    fs::path tmp = path;
+    tmp += ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        out << content;
+        if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    }
+    fs::rename(tmp, path);
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw server::UsageError("cannot read study file '" + path + "'");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+}  // namespace
+
+void write_outputs(Backend& backend, long long study_id, const std::string& out_dir) {
+    fs::path out(out_dir);
+    json study = backend.study(study_id);
+    json jobs = json::array();
+    for (const auto& j : study["jobs"]) jobs.push_back(backend.job(j["id"].get<long long>()));
+    write_file(out / "results.json",
+               json{{"study", study}, {"results", backend.results(study_id)}, {"jobs", jobs}}.dump(2) + "\n");
+    write_file(out / "results.csv", backend.results_csv(study_id, "cases"));
+    write_file(out / "segregation.csv", backend.results_csv(study_id, "segregation"));
+    for (const auto& name : server::ResultsReport::plot_names())
+        write_file(out / "plots" / (name + ".svg"), backend.plot_svg(study_id, name));
+    for (const auto& j : study["jobs"]) {
+        if (j["state"] != "done") continue;
+        std::string file = j["case"].get<std::string>() + "_r" + std::to_string(j["replicate"].get<int>()) + ".csv";
+        write_file(out / "timeseries" / file, backend.timeseries_csv(j["id"].get<long long>()));
+    }
+}
+
+int run_command(const std::vector<std::string>& args, const server::CaseRunner& runner) {
+    server::CliArgs cli(args, {"db", "out", "lease", "checkpoint-every"}, {"fresh", "help"});
+    if (cli.flag("help")) {
+        std::printf("%s", kRunUsage);
+        return exit_code::ok;
+    }
+    if (cli.positionals().size() != 1) throw server::UsageError("granary run needs exactly one study FILE");
+    const std::string file = cli.positionals()[0];
+    const std::string db = cli.value_or("db", "granary.db");
+    const std::string out_dir = cli.value_or("out", "results");
+    server::QueueConfig queue;
+    queue.lease_s = cli.number("lease", queue.lease_s, 1, 86400);
+    server::WorkerOptions options;
+    options.checkpoint_every_s = cli.number("checkpoint-every", options.checkpoint_every_s, 0.01, 86400);
+    const std::string text = read_file(file);
+
+    std::atomic<bool> stop{false};
+    server::StopSignals signals([&] {
+        std::fprintf(stderr, "granary: stopping; checkpointing the running job (Ctrl-C again to quit at once)\n");
+        stop = true;
+    });
+
+    std::int64_t study_id = 0;
+    {
+        server::Store store(db);
+        std::optional<std::string> key;
+        // The same file against the same database is the same study: re-running resumes it.
+        if (!cli.flag("fresh")) key = "granary-run:" + server::sha256_hex(text);
+        json submitted = server::StudyCatalog(store).submit(
+            {text, fs::path(file).filename().string(), key}, server::SubmitPolicy{});
+        study_id = submitted["id"].get<std::int64_t>();
+        std::fprintf(stderr, "granary: study %lld (%s), %d jobs, %s%s\n", static_cast<long long>(study_id),
+                     submitted["name"].get<std::string>().c_str(), submitted["jobs_total"].get<int>(),
+                     submitted["created"].get<bool>() ? "new" : "resumed: ",
+                     submitted["created"].get<bool>() ? "" : (std::to_string(submitted["counts"]["done"].get<int>()) + " already done").c_str());
+    }
+
+    server::LocalJobSource source(db, queue, study_id);
+    server::Store watch(db);
+    server::StudyCatalog catalog(watch);
+    options.checkpoint_dir = server::checkpoint_dir_for(db);
+    options.progress_log_every_s = 15;
+    options.idle_poll_s = 0.5;
+    options.finished = [&] { return catalog.finished(study_id); };
+    options.log = [](const std::string& line) { std::fprintf(stderr, "granary: %s\n", line.c_str()); };
+    server::WorkerIdentity who{server::make_worker_id(), server::host_name(), server::engine_version()};
+    server::Worker worker(source, runner, who, options, stop);
+    worker.run();
+
+    auto backend = local_backend(db);
+    json study = backend->study(study_id);
+    if (stop.load() && !catalog.finished(study_id)) {
+        std::fprintf(stderr, "granary: interrupted; run the same command again to resume study %lld\n",
+                     static_cast<long long>(study_id));
+        return exit_code::interrupted;
+    }
+    std::printf("%s", format_results(backend->results(study_id)).c_str());
+    write_outputs(*backend, study_id, out_dir);
+    std::fprintf(stderr, "granary: wrote %s/results.json, results.csv, segregation.csv, plots/*.svg, timeseries/\n",
+                 out_dir.c_str());
+    int unfinished = study["counts"]["failed"].get<int>() + study["counts"]["cancelled"].get<int>();
+    if (unfinished > 0) {
+        for (const auto& j : study["jobs"])
+            if (j["state"] == "failed" || j["state"] == "cancelled")
+                std::fprintf(stderr, "granary: job %lld (%s r%d) %s: %s\n", j["id"].get<long long>(),
+                             j["case"].get<std::string>().c_str(), j["replicate"].get<int>(),
+                             j["state"].get<std::string>().c_str(),
+                             j["error"].is_string() ? j["error"].get<std::string>().c_str() : "");
+        std::fprintf(stderr, "granary: %d job(s) did not finish; 'granary retry --db %s --study %lld' re-queues them\n",
+                     unfinished, db.c_str(), static_cast<long long>(study_id));
+        return exit_code::jobs_failed;
+    }
+    return exit_code::ok;
+}
+
+}  // namespace granary::client

@@ -1,0 +1,33 @@
+#pragma once
+// Where a worker gets jobs and reports back: a local database file or a server over HTTP.
+// The worker loop is the same for both.
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "queue.hpp"
+#include "silo/silo_result.hpp"
+
+namespace granary::server {
+
+// The source cannot be reached right now (server down, network): try again later.
+struct SourceUnavailable : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+// The source refused the request (bad token, malformed request): retrying will not help.
+struct SourceRefused : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+class JobSource {
+public:
+    virtual ~JobSource() = default;
+    virtual std::optional<Claim> claim(const WorkerIdentity& who) = 0;
+    virtual LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) = 0;
+    virtual LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) = 0;
+    virtual LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) = 0;
+    virtual LeaseOutcome release(const std::string& lease_token) = 0;
+    virtual std::string describe() const = 0;   // for log lines
+};
+
+}  // namespace granary::server

@@ -1,0 +1,330 @@
+#include "queue.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "clock.hpp"
+#include "digest.hpp"
+#include "errors.hpp"
+#include "result_store.hpp"
+
+namespace granary::server {
+
+namespace {
+
+constexpr std::size_t kMaxErrorLength = 4000;
+
+std::string clip(const std::string& text) {
+    return text.size() <= kMaxErrorLength ? text : text.substr(0, kMaxErrorLength) + "...";
+}
+
+double finite_or(double x, double fallback) { return std::isfinite(x) ? x : fallback; }
+
+}  // namespace
+
+const std::string& JobQueue::instance_id() {
+    if (instance_id_.empty()) instance_id_ = store_.instance_id();
+    return instance_id_;
+}
+
+double JobQueue::backoff_after(int failures) const {
+    double delay = config_.retry_backoff_s * std::pow(2.0, std::max(0, failures - 1));
+    return std::min(delay, config_.retry_backoff_max_s);
+}
+
+std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id) {
+    const std::string& instance = instance_id();
+    return store_.write([&]() -> std::optional<Claim> {
+        double now = now_unix();
+        requeue_expired_in_transaction(now);
+        Claim c;
+        c.lease_token = random_hex(16);
+        c.lease_s = config_.lease_s;
+        std::string case_text;
+        {
+            // One statement picks and takes the job: no other claimer can see it queued after this.
+            Statement take = store_.prepare(
+                "UPDATE jobs SET state = 'running', lease_token = ?1, lease_expires_at = ?2, updated_at = ?3"
+                " WHERE id = (SELECT id FROM jobs WHERE state = 'queued' AND not_before <= ?3"
+                "             AND (?4 IS NULL OR study_id = ?4) ORDER BY id LIMIT 1)"
+                " RETURNING id, study_id, case_json");
+            take.bind(c.lease_token, now + config_.lease_s, now, study_id);
+            if (!take.step()) return std::nullopt;
+            c.job_id = take.integer(0);
+            c.study_id = take.integer(1);
+            case_text = take.text(2);
+            take.run();
+        }
+        Statement number = store_.prepare("SELECT COALESCE(MAX(number), 0) + 1 FROM attempts WHERE job_id = ?");
+        number.bind(c.job_id).step();
+        c.attempt_number = static_cast<int>(number.integer(0));
+        store_
+            .prepare("INSERT INTO attempts (job_id, number, lease_token, worker_id, host, engine_version, started_at,"
+                     " heartbeat_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
+            .bind(c.job_id, c.attempt_number, c.lease_token, who.worker_id, who.host, who.engine_version, now, now)
+            .run();
+        c.attempt_id = store_.last_insert_id();
+        store_.prepare("UPDATE jobs SET current_attempt_id = ? WHERE id = ?").bind(c.attempt_id, c.job_id).run();
+        store_.prepare("DELETE FROM progress WHERE job_id = ?").bind(c.job_id).run();
+        c.case_json = nlohmann::json::parse(case_text);
+        c.checkpoint_name = instance + "-job" + std::to_string(c.job_id) + ".ckpt";
+        return c;
+    });
+}
+
+std::optional<JobQueue::HeldJob> JobQueue::find_held(const std::string& lease_token) {
+    Statement s = store_.prepare(
+        "SELECT id, current_attempt_id, failures, max_failures FROM jobs WHERE lease_token = ? AND state = 'running'");
+    s.bind(lease_token);
+    if (!s.step()) return std::nullopt;
+    return HeldJob{s.integer(0), s.integer(1), static_cast<int>(s.integer(2)), static_cast<int>(s.integer(3))};
+}
+
+LeaseOutcome JobQueue::lost(const std::string& lease_token) {
+    LeaseOutcome out;
+    Statement s = store_.prepare(
+        "SELECT a.state, j.state, j.id FROM attempts a JOIN jobs j ON j.id = a.job_id WHERE a.lease_token = ?");
+    s.bind(lease_token);
+    if (!s.step()) {
+        out.reason = "unknown lease token";
+        return out;
+    }
+    std::string attempt_state = s.text(0);
+    out.job_state = s.text(1);
+    std::string job = "job " + std::to_string(s.integer(2));
+    if (attempt_state == "cancelled")
+        out.reason = job + " was cancelled";
+    else if (attempt_state == "lease_expired")
+        out.reason = "lease expired: " + job + " was given back to the queue (now " + out.job_state + ")";
+    else
+        out.reason = "this attempt of " + job + " has already ended (" + attempt_state + ")";
+    return out;
+}
+
+LeaseOutcome JobQueue::heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) {
+    return store_.write([&]() -> LeaseOutcome {
+        double now = now_unix();
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);
+        store_.prepare("UPDATE jobs SET lease_expires_at = ?, updated_at = ? WHERE id = ?")
+            .bind(now + config_.lease_s, now, held->job_id)
+            .run();
+        store_.prepare("UPDATE attempts SET heartbeat_at = ? WHERE id = ?").bind(now, held->attempt_id).run();
+        if (progress) {
+            if (progress->resumed_from_checkpoint)
+                store_.prepare("UPDATE attempts SET resumed_from_checkpoint = 1 WHERE id = ?")
+                    .bind(held->attempt_id)
+                    .run();
+            std::optional<double> eta;
+            if (progress->eta_s && std::isfinite(*progress->eta_s) && *progress->eta_s >= 0) eta = progress->eta_s;
+            store_
+                .prepare(
+                    "INSERT INTO progress (job_id, attempt_id, phase, fraction_done, simulated_time_s,"
+                    " particles_inside, eta_s, updated_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"
+                    " ON CONFLICT (job_id) DO UPDATE SET attempt_id = excluded.attempt_id, phase = excluded.phase,"
+                    " fraction_done = excluded.fraction_done, simulated_time_s = excluded.simulated_time_s,"
+                    " particles_inside = excluded.particles_inside, eta_s = excluded.eta_s,"
+                    " updated_at = excluded.updated_at")
+                .bind(held->job_id, held->attempt_id, progress->phase,
+                      std::clamp(finite_or(progress->fraction_done, 0.0), 0.0, 1.0),
+                      finite_or(progress->simulated_time_s, 0.0), progress->particles_inside, eta, now)
+                .run();
+        }
+        return {true, "", "running"};
+    });
+}
+
+LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::SiloResult& result) {
+    return store_.write([&]() -> LeaseOutcome {
+        double now = now_unix();
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);
+        store_
+            .prepare("UPDATE jobs SET state = 'done', lease_token = NULL, lease_expires_at = NULL, finished_at = ?,"
+                     " updated_at = ?, last_error = NULL, error_kind = NULL WHERE id = ?")
+            .bind(now, now, held->job_id)
+            .run();
+        store_.prepare("UPDATE attempts SET state = 'succeeded', ended_at = ?, heartbeat_at = ? WHERE id = ?")
+            .bind(now, now, held->attempt_id)
+            .run();
+        ResultStore(store_).save(held->job_id, held->attempt_id, result);
+        store_
+            .prepare("UPDATE progress SET phase = 'done', fraction_done = 1, eta_s = 0, updated_at = ?"
+                     " WHERE job_id = ?")
+            .bind(now, held->job_id)
+            .run();
+        return {true, "", "done"};
+    });
+}
+
+LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& error, bool deterministic) {
+    return store_.write([&]() -> LeaseOutcome {
+        double now = now_unix();
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);
+        int failures = held->failures + 1;
+        bool final = deterministic || failures >= held->max_failures;
+        std::string state = final ? "failed" : "queued";
+        std::string message = clip(error);
+        store_
+            .prepare("UPDATE jobs SET state = ?, failures = ?, lease_token = NULL, lease_expires_at = NULL,"
+                     " not_before = ?, last_error = ?, error_kind = ?, finished_at = ?, updated_at = ? WHERE id = ?")
+            .bind(state, failures, final ? 0.0 : now + backoff_after(failures), message,
+                  deterministic ? "deterministic" : "transient", final ? std::optional<double>(now) : std::nullopt,
+                  now, held->job_id)
+            .run();
+        store_.prepare("UPDATE attempts SET state = 'failed', ended_at = ?, error = ? WHERE id = ?")
+            .bind(now, message, held->attempt_id)
+            .run();
+        return {true, "", state};
+    });
+}
+
+LeaseOutcome JobQueue::release(const std::string& lease_token) {
+    return store_.write([&]() -> LeaseOutcome {
+        double now = now_unix();
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);
+        requeue_in_transaction(held->job_id, now);
+        store_.prepare("UPDATE attempts SET state = 'interrupted', ended_at = ? WHERE id = ?")
+            .bind(now, held->attempt_id)
+            .run();
+        return {true, "", "queued"};
+    });
+}
+
+void JobQueue::requeue_in_transaction(std::int64_t job_id, double now) {
+    store_
+        .prepare("UPDATE jobs SET state = 'queued', lease_token = NULL, lease_expires_at = NULL, not_before = ?,"
+                 " updated_at = ? WHERE id = ?")
+        .bind(now, now, job_id)
+        .run();
+}
+
+int JobQueue::requeue_expired() {
+    return store_.write([&] { return requeue_expired_in_transaction(now_unix()); });
+}
+
+int JobQueue::requeue_expired_in_transaction(double now) {
+    struct Expired {
+        std::int64_t job_id, attempt_id;
+        int failures, max_failures;
+        std::string worker, host;
+        double heartbeat_at;
+    };
+    std::vector<Expired> expired;
+    {
+        Statement s = store_.prepare(
+            "SELECT j.id, j.current_attempt_id, j.failures, j.max_failures, a.worker_id, a.host, a.heartbeat_at"
+            " FROM jobs j JOIN attempts a ON a.id = j.current_attempt_id"
+            " WHERE j.state = 'running' AND j.lease_expires_at < ?");
+        s.bind(now);
+        while (s.step())
+            expired.push_back({s.integer(0), s.integer(1), static_cast<int>(s.integer(2)),
+                               static_cast<int>(s.integer(3)), s.text(4), s.text(5), s.real(6)});
+    }
+    for (const auto& e : expired) {
+        int failures = e.failures + 1;
+        bool final = failures >= e.max_failures;
+        char seconds[32];
+        std::snprintf(seconds, sizeof seconds, "%.1f", now - e.heartbeat_at);
+        std::string message = "lease expired: worker " + e.worker + " on " + e.host + " sent no heartbeat for " +
+                              seconds + " s (crashed or cut off)";
+        store_
+            .prepare("UPDATE jobs SET state = ?, failures = ?, lease_token = NULL, lease_expires_at = NULL,"
+                     " not_before = ?, last_error = ?, error_kind = 'lease_expired', finished_at = ?, updated_at = ?"
+                     " WHERE id = ?")
+            .bind(final ? "failed" : "queued", failures, now, message,
+                  final ? std::optional<double>(now) : std::nullopt, now, e.job_id)
+            .run();
+        store_.prepare("UPDATE attempts SET state = 'lease_expired', ended_at = ?, error = ? WHERE id = ?")
+            .bind(now, message, e.attempt_id)
+            .run();
+    }
+    return static_cast<int>(expired.size());
+}
+
+void JobQueue::cancel_in_transaction(std::int64_t job_id, const std::string& state,
+                                     std::optional<std::int64_t> attempt, double now) {
+    store_
+        .prepare("UPDATE jobs SET state = 'cancelled', lease_token = NULL, lease_expires_at = NULL,"
+                 " last_error = 'cancelled by user', error_kind = 'cancelled', finished_at = ?, updated_at = ?"
+                 " WHERE id = ?")
+        .bind(now, now, job_id)
+        .run();
+    if (state == "running" && attempt)
+        store_.prepare("UPDATE attempts SET state = 'cancelled', ended_at = ?, error = 'cancelled by user'"
+                       " WHERE id = ?")
+            .bind(now, *attempt)
+            .run();
+}
+
+std::string JobQueue::cancel_job(std::int64_t job_id) {
+    return store_.write([&]() -> std::string {
+        Statement s = store_.prepare("SELECT state, current_attempt_id FROM jobs WHERE id = ?");
+        s.bind(job_id);
+        if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
+        std::string state = s.text(0);
+        auto attempt = s.opt_integer(1);
+        if (state == "cancelled") return state;   // cancelling twice is harmless
+        if (state == "done" || state == "failed")
+            throw conflict("state", "job " + std::to_string(job_id) + " is already " + state + "; nothing to cancel");
+        cancel_in_transaction(job_id, state, attempt, now_unix());
+        return "cancelled";
+    });
+}
+
+std::string JobQueue::retry_job(std::int64_t job_id) {
+    return store_.write([&]() -> std::string {
+        Statement s = store_.prepare("SELECT state FROM jobs WHERE id = ?");
+        s.bind(job_id);
+        if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
+        std::string state = s.text(0);
+        if (state != "failed" && state != "cancelled")
+            throw conflict("state", "job " + std::to_string(job_id) + " is " + state +
+                                        "; only failed or cancelled jobs can be retried");
+        double now = now_unix();
+        store_
+            .prepare("UPDATE jobs SET state = 'queued', failures = 0, not_before = 0, last_error = NULL,"
+                     " error_kind = NULL, finished_at = NULL, updated_at = ? WHERE id = ?")
+            .bind(now, job_id)
+            .run();
+        return "queued";
+    });
+}
+
+int JobQueue::cancel_study(std::int64_t study_id) {
+    return store_.write([&] {
+        Statement exists = store_.prepare("SELECT 1 FROM studies WHERE id = ?");
+        exists.bind(study_id);
+        if (!exists.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
+        std::vector<std::tuple<std::int64_t, std::string, std::optional<std::int64_t>>> open;
+        {
+            Statement s = store_.prepare("SELECT id, state, current_attempt_id FROM jobs"
+                                         " WHERE study_id = ? AND state IN ('queued', 'running')");
+            s.bind(study_id);
+            while (s.step()) open.emplace_back(s.integer(0), s.text(1), s.opt_integer(2));
+        }
+        double now = now_unix();
+        for (const auto& [id, state, attempt] : open) cancel_in_transaction(id, state, attempt, now);
+        return static_cast<int>(open.size());
+    });
+}
+
+int JobQueue::retry_study(std::int64_t study_id) {
+    return store_.write([&] {
+        Statement exists = store_.prepare("SELECT 1 FROM studies WHERE id = ?");
+        exists.bind(study_id);
+        if (!exists.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
+        store_
+            .prepare("UPDATE jobs SET state = 'queued', failures = 0, not_before = 0, last_error = NULL,"
+                     " error_kind = NULL, finished_at = NULL, updated_at = ?"
+                     " WHERE study_id = ? AND state IN ('failed', 'cancelled')")
+            .bind(now_unix(), study_id)
+            .run();
+        return store_.changes();
+    });
+}
+
+}  // namespace granary::server

@@ -1,0 +1,102 @@
+#pragma once
+// The job queue: atomic claims under a lease, heartbeats, and the only three ways an attempt
+// ends (complete, fail, release). Every call is one IMMEDIATE transaction, so several worker
+// processes can share one database file. A stale attempt (its lease expired and the job was
+// reclaimed, or the job was cancelled) can change nothing.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "silo/silo_result.hpp"
+#include "store.hpp"
+
+namespace granary::server {
+
+struct QueueConfig {
+    double lease_s = 30.0;              // an attempt without a heartbeat for this long is lost
+    int max_failures = 3;               // failed or lost attempts before a job is failed for good
+    double retry_backoff_s = 5.0;       // delay before the first retry; doubles per failure
+    double retry_backoff_max_s = 300.0;
+};
+
+struct WorkerIdentity {
+    std::string worker_id;              // unique per worker process
+    std::string host;
+    std::string engine_version;         // git hash of the worker's build
+};
+
+struct Claim {
+    std::int64_t job_id = 0;
+    std::int64_t study_id = 0;
+    std::int64_t attempt_id = 0;
+    int attempt_number = 0;
+    std::string lease_token;            // proves the lease in every later call
+    double lease_s = 0.0;
+    nlohmann::json case_json;           // silo::case_to_json of the case to run
+    std::string checkpoint_name;        // file name inside the worker's checkpoint directory
+};
+
+struct ProgressReport {
+    std::string phase;
+    double fraction_done = 0.0;
+    double simulated_time_s = 0.0;
+    long long particles_inside = 0;
+    std::optional<double> eta_s;
+    bool resumed_from_checkpoint = false;
+};
+
+// Whether a call made with a lease token took effect.
+struct LeaseOutcome {
+    bool held = false;
+    std::string reason;                 // why not, when !held
+    std::string job_state;              // the job's state after the call
+};
+
+class JobQueue {
+public:
+    explicit JobQueue(Store& store, QueueConfig config = {}) : store_(store), config_(config) {}
+
+    // Takes the oldest claimable job (optionally of one study) under a new lease.
+    std::optional<Claim> claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id = std::nullopt);
+    // Renews the lease and records progress.
+    LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress);
+    // Stores the result and marks the job done, in one transaction.
+    LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result);
+    // Records a failure: retried after a back-off, or failed for good when deterministic or
+    // out of retries.
+    LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic);
+    // Gives the job back without counting a failure (the worker is shutting down).
+    LeaseOutcome release(const std::string& lease_token);
+    // Requeues (or fails) jobs whose lease has expired; returns how many.
+    int requeue_expired();
+
+    // User actions. Throw ServiceError (not_found, conflict).
+    std::string cancel_job(std::int64_t job_id);          // returns the new state
+    std::string retry_job(std::int64_t job_id);
+    int cancel_study(std::int64_t study_id);               // returns jobs changed
+    int retry_study(std::int64_t study_id);
+
+    const QueueConfig& config() const { return config_; }
+
+private:
+    struct HeldJob {
+        std::int64_t job_id, attempt_id;
+        int failures, max_failures;
+    };
+    std::optional<HeldJob> find_held(const std::string& lease_token);
+    LeaseOutcome lost(const std::string& lease_token);
+    int requeue_expired_in_transaction(double now);
+    void cancel_in_transaction(std::int64_t job_id, const std::string& state, std::optional<std::int64_t> attempt,
+                               double now);
+    void requeue_in_transaction(std::int64_t job_id, double now);
+    double backoff_after(int failures) const;
+    const std::string& instance_id();
+
+    Store& store_;
+    QueueConfig config_;
+    std::string instance_id_;
+};
+
+}  // namespace granary::server

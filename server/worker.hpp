@@ -1,0 +1,72 @@
+#pragma once
+// The worker loop: claim a job, run it with the injected runner while a heartbeat thread
+// renews the lease and reports progress, then complete, fail or release it. A stop request
+// (SIGTERM) makes the runner checkpoint and throw RunInterrupted; the job is released
+// without counting a failure. Losing the lease (job cancelled or reclaimed) stops the run too.
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "job_source.hpp"
+#include "silo/silo_case.hpp"
+#include "silo/silo_run.hpp"
+
+namespace granary::server {
+
+using CaseRunner = std::function<silo::SiloResult(const silo::SiloCase&, const silo::RunHooks&)>;
+
+struct WorkerOptions {
+    std::string checkpoint_dir;           // a job checkpoints to <dir>/<Claim::checkpoint_name>
+    double checkpoint_every_s = 60.0;
+    double heartbeat_every_s = 0.0;       // 0: a quarter of the lease
+    double progress_every_s = 2.0;
+    double progress_log_every_s = 0.0;    // 0: no progress lines in the log
+    double idle_poll_s = 1.0;             // wait between claims when the queue is empty
+    bool exit_when_idle = false;          // return at the first empty claim
+    int max_jobs = 0;                     // 0: no limit
+    double report_retry_s = 120.0;        // keep offering a result to an unreachable source this long
+    std::function<bool()> finished;       // optional: return once this is true (checked when idle)
+    std::function<void(const std::string&)> log;   // one line per event; default: stderr
+};
+
+struct WorkerStats {
+    int completed = 0, failed = 0, released = 0, lost = 0;
+};
+
+class Worker {
+public:
+    Worker(JobSource& source, CaseRunner runner, WorkerIdentity identity, WorkerOptions options,
+           const std::atomic<bool>& stop);
+
+    // Runs jobs until stopped, idle (exit_when_idle), max_jobs, or finished().
+    // Throws SourceRefused when the source will not serve this worker (bad token).
+    WorkerStats run();
+
+    enum class Step { ran, idle, stopped };
+    Step run_one();
+
+    const WorkerStats& stats() const { return stats_; }
+
+private:
+    class JobRun;
+    void execute(const Claim& claim);
+    template <class Fn>
+    bool report(const char* what, Fn&& call);   // retries while the source is unavailable
+    void wait(double seconds) const;
+    void log(const std::string& line) const;
+
+    JobSource& source_;
+    CaseRunner runner_;
+    WorkerIdentity identity_;
+    WorkerOptions options_;
+    const std::atomic<bool>& stop_;
+    WorkerStats stats_;
+    bool source_was_down_ = false;
+};
+
+// "host:pid:random" - unique per worker process.
+std::string make_worker_id();
+std::string host_name();
+const char* engine_version();   // GRANARY_GIT_HASH of this build
+
+}  // namespace granary::server
