@@ -1,0 +1,34 @@
+#pragma once
+// STL files, the triangle soup CAD tools export: reading ASCII and binary, writing ASCII (so
+// bench/ can hand LIGGGHTS the very geometry Granary uses).
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dem/mesh_wall.hpp"
+#include "dem/vec3.hpp"
+
+namespace granary::dem {
+
+// Applied to every corner read: x -> scale * x + translate (scale 1e-3 reads a file in mm).
+struct StlTransform {
+    double scale = 1.0;
+    Vec3 translate = Vec3::Zero();
+};
+
+// Reads an ASCII or binary STL. A file is binary when its size is 84 + 50 n bytes for the n
+// facets its header announces (binary headers may begin with "solid" too), ASCII when it begins
+// with "solid" and holds only text. Facet normals are ignored (the corners define the
+// triangle). Throws std::runtime_error naming the file and what is wrong: unreadable,
+// truncated, a malformed facet (with its line), a non-finite corner.
+std::vector<Triangle> read_stl(const std::string& path, const StlTransform& transform = {});
+// The same on the bytes of a file; `name` is what error messages call it.
+std::vector<Triangle> parse_stl(std::string_view bytes, const std::string& name,
+                                const StlTransform& transform = {});
+
+// ASCII STL with exact (round-trip) coordinates and right-hand-rule unit normals.
+void write_stl_ascii(const std::string& path, std::span<const Triangle> triangles,
+                     const std::string& solid_name = "granary");
+
+}  // namespace granary::dem
