@@ -1,0 +1,175 @@
+// Every kind of bad study input is refused with a StudyError naming the offending field.
+#include <gtest/gtest.h>
+
+#include "silo/study.hpp"
+
+using namespace granary::silo;
+using nlohmann::json;
+
+namespace {
+
+// A small valid binary study (DR 3 fines: t_R = 2.4e-5 s at the default dt of 1e-5 s).
+json valid_study() {
+    return json::parse(R"({"name": "v", "particles": {"diameter_ratio": 3, "fines_fraction": 0.3,
+                           "fill_mass_kg": 0.5}})");
+}
+
+json with(json study, const std::string& pointer, json value) {
+    study[json::json_pointer(pointer)] = std::move(value);
+    return study;
+}
+
+struct BadInput {
+    std::string what;
+    json study;
+    std::string field;   // expected StudyError::field
+};
+
+void PrintTo(const BadInput& b, std::ostream* os) { *os << b.what; }
+
+std::vector<BadInput> bad_inputs() {
+    const json v = valid_study();
+    const json one_species = with(with(v, "/particles/fines_fraction", 0), "/particles/diameter_ratio", 2);
+    return {
+        {"unknown top-level field", with(v, "/colour", "red"), "/colour"},
+        {"unknown nested field", with(v, "/geometry/bin_diamter_m", 0.1), "/geometry/bin_diamter_m"},
+        {"unknown field in a case entry", with(v, "/cases", json::parse(R"([{"name": "A"},
+            {"name": "B", "run": {"sed": 3}}])")), "/cases/1/run/sed"},
+        {"unknown matrix pointer", with(v, "/matrix", json::parse(R"({"/contact/nope": [1]})")),
+         "/matrix/~1contact~1nope"},
+        {"unknown matrix key", with(v, "/matrix", json::parse(R"({"fill": [1]})")), "/matrix/fill"},
+        {"section not an object", with(v, "/geometry", 5), "/geometry"},
+        {"string for a number", with(v, "/geometry/bin_diameter_m", "wide"), "/geometry/bin_diameter_m"},
+        {"fraction for an integer", with(v, "/run/threads", 1.5), "/run/threads"},
+        {"string for a bool", with(v, "/run/scale_geometry", "yes"), "/run/scale_geometry"},
+        {"unknown rolling model", with(v, "/contact/rolling_model", "magic"), "/contact/rolling_model"},
+        {"negative seed", with(v, "/run/seed", -1), "/run/seed"},
+        {"missing name", [&] { json s = v; s.erase("name"); return s; }(), "/name"},
+        {"unsafe name", with(v, "/name", "a/x"), "/name"},
+        {"dot name", with(v, "/cases", json::parse(R"([{"name": ".."}])")), "/cases/0/name"},
+        {"DR 0.5", with(v, "/particles/diameter_ratio", 0.5), "/particles/diameter_ratio"},
+        {"DR exactly 1", with(v, "/particles/diameter_ratio", 1), "/particles/diameter_ratio"},
+        {"DR 0.5 in the matrix", with(v, "/matrix/diameter_ratio", {2, 0.5}), "/matrix/diameter_ratio/1"},
+        {"fines without DR", [&] { json s = v; s["particles"].erase("diameter_ratio"); return s; }(),
+         "/particles/diameter_ratio"},
+        {"fines fraction 1.3", with(v, "/particles/fines_fraction", 1.3), "/particles/fines_fraction"},
+        {"fines fraction -0.1", with(v, "/particles/fines_fraction", -0.1), "/particles/fines_fraction"},
+        {"fines fraction 1.3 in the matrix", with(v, "/matrix/fines_fraction", {0.1, 1.3}),
+         "/matrix/fines_fraction/1"},
+        {"Y too soft", with(v, "/materials/coarse/youngs_modulus_pa", 1e6), "/materials/coarse/youngs_modulus_pa"},
+        {"Y too stiff", with(v, "/materials/wall/youngs_modulus_pa", 2e9), "/materials/wall/youngs_modulus_pa"},
+        {"nu 0.6", with(v, "/materials/fines/poisson_ratio", 0.6), "/materials/fines/poisson_ratio"},
+        {"nu negative", with(v, "/materials/coarse/poisson_ratio", -0.1), "/materials/coarse/poisson_ratio"},
+        {"e 0.05 (open bound)", with(v, "/contact/coarse_coarse/restitution", 0.05),
+         "/contact/coarse_coarse/restitution"},
+        {"e 1.2", with(v, "/contact/fines_hopper/restitution", 1.2), "/contact/fines_hopper/restitution"},
+        {"negative friction", with(v, "/contact/coarse_bin/sliding_friction", -0.1),
+         "/contact/coarse_bin/sliding_friction"},
+        {"zero time step", with(v, "/run/time_step_s", 0), "/run/time_step_s"},
+        {"negative discharge time", with(v, "/run/max_discharge_time_s", -1), "/run/max_discharge_time_s"},
+        {"zero settle time", with(v, "/run/max_settle_time_s", 0), "/run/max_settle_time_s"},
+        {"time step above the fines' Rayleigh time", with(v, "/run/time_step_s", 3e-5), "/run/time_step_s"},
+        {"time step above the coarse Rayleigh time", with(one_species, "/run/time_step_s", 1e-4),
+         "/run/time_step_s"},
+        {"time step above the Rayleigh time of a sieve cut's smallest grain",
+         with(with(v, "/particles/fines", json::parse(R"({"distribution": "uniform_diameter",
+              "diameter_min_m": 0.0005, "diameter_max_m": 0.0013})")), "/run/time_step_s", 1.5e-5),
+         "/run/time_step_s"},
+        {"outlet as wide as the bin", with(v, "/geometry/outlet_diameter_m", 0.15), "/geometry/outlet_diameter_m"},
+        {"outlet wider than the shrunk bin",
+         with(with(v, "/run/scale", 0.001), "/run/scale_geometry", true), "/geometry/outlet_diameter_m"},
+        {"hopper angle 0", with(v, "/geometry/hopper_angle_deg", 0), "/geometry/hopper_angle_deg"},
+        {"hopper angle 90", with(v, "/geometry/hopper_angle_deg", 90), "/geometry/hopper_angle_deg"},
+        {"insertion region wider than the bin", with(v, "/filling/region_radius_m", 0.08),
+         "/filling/region_radius_m"},
+        {"insertion region upside down", with(v, "/filling/region_z_max_m", 0.01), "/filling/region_z_max_m"},
+        {"fill mass 0", with(v, "/particles/fill_mass_kg", 0), "/particles/fill_mass_kg"},
+        {"fill mass negative", with(v, "/particles/fill_mass_kg", -2), "/particles/fill_mass_kg"},
+        {"too many particles", with(v, "/particles/fill_mass_kg", 30), "/particles/fill_mass_kg"},
+        {"too many particles from a case entry",
+         with(v, "/cases", json::parse(R"([{"name": "big", "particles": {"fill_mass_kg": 30}}])")),
+         "/cases/0/particles/fill_mass_kg"},
+        {"too many cases", with(with(v, "/matrix/fines_fraction", json::array({0.1, 0.2, 0.3, 0.4, 0.5})),
+                                "/run/replicates", 201), "/matrix"},
+        {"too many matrix points", with(v, "/matrix", json::parse(R"({"/run/seed":
+             [1,2,3,4,5,6,7,8,9,10,11], "/run/threads": [1,2,3,4,5,6,7,8,9,10,11],
+             "/run/segregation_samples": [1,2,3,4,5,6,7,8,9,10,11]})")), "/matrix"},
+        {"too many replicates", with(v, "/run/replicates", 1001), "/run/replicates"},
+        {"zero replicates", with(v, "/run/replicates", 0), "/run/replicates"},
+        {"scale 0", with(v, "/run/scale", 0), "/run/scale"},
+        {"scale above 1", with(v, "/run/scale", 1.5), "/run/scale"},
+        {"STL with scale_geometry",
+         with(with(with(v, "/run/scale", 0.5), "/run/scale_geometry", true), "/geometry/bin_stl", "b.stl"),
+         "/run/scale_geometry"},
+        {"empty STL path", with(v, "/geometry/hopper_stl", ""), "/geometry/hopper_stl"},
+        {"cut bounds with a single size", with(v, "/particles/coarse/diameter_min_m", 0.003),
+         "/particles/coarse/diameter_min_m"},
+        {"nominal diameter outside the cut", with(v, "/particles/coarse", json::parse(R"({"distribution":
+             "uniform_diameter", "diameter_min_m": 0.001, "diameter_max_m": 0.002})")),
+         "/particles/coarse/diameter_min_m"},
+        {"fines nominal (coarse/DR) outside the cut", with(v, "/particles/fines", json::parse(R"({
+             "distribution": "uniform_volume", "diameter_min_m": 0.00141, "diameter_max_m": 0.002})")),
+         "/particles/fines/diameter_min_m"},
+        {"fit window reversed", with(v, "/run/flow_fit_low", 0.9), "/run/flow_fit_high"},
+        {"sampling faster than the time step", with(v, "/run/sample_interval_s", 1e-6), "/run/sample_interval_s"},
+        {"duplicate case names", with(v, "/cases", json::parse(R"([{"name": "A"}, {"name": "A"}])")),
+         "/cases/1/name"},
+        {"empty matrix list", with(v, "/matrix/diameter_ratio", json::array()), "/matrix/diameter_ratio"},
+        {"empty cases list", with(v, "/cases", json::array()), "/cases"},
+        {"unknown format version", with(v, "/format_version", 2), "/format_version"},
+    };
+}
+
+class BadStudy : public testing::TestWithParam<BadInput> {};
+
+}  // namespace
+
+TEST_P(BadStudy, IsRefusedNamingTheField) {
+    const BadInput& b = GetParam();
+    try {
+        parse_study(b.study);
+        FAIL() << "accepted: " << b.study.dump();
+    } catch (const StudyError& e) {
+        EXPECT_EQ(e.field, b.field) << e.what();
+        EXPECT_FALSE(e.reason.empty());
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Study, BadStudy, testing::ValuesIn(bad_inputs()));
+
+TEST(StudyValidation, TheBaseStudyOfTheBadInputsIsValid) {
+    // Otherwise every refusal above could be for the wrong reason.
+    EXPECT_EQ(parse_study(valid_study()).cases.size(), 1u);
+    EXPECT_NO_THROW(parse_study(with(valid_study(), "/run/time_step_s", 2e-5)));   // just under t_R
+}
+
+TEST(StudyValidation, MalformedJsonIsRefusedAtTheRoot) {
+    try {
+        parse_study_text(R"({"name": "x", "run": {)");
+        FAIL();
+    } catch (const StudyError& e) {
+        EXPECT_EQ(e.field, "/");
+        EXPECT_EQ(e.reason.rfind("malformed JSON: ", 0), 0u) << e.reason;
+    }
+}
+
+TEST(StudyValidation, ANonObjectIsRefused) {
+    EXPECT_THROW(parse_study_text("[1, 2]"), StudyError);
+}
+
+TEST(StudyValidation, ReasonsSayWhatIsWrong) {
+    try {
+        parse_study(with(valid_study(), "/materials/fines/poisson_ratio", 0.6));
+        FAIL();
+    } catch (const StudyError& e) {
+        EXPECT_NE(e.reason.find("0.6"), std::string::npos) << e.reason;
+        EXPECT_NE(e.reason.find("[0, 0.5]"), std::string::npos) << e.reason;
+    }
+    try {
+        parse_study(with(valid_study(), "/run/time_step_s", 3e-5));
+        FAIL();
+    } catch (const StudyError& e) {
+        EXPECT_NE(e.reason.find("Rayleigh"), std::string::npos) << e.reason;
+        EXPECT_NE(e.reason.find("fines"), std::string::npos) << e.reason;
+    }
+}
