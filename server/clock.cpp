@@ -22,7 +22,7 @@ std::string iso8601(double unix_seconds) {
     }
     std::tm tm{};
     gmtime_r(&t, &tm);
-    char buffer[40];
+    char buffer[64];
     std::snprintf(buffer, sizeof buffer, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1,
                   tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, millis);
     return buffer;

@@ -91,9 +91,31 @@ private:
     std::set<std::string> read_;
 };
 
+// Refuses JSON nested deeper than max_depth before it is parsed: a megabyte of "[[[[" must
+// not exhaust the stack of a request thread.
+inline void check_json_depth(const std::string& text, const std::string& field, int max_depth = 64) {
+    int depth = 0;
+    bool in_string = false, escaped = false;
+    for (char c : text) {
+        if (in_string) {
+            if (escaped) escaped = false;
+            else if (c == '\\') escaped = true;
+            else if (c == '"') in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > max_depth)
+                throw bad_request(field, "JSON nested deeper than " + std::to_string(max_depth) + " levels");
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+}
+
 // Parses a request body as JSON; an empty body is {} when allow_empty.
 inline nlohmann::json parse_body(const std::string& body, bool allow_empty = false) {
     if (allow_empty && body.find_first_not_of(" \t\r\n") == std::string::npos) return nlohmann::json::object();
+    check_json_depth(body, "body");
     try {
         return nlohmann::json::parse(body);
     } catch (const nlohmann::json::parse_error& e) {

@@ -9,6 +9,7 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "eta.hpp"
+#include "json_fields.hpp"
 #include "result_store.hpp"
 #include "silo/study.hpp"
 
@@ -72,6 +73,7 @@ json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
     if (auto id = store_.read(existing_study)) return reply(*id, false);
 
     // Parse outside the write transaction; a bad file is refused before anything is written.
+    check_json_depth(sub.text, "/");
     silo::Study parsed;
     try {
         parsed = silo::parse_study_text(sub.text);

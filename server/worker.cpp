@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -57,7 +58,10 @@ public:
     JobRun(Worker& worker, const Claim& claim, bool resumed)
         : worker_(worker), claim_(claim), resumed_(resumed) {
         double lease = claim.lease_s > 0 ? claim.lease_s : 30.0;
-        heartbeat_every_s_ = worker.options_.heartbeat_every_s > 0 ? worker.options_.heartbeat_every_s : lease / 4;
+        // Often enough to keep the lease with margin and to pass progress on while it is fresh.
+        heartbeat_every_s_ = worker.options_.heartbeat_every_s > 0
+                                 ? worker.options_.heartbeat_every_s
+                                 : std::min(lease / 4, std::max(0.5, worker.options_.progress_every_s));
         thread_ = std::thread([this] { heartbeat_loop(); });
     }
     ~JobRun() { finish(); }

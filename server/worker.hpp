@@ -18,7 +18,7 @@ using CaseRunner = std::function<silo::SiloResult(const silo::SiloCase&, const s
 struct WorkerOptions {
     std::string checkpoint_dir;           // a job checkpoints to <dir>/<Claim::checkpoint_name>
     double checkpoint_every_s = 60.0;
-    double heartbeat_every_s = 0.0;       // 0: a quarter of the lease
+    double heartbeat_every_s = 0.0;       // 0: a quarter of the lease, or progress_every_s if sooner
     double progress_every_s = 2.0;
     double progress_log_every_s = 0.0;    // 0: no progress lines in the log
     double idle_poll_s = 1.0;             // wait between claims when the queue is empty
