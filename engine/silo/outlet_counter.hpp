@@ -1,0 +1,42 @@
+#pragma once
+// Counts each particle once, the first time its centre is seen below the outlet plane after
+// having been seen above it (LIGGGHTS fix massflow/mesh ... count once), and removes
+// particles that have fallen well clear of the silo.
+#include <cstdint>
+#include <vector>
+
+#include "dem/system.hpp"
+
+namespace granary::silo {
+
+struct OutletEvent {
+    double time_s;      // system time of the crossing
+    int species;
+    double mass_kg;
+};
+
+class OutletCounter : public dem::StepHook {
+public:
+    OutletCounter(double outlet_z_m, double removal_z_m, std::vector<int> species_of_type)
+        : outlet_z_(outlet_z_m), removal_z_(removal_z_m), species_of_type_(std::move(species_of_type)) {}
+
+    void set_counting(bool on) { counting_ = on; }
+    void after_drift(dem::System& s) override;
+    void select_removals(const dem::System& s, std::vector<char>& flags) override;
+
+    const std::vector<OutletEvent>& events() const { return events_; }
+    double discharged_mass(int species) const;
+
+    // Checkpoint state.
+    void save(std::ostream& out) const;
+    void load(std::istream& in);
+
+private:
+    double outlet_z_, removal_z_;
+    std::vector<int> species_of_type_;
+    bool counting_ = false;
+    std::vector<char> seen_above_, counted_;  // by particle id
+    std::vector<OutletEvent> events_;
+};
+
+}  // namespace granary::silo
