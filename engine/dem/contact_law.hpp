@@ -3,6 +3,7 @@
 // resistance sub-model, composed at compile time (shared/docs/contact-model.md is the spec).
 // One kernel serves particle pairs and particle-wall contacts: a wall is a partner with
 // infinite mass and radius (R* = R_i, m* = m_i, lever_j = 0, omega_j = 0).
+#include <Eigen/Geometry>  // cross(): declared by Eigen/Core but defined here
 #include <algorithm>
 #include <cmath>
 

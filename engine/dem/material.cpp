@@ -13,9 +13,11 @@ void require(bool ok, const std::string& what) {
 
 int MaterialTable::add_type(const std::string& name, const Material& m) {
     // LIGGGHTS refuses these ranges; so do we, naming the value.
-    require((m.youngs_modulus_pa >= 5e6 && m.youngs_modulus_pa <= 1e9) || m.youngs_modulus_pa >= 1e19,
-            name + ".youngs_modulus_pa = " + std::to_string(m.youngs_modulus_pa) +
-                " is outside [5e6, 1e9] Pa (>= 1e19 stands for a rigid wall)");
+    const double y = m.youngs_modulus_pa;
+    require(((y >= 5e6 || (soft_particles_ && y > 0.0)) && (y <= 1e9 || hard_particles_)) || y >= 1e19,
+            name + ".youngs_modulus_pa = " + std::to_string(y) +
+                " is outside [5e6, 1e9] Pa (>= 1e19 stands for a rigid wall; "
+                "set_hard_particles/set_soft_particles lift the bounds)");
     require(m.poisson_ratio >= 0.0 && m.poisson_ratio <= 0.5,
             name + ".poisson_ratio = " + std::to_string(m.poisson_ratio) + " is outside [0, 0.5]");
     require(m.density_kg_m3 > 0.0, name + ".density_kg_m3 must be > 0");

@@ -37,6 +37,11 @@ class MaterialTable {
 public:
     // Returns the type index. Throws MaterialError naming the value out of LIGGGHTS's range.
     int add_type(const std::string& name, const Material& m);
+    // LIGGGHTS's overrides of its Young's modulus range (commands `hard_particles yes` and
+    // `soft_particles yes`): lift the upper (1e9 Pa) or the lower (5e6 Pa) bound for the types
+    // added afterwards. Needed for benchmark materials such as glass (4.8e10 Pa).
+    void set_hard_particles(bool allow) { hard_particles_ = allow; }
+    void set_soft_particles(bool allow) { soft_particles_ = allow; }
     void set_pair(int a, int b, const PairCoefficients& c);  // symmetric
 
     int type_count() const { return static_cast<int>(materials_.size()); }
@@ -51,6 +56,8 @@ private:
     std::vector<std::string> names_;
     std::vector<PairConstants> constants_;  // type_count^2, row-major
     std::vector<char> defined_;
+    bool hard_particles_ = false;
+    bool soft_particles_ = false;
 };
 
 double rayleigh_time(double radius_m, const Material& m);  // pi R sqrt(rho/G)/(0.1631 nu + 0.8766)

@@ -36,6 +36,11 @@ struct CellGrid {
 
 CellGrid make_grid(const ParticleStore& p, double skin) {
     CellGrid g;
+    if (p.size() == 0) {  // e.g. walls set up before the first insertion: one empty cell
+        g.origin = Vec3::Zero();
+        g.cell = 1.0;
+        return g;
+    }
     Vec3 lo = Vec3::Constant(std::numeric_limits<double>::max());
     Vec3 hi = -lo;
     double r_min = std::numeric_limits<double>::max();

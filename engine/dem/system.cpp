@@ -106,7 +106,7 @@ ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d, d
 template <class Rolling>
 void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
     ParticleStore& p = particles;
-    const double dt = settings_.time_step_s;
+    const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
     const int types = materials.type_count();
     std::vector<PairConstants> pair_table(types * types);
     for (int a = 0; a < types; ++a)
@@ -139,7 +139,7 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
 template <class Rolling>
 void System::wall_forces_and_gravity() {
     ParticleStore& p = particles;
-    const double dt = settings_.time_step_s;
+    const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
     const Vec3 g = settings_.gravity_m_s2;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
 #pragma omp parallel num_threads(settings_.threads)
@@ -245,7 +245,19 @@ void System::drift() {
 
 void System::step() {
     if (rebuild_pending_) rebuild();
-    if (!forces_current_) compute_forces();
+    if (!forces_current_) {
+        // Stale forces (first step, or a particle or wall changed between steps): recompute
+        // them from the stored histories without advancing them (zero history increment, and
+        // the stored values kept): histories advance once per step, below. LAMMPS/LIGGGHTS
+        // likewise skip the shear update in a run's setup force call.
+        const std::vector<ContactHistory> pair_histories = neighbors_.history;
+        const std::vector<WallSlot> wall_slots = wall_contacts_.slots;
+        advance_histories_ = false;
+        compute_forces();
+        advance_histories_ = true;
+        neighbors_.history = pair_histories;
+        wall_contacts_.slots = wall_slots;
+    }
     half_kick();
     drift();
     time_s_ = static_cast<double>(++step_) * settings_.time_step_s;

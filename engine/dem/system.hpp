@@ -95,6 +95,7 @@ private:
     long long step_ = 0;
     bool rebuild_pending_ = true;
     bool forces_current_ = false;
+    bool advance_histories_ = true;  // false while stale forces are recomputed (see step())
 };
 
 }  // namespace granary::dem

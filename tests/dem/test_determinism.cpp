@@ -1,0 +1,78 @@
+// Thread-count independence: with the same force_lanes, any number of threads gives
+// bit-identical results (pair forces are summed per lane in a fixed order, lanes added in a
+// fixed order).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "contact_test_support.hpp"
+#include "dem/system.hpp"
+
+namespace granary::dem {
+namespace {
+
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
+}
+
+std::unique_ptr<System> pour(int threads, int lanes, long long steps) {
+    test::BoxSpec box;
+    box.count = 400;
+    box.side = 0.04;
+    SystemSettings s = test::box_settings();
+    s.threads = threads;
+    s.force_lanes = lanes;
+    auto sys = std::make_unique<System>(s);
+    test::add_box_materials_and_walls(*sys, box);
+    test::add_box_particles(*sys, box);
+    sys->run(steps);
+    return sys;
+}
+
+void expect_bit_identical(const System& a, const System& b) {
+    ASSERT_EQ(a.particles.size(), b.particles.size());
+    EXPECT_EQ(a.rebuild_count(), b.rebuild_count());
+    EXPECT_TRUE(same_bytes(a.particles.id, b.particles.id));
+    EXPECT_TRUE(same_bytes(a.particles.position, b.particles.position));
+    EXPECT_TRUE(same_bytes(a.particles.velocity, b.particles.velocity));
+    EXPECT_TRUE(same_bytes(a.particles.angular_velocity, b.particles.angular_velocity));
+    EXPECT_TRUE(same_bytes(a.neighbors().history, b.neighbors().history));
+}
+
+// 4000 steps (0.08 s) of a pour: grains hit the floor, the walls and each other.
+TEST(Determinism, TwoForceLanesGiveBitIdenticalResultsOnOneAndTwoThreads) {
+    const auto one = pour(1, 2, 4000);
+    const auto two = pour(2, 2, 4000);
+    EXPECT_GT(one->contact_count(), 100);
+    expect_bit_identical(*one, *two);
+}
+
+TEST(Determinism, ThreeForceLanesGiveBitIdenticalResultsOnOneAndTwoThreads) {
+    const auto one = pour(1, 3, 1500);
+    const auto two = pour(2, 3, 1500);
+    expect_bit_identical(*one, *two);
+}
+
+// Switching the thread count of a running system changes nothing either.
+TEST(Determinism, ChangingThreadsMidRunKeepsResultsBitIdentical) {
+    const auto steady = pour(1, 2, 2000);
+    test::BoxSpec box;
+    box.count = 400;
+    box.side = 0.04;
+    SystemSettings s = test::box_settings();
+    s.threads = 2;
+    s.force_lanes = 2;
+    System switched(s);
+    test::add_box_materials_and_walls(switched, box);
+    test::add_box_particles(switched, box);
+    switched.run(1000);
+    switched.set_threads(1);
+    switched.run(1000);
+    expect_bit_identical(*steady, switched);
+}
+
+}  // namespace
+}  // namespace granary::dem

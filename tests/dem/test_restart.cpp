@@ -1,0 +1,107 @@
+// Checkpoint/restart: a run interrupted by save() and continued in a freshly built System
+// after load() ends bit-identical to the uninterrupted run.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <sstream>
+#include <string>
+
+#include "contact_test_support.hpp"
+#include "dem/system.hpp"
+
+namespace granary::dem {
+namespace {
+
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
+}
+
+int wall_touching(const System& sys, double side) {
+    int n = 0;
+    const ParticleStore& p = sys.particles;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3& x = p.position[i];
+        const double r = p.radius[i];
+        n += x.z() < r || x.x() < r || x.y() < r || x.x() > side - r || x.y() > side - r;
+    }
+    return n;
+}
+
+TEST(Restart, SaveLoadIntoAFreshSystemContinuesBitIdentically) {
+    test::BoxSpec box;
+    box.count = 400;
+    box.side = 0.04;
+    SystemSettings s = test::box_settings();
+    s.threads = 1;
+    const long long half = 3000, total = 6000;  // 0.06 s and 0.12 s into the pour
+
+    System reference(s);
+    test::add_box_materials_and_walls(reference, box);
+    test::add_box_particles(reference, box);
+    reference.run(half);
+    std::stringstream checkpoint;
+    reference.save(checkpoint);
+    const int pair_contacts = reference.contact_count();
+    const int wall_contacts = wall_touching(reference, box.side);
+    const long long builds_at_save = reference.rebuild_count();
+    reference.run(total - half);
+
+    // A fresh System: same settings, materials and walls set up again, then load().
+    System restarted(s);
+    test::add_box_materials_and_walls(restarted, box);
+    restarted.load(checkpoint);
+    EXPECT_EQ(restarted.step_count(), half);
+    EXPECT_EQ(restarted.rebuild_count(), builds_at_save);
+    restarted.run(total - half);
+
+    std::printf("[restart] saved at step %lld with %d pair contacts and %d wall contacts; %lld rebuilds"
+                " after the restart; %d pair contacts at the end\n",
+                half, pair_contacts, wall_contacts, restarted.rebuild_count() - builds_at_save,
+                restarted.contact_count());
+    EXPECT_GT(pair_contacts, 20);
+    EXPECT_GT(wall_contacts, 20);
+    EXPECT_GT(restarted.rebuild_count(), builds_at_save + 5);
+
+    EXPECT_EQ(restarted.step_count(), reference.step_count());
+    EXPECT_EQ(restarted.time(), reference.time());
+    EXPECT_EQ(restarted.rebuild_count(), reference.rebuild_count());
+    ASSERT_EQ(restarted.particles.size(), reference.particles.size());
+    EXPECT_TRUE(same_bytes(restarted.particles.id, reference.particles.id));
+    EXPECT_TRUE(same_bytes(restarted.particles.position, reference.particles.position));
+    EXPECT_TRUE(same_bytes(restarted.particles.velocity, reference.particles.velocity));
+    EXPECT_TRUE(same_bytes(restarted.particles.angular_velocity, reference.particles.angular_velocity));
+    EXPECT_TRUE(same_bytes(restarted.particles.force, reference.particles.force));
+    EXPECT_TRUE(same_bytes(restarted.neighbors().history, reference.neighbors().history));
+    EXPECT_EQ(restarted.rng().state(), reference.rng().state());
+
+    // The whole dynamic state agrees too: the two checkpoints are the same bytes.
+    std::stringstream a, b;
+    reference.save(a);
+    restarted.save(b);
+    EXPECT_TRUE(a.str() == b.str());
+}
+
+TEST(Restart, LoadRejectsACheckpointForADifferentWallSetUp) {
+    test::BoxSpec box;
+    box.count = 10;
+    SystemSettings s = test::box_settings();
+    System sys(s);
+    test::add_box_materials_and_walls(sys, box);
+    test::add_box_particles(sys, box);
+    sys.run(10);
+    std::stringstream checkpoint;
+    sys.save(checkpoint);
+
+    System no_walls(s);
+    no_walls.materials.add_type("grain", {5e6, 0.25, 2500});
+    EXPECT_THROW(no_walls.load(checkpoint), std::runtime_error);
+
+    std::stringstream truncated(checkpoint.str().substr(0, checkpoint.str().size() / 2));
+    System other(s);
+    test::add_box_materials_and_walls(other, box);
+    EXPECT_THROW(other.load(truncated), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace granary::dem
