@@ -1,0 +1,232 @@
+// Runs one case of a study with run_silo_case and prints the SiloResult as JSON, with wall
+// seconds and particle-steps per second (whole run and discharge phase alone).
+//
+// usage: run_case STUDY.json [--case NAME [--replicate R] | --index K] [--threads N]
+//                 [--set /json/pointer=value ...] [--print-case]
+//                 [--checkpoint PATH] [--stop-at-discharge] [--out FILE] [--no-series]
+//
+//   --set P=V            change the study file before it is parsed (V is JSON, else a string),
+//                        e.g. --set /run/scale=0.2 --set /particles/fill_mass_kg=0.5
+//   --print-case         print the expanded case (case_to_json) and exit
+//   --checkpoint PATH    resume from PATH if it exists; write it there when stopped
+//   --stop-at-discharge  run fill and settle, checkpoint the settled bed at the moment the
+//                        stopper is removed (needs --checkpoint) and exit; a later run with the
+//                        same --checkpoint times the discharge only
+//   --out FILE           write the JSON there instead of stdout
+//   --no-series          drop result.series from the printed JSON (smaller output)
+//
+// Output: {"case": ..., "result": result_to_json(...), "wall_seconds", "steps",
+//          "particle_steps", "particle_steps_per_s", "discharge": {"wall_seconds", "steps",
+//          "particle_steps", "particle_steps_per_s", "particles_at_start"}}.
+// Particle-steps are summed over the run: particles present x steps, between progress
+// reports (every chunk of at most 1000 steps).
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "silo/silo_run.hpp"
+#include "silo/study.hpp"
+
+using namespace granary::silo;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+[[noreturn]] void usage(const std::string& why) {
+    std::cerr << "run_case: " << why << "\n"
+              << "usage: run_case STUDY.json [--case NAME [--replicate R] | --index K] [--threads N]\n"
+                 "                [--set /json/pointer=value ...] [--print-case] [--checkpoint PATH]\n"
+                 "                [--stop-at-discharge] [--out FILE] [--no-series]\n";
+    std::exit(2);
+}
+
+nlohmann::json parse_value(const std::string& text) {
+    try {
+        return nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception&) {
+        return text;
+    }
+}
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string study_path, case_name, checkpoint, out_path;
+    int index = -1, replicate = -1, threads = 0;
+    bool print_case = false, stop_at_discharge = false, no_series = false;
+    std::vector<std::string> sets;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) usage(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "--case") case_name = next();
+        else if (a == "--index") index = std::stoi(next());
+        else if (a == "--replicate") replicate = std::stoi(next());
+        else if (a == "--threads") threads = std::stoi(next());
+        else if (a == "--set") sets.push_back(next());
+        else if (a == "--print-case") print_case = true;
+        else if (a == "--checkpoint") checkpoint = next();
+        else if (a == "--stop-at-discharge") stop_at_discharge = true;
+        else if (a == "--out") out_path = next();
+        else if (a == "--no-series") no_series = true;
+        else if (a == "-h" || a == "--help") usage("help");
+        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
+        else if (study_path.empty()) study_path = a;
+        else usage("too many arguments");
+    }
+    if (study_path.empty()) usage("STUDY.json missing");
+    if (stop_at_discharge && checkpoint.empty()) usage("--stop-at-discharge needs --checkpoint");
+
+    SiloCase c;
+    try {
+        std::ifstream in(study_path);
+        if (!in) usage("cannot read " + study_path);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        nlohmann::json j;
+        try {
+            j = nlohmann::json::parse(ss.str());
+        } catch (const nlohmann::json::exception& e) {
+            throw StudyError("/", std::string("malformed JSON: ") + e.what());
+        }
+        for (const std::string& s : sets) {
+            const auto eq = s.find('=');
+            if (eq == std::string::npos || s.empty() || s[0] != '/') usage("--set wants /pointer=value, got " + s);
+            j[nlohmann::json::json_pointer(s.substr(0, eq))] = parse_value(s.substr(eq + 1));
+        }
+        const Study st = parse_study(j);
+        const SiloCase* pick = nullptr;
+        if (!case_name.empty()) {
+            for (const SiloCase& k : st.cases)
+                if (k.name == case_name && (replicate < 0 || k.replicate == replicate)) { pick = &k; break; }
+            if (!pick) {
+                std::string names;
+                for (const SiloCase& k : st.cases) names += " " + k.name + "#" + std::to_string(k.replicate);
+                usage("no case " + case_name + " in the study; cases:" + names);
+            }
+        } else {
+            const int k = index < 0 ? 0 : index;
+            if (k >= static_cast<int>(st.cases.size()))
+                usage("--index " + std::to_string(k) + " out of range (" + std::to_string(st.cases.size()) + " cases)");
+            pick = &st.cases[k];
+        }
+        c = *pick;
+    } catch (const StudyError& e) {
+        std::cerr << "run_case: study: " << e.what() << "\n";
+        return 1;
+    }
+    if (threads > 0) c.run.threads = threads;
+
+    std::ofstream file_out;
+    if (!out_path.empty()) {
+        file_out.open(out_path);
+        if (!file_out) usage("cannot write " + out_path);
+    }
+    std::ostream& out = out_path.empty() ? std::cout : file_out;
+
+    if (print_case) {
+        out << case_to_json(c).dump(2) << "\n";
+        return 0;
+    }
+
+    // Progress hook: called after every chunk (progress_every_s = 0). Sums particle-steps and
+    // marks the wall time at which the discharge phase starts.
+    const double dt = c.run.time_step_s;
+    std::atomic<bool> stop{false};
+    double particle_steps = 0.0, discharge_particle_steps = 0.0;
+    double last_sim_t = -1.0;
+    long long last_inside = 0;
+    bool in_discharge = false;
+    Clock::time_point discharge_wall_start{}, discharge_wall_end{};
+    double discharge_sim_start = 0.0, discharge_sim_end = 0.0;
+    long long discharge_particles_start = 0;
+    std::string last_phase;
+
+    RunHooks hooks;
+    hooks.progress_every_s = 0.0;
+    hooks.checkpoint_path = checkpoint;
+    hooks.checkpoint_every_s = 1e12;  // only when stopped
+    hooks.stop_requested = &stop;
+    const auto start = Clock::now();
+    hooks.on_progress = [&](const RunProgress& p) {
+        if (last_sim_t >= 0.0) {
+            const double steps = std::round((p.simulated_time_s - last_sim_t) / dt);
+            // particles present during the chunk: the count at its start (insertion happens at
+            // the start of a fill chunk, outflow during a discharge chunk; both are small).
+            const double ps = steps * static_cast<double>(p.phase == "fill" ? p.particles_inside : last_inside);
+            particle_steps += ps;
+            if (in_discharge) discharge_particle_steps += ps;
+        }
+        if ((p.phase == "discharge" || p.phase == "done") && !in_discharge) {
+            in_discharge = true;
+            discharge_wall_start = Clock::now();
+            discharge_sim_start = p.simulated_time_s;
+            discharge_particles_start = p.particles_inside;
+            if (stop_at_discharge) stop = true;
+        }
+        if (in_discharge) {
+            discharge_sim_end = p.simulated_time_s;
+            discharge_wall_end = Clock::now();
+        }
+        last_sim_t = p.simulated_time_s;
+        last_inside = p.particles_inside;
+        if (p.phase != last_phase) {
+            std::cerr << "run_case: phase " << p.phase << " at t = " << p.simulated_time_s << " s, "
+                      << p.particles_inside << " particles, wall " << seconds_since(start) << " s\n";
+            last_phase = p.phase;
+        }
+    };
+
+    nlohmann::json j;
+    j["case"] = case_to_json(c);
+    SiloResult r;
+    try {
+        r = run_silo_case(c, hooks);
+    } catch (const RunInterrupted&) {
+        const double wall = seconds_since(start);
+        j["stopped_at_discharge"] = true;
+        j["checkpoint"] = checkpoint;
+        j["wall_seconds"] = wall;
+        j["simulated_time_s"] = discharge_sim_start;
+        j["particles"] = discharge_particles_start;
+        j["particle_steps"] = particle_steps;
+        j["particle_steps_per_s"] = particle_steps / wall;
+        out << j.dump(2) << "\n";
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "run_case: run failed: " << e.what() << "\n";
+        return 1;
+    }
+    const double wall = seconds_since(start);
+    const double discharge_wall =
+        in_discharge ? std::chrono::duration<double>(discharge_wall_end - discharge_wall_start).count() : 0.0;
+    nlohmann::json res = result_to_json(r);
+    if (no_series) res.erase("series");
+    j["result"] = res;
+    j["wall_seconds"] = wall;
+    j["steps"] = r.steps;
+    j["particle_steps"] = particle_steps;
+    j["particle_steps_per_s"] = particle_steps / wall;
+    const double dsteps = std::round((discharge_sim_end - discharge_sim_start) / dt);
+    j["discharge"] = {{"wall_seconds", discharge_wall},
+                      {"steps", dsteps},
+                      {"simulated_s", discharge_sim_end - discharge_sim_start},
+                      {"particles_at_start", discharge_particles_start},
+                      {"particle_steps", discharge_particle_steps},
+                      {"particle_steps_per_s", discharge_wall > 0 ? discharge_particle_steps / discharge_wall : 0.0},
+                      {"start_particle_steps_per_s",
+                       discharge_wall > 0 ? dsteps * static_cast<double>(discharge_particles_start) / discharge_wall : 0.0}};
+    out << j.dump(2) << "\n";
+    return 0;
+}

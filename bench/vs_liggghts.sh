@@ -1,0 +1,189 @@
+#!/usr/bin/env bash
+# Granary vs LIGGGHTS 3.8.0: speed of the same silo discharge, on 1 core and on 2.
+#
+# usage: bench/vs_liggghts.sh [--quick] [--dr3] [--repeats N] [--stretch S] [--configs "1 2"]
+#                             [--out DIR] [--case NAME]
+#   default   case `perf` of bench/liggghts/cases.json: thesis rig (STL meshes, 96 facets
+#             around, the same file in both codes), Test 15, dt 1e-5 s, DR 2.16, 30 % fines,
+#             0.3 kg (about 31 800 particles); 0.2 s of discharge timed; 3 repeats; median
+#   --dr3     also case `perf_dr3`: DR 3 (1.227 mm fines), 30 % fines, 0.15 kg (about 37 500)
+#   --quick   smoke invocation: case `smoke` (scaled rig, about 4 900 particles), 0.05 s, 1 repeat
+#   --out     work directory (default bench/liggghts/runs/vs); the settled beds are kept there
+#             and reused by later invocations (delete the directory to fill again)
+#
+# Method (symmetrical): each code fills and settles the case once from the same insertion
+# settings (thesis section 5.2) and keeps the settled bed (Granary: run_case --stop-at-discharge
+# checkpoint; LIGGGHTS: write_restart). Each timing then starts from that bed, removes the stopper
+# and runs the stretch:
+#   LIGGGHTS  `run N` of the stretch in one deck; its "Loop time of T ... for N steps" is the time
+#   Granary   run_case resumed from the checkpoint; the discharge phase's wall time between its
+#             first and last progress reports (all but the first 100-step chunk of the stretch)
+# particle-steps/s = particles in the settled bed x steps / wall seconds (same definition for
+# both). Wall seconds are given per full stretch (Granary's scaled by N / steps it timed).
+# Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.05 s
+# over the whole timed invocation (loading the restart/checkpoint included), per particle.
+# LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
+# so both halves hold the same number of particles); Granary with --threads P.
+# Runs are sequential, each with `nice`; the machine may be shared: the 1-minute load average
+# before each timing is printed with it.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/liggghts/common.sh"
+
+CASES="perf"; REPEATS=3; STRETCH=0.2; CONFIGS="1 2"; OUT=""
+while [ $# -gt 0 ]; do
+    case $1 in
+        --quick) CASES="smoke"; REPEATS=1; STRETCH=0.05; shift ;;
+        --dr3) CASES="$CASES perf_dr3"; shift ;;
+        --case) CASES=$2; shift 2 ;;
+        --repeats) REPEATS=$2; shift 2 ;;
+        --stretch) STRETCH=$2; shift 2 ;;
+        --configs) CONFIGS=$2; shift 2 ;;
+        --out) OUT=$2; shift 2 ;;
+        -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+        *) echo "unknown option $1" >&2; exit 2 ;;
+    esac
+done
+OUT=${OUT:-$BENCH_LIGGGHTS_DIR/runs/vs}
+mkdir -p "$OUT"; OUT=$(cd "$OUT" && pwd)
+
+ensure_tools
+ensure_mpirun
+ensure_build
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+MPIRUN=(mpirun --oversubscribe --bind-to none)
+PEAK="python3 $BENCH_LIGGGHTS_DIR/peakrss.py"
+
+procs_for() { [ "$1" = 1 ] && echo "1 1 1" || echo "$1 1 1"; }
+
+liggghts_argv() {  # NP: sets LCMD, the command that runs in.silo of the current directory
+    if [ "$1" = 1 ]; then
+        LCMD=($NICE liggghts -in in.silo -log log.liggghts -screen none)
+    else
+        LCMD=($NICE "${MPIRUN[@]}" -np "$1" liggghts -in in.silo -log log.liggghts -screen none)
+    fi
+}
+
+for CASE in $CASES; do
+    W=$OUT/$CASE
+    mkdir -p "$W"
+    setup_case "$CASE" 1 "$W"
+    GSETS=("${SETS[@]}")
+    # --- settle once per code (side by side, one core each) ---
+    if [ ! -s "$W/granary_settled.ckpt" ]; then
+        log "Granary: fill and settle $CASE"
+        rm -f "$W/granary_settled.ckpt"
+        $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads 1 \
+            --checkpoint "$W/granary_settled.ckpt" --stop-at-discharge --out "$W/granary_settle.json" \
+            2> "$W/granary_settle.stderr" &
+        gpid=$!
+    else
+        gpid=""
+    fi
+    if [ ! -s "$W/liggghts_settled.restart" ]; then
+        log "LIGGGHTS: fill and settle $CASE"
+        python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$W/liggghts_settle" fill \
+            --restart "$W/liggghts_settled.restart" >/dev/null
+        liggghts_argv 1
+        (cd "$W/liggghts_settle" && "${LCMD[@]}") &
+        lpid=$!
+    else
+        lpid=""
+    fi
+    [ -z "$gpid" ] || wait "$gpid" || { log "Granary settle failed: $W/granary_settle.stderr"; exit 1; }
+    [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS settle failed: $W/liggghts_settle/log.liggghts"; exit 1; }
+    grep -h GRANARY_SETTLED "$W/liggghts_settle/log.liggghts" | tail -1 >&2 || true
+
+    # --- timed stretches, one at a time ---
+    for np in $CONFIGS; do
+        for r in $(seq 1 "$REPEATS"); do
+            d=$W/liggghts_np${np}_r$r
+            python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch \
+                --restart "$W/liggghts_settled.restart" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
+            cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
+            log "LIGGGHTS $CASE np $np repeat $r (load $(cat "$d/loadavg"))"
+            liggghts_argv "$np"
+            (cd "$d" && $PEAK "$d/peak.json" -- "${LCMD[@]}") || log "LIGGGHTS failed: $d/log.liggghts"
+
+            d=$W/granary_t${np}_r$r
+            mkdir -p "$d"
+            cp "$W/granary_settled.ckpt" "$d/ckpt"
+            cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
+            log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
+            $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
+                --checkpoint "$d/ckpt" --set "/run/max_discharge_time_s=$STRETCH" --set /run/jam_time_s=100 \
+                --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
+            rm -f "$d/ckpt"
+        done
+    done
+
+    # --- report ---
+    python3 - "$W" "$STRETCH" "$CONFIGS" "$REPEATS" <<'PY' | tee "$W/report.txt"
+import json, os, re, statistics, sys
+W, stretch, configs, repeats = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), int(sys.argv[4])
+case = json.load(open(os.path.join(W, "case.json")))
+dt = case["run"]["time_step_s"]
+nsteps = int(round(stretch / dt))
+
+def fit(t, m):
+    # slope of discharged mass over the second half of the stretch (past the start-up)
+    pts = [(a, b) for a, b in zip(t, m) if a >= 0.5 * stretch]
+    if len(pts) < 3: return float("nan")
+    n = len(pts); mx = sum(p[0] for p in pts) / n; my = sum(p[1] for p in pts) / n
+    sxx = sum((p[0] - mx) ** 2 for p in pts)
+    return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx if sxx else float("nan")
+
+def liggghts(np_, r):
+    d = os.path.join(W, "liggghts_np%s_r%d" % (np_, r))
+    log = open(os.path.join(d, "log.liggghts")).read()
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
+    wall, procs, steps, atoms_end = loops[-1]
+    m = re.search(r"^\s*(\d+) atoms\s*$", log, re.M)
+    atoms = int(m.group(1)) if m else int(atoms_end)
+    t, mm = [], []
+    for line in open(os.path.join(d, "discharge.dat")):
+        s = line.split()
+        if s and not s[0].startswith(("#", "t_s")):
+            t.append(float(s[0])); mm.append(float(s[1]) + float(s[2]))
+    peak = json.load(open(os.path.join(d, "peak.json")))
+    return dict(wall=float(wall), steps=int(steps), atoms=atoms, flow=fit(t, mm),
+                rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()))
+
+def granary(np_, r):
+    d = os.path.join(W, "granary_t%s_r%d" % (np_, r))
+    j = json.load(open(os.path.join(d, "run.json")))
+    dis = j["discharge"]
+    t = [s["time_s"] for s in j["result"]["series"]]
+    mm = [sum(s["discharged_kg"]) for s in j["result"]["series"]]
+    peak = json.load(open(os.path.join(d, "peak.json")))
+    wall = dis["wall_seconds"] * nsteps / dis["steps"]     # per full stretch
+    return dict(wall=wall, steps=nsteps, atoms=dis["particles_at_start"], flow=fit(t, mm),
+                rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
+                timed_steps=dis["steps"])
+
+print("== %s: %d steps (%.3g s) of discharge from the settled bed, %d repeat(s), median" % (case["name"], nsteps, stretch, repeats))
+print("%-4s %-9s %9s %10s %12s %9s %10s %9s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "wall_s of repeats (load)"))
+for np_ in configs:
+    res = {}
+    for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
+        runs = []
+        for r in range(1, repeats + 1):
+            try: runs.append(fn(np_, r))
+            except (OSError, KeyError, IndexError, ValueError, ZeroDivisionError) as e:
+                print("  %s P=%s repeat %d: no result (%s)" % (code, np_, r, e))
+        if runs: res[code] = runs
+    for code in ("LIGGGHTS", "Granary"):
+        if code not in res: continue
+        runs = res[code]
+        wall = statistics.median(x["wall"] for x in runs)
+        atoms = runs[0]["atoms"]
+        rate = atoms * nsteps / wall
+        res[code + "_rate"] = rate
+        ratio = ""
+        if code == "Granary" and "LIGGGHTS_rate" in res:
+            ratio = "%.2f" % (rate / res["LIGGGHTS_rate"])
+        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %s" % (
+            np_, code, atoms, wall, rate, ratio, statistics.median(x["flow"] for x in runs),
+            statistics.median(x["rss"] for x in runs) / atoms,
+            " ".join("%.2f(%.1f)" % (x["wall"], x["load"]) for x in runs)))
+PY
+done
