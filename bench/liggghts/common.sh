@@ -49,7 +49,10 @@ setup_case() {
     scaled=$("$RUN_CASE" "$CASES_JSON" --case "$case" "${SETS[@]}" --print-case | python3 -c 'import json,sys; print(int(json.load(sys.stdin)["scale_geometry"]))')
     if [ "$scaled" = 0 ] && [ "${GRANARY_WALLS:-stl}" = stl ]; then
         # Same meshes in both codes (the study format refuses STL with scale_geometry).
-        SETS+=(--set "/geometry/bin_stl=$dir/geo/bin.stl" --set "/geometry/hopper_stl=$dir/geo/hopper.stl")
+        # Set on the case itself: other cases of the file may scale their geometry.
+        local k
+        k=$(python3 -c 'import json,sys; print([c.get("name") for c in json.load(open(sys.argv[1]))["cases"]].index(sys.argv[2]))' "$CASES_JSON" "$case")
+        SETS+=(--set "/cases/$k/geometry/bin_stl=$dir/geo/bin.stl" --set "/cases/$k/geometry/hopper_stl=$dir/geo/hopper.stl")
     fi
     "$RUN_CASE" "$CASES_JSON" --case "$case" "${SETS[@]}" --print-case > "$dir/case.json"
 }

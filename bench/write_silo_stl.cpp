@@ -1,0 +1,144 @@
+// Writes the silo of a case (default: the thesis rig) as ASCII STL meshes for LIGGGHTS and Granary:
+//   OUTDIR/bin.stl     the cylindrical bin, `facets` flat facets around (default 96)
+//   OUTDIR/hopper.stl  the 35 degree cone down to the outlet
+//   OUTDIR/outlet.stl  a flat disc (fan of triangles) at the outlet plane, slightly wider than the
+//                      outlet, for LIGGGHTS' fix massflow/mesh (not a wall)
+// and prints the geometry as JSON (radii, heights, outlet z) so scripts need not recompute it.
+//
+// usage: write_silo_stl OUTDIR [STUDY.json [--case NAME | --index K]] [--facets N]
+//                              [--set /json/pointer=value ...]
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dem/mesh_wall.hpp"
+#include "dem/stl_reader.hpp"
+#include "silo/study.hpp"
+
+using granary::dem::Triangle;
+using granary::dem::Vec3;
+
+namespace {
+
+[[noreturn]] void usage(const std::string& why) {
+    std::cerr << "write_silo_stl: " << why << "\n"
+              << "usage: write_silo_stl OUTDIR [STUDY.json [--case NAME | --index K]] [--facets N]"
+                 " [--set /json/pointer=value ...]\n";
+    std::exit(2);
+}
+
+nlohmann::json parse_value(const std::string& text) {
+    try {
+        return nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception&) {
+        return text;  // a bare word is a string
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string outdir, study_path, case_name;
+    int index = -1, facets = 96;
+    std::vector<std::string> sets;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) usage(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "--case") case_name = next();
+        else if (a == "--index") index = std::stoi(next());
+        else if (a == "--facets") facets = std::stoi(next());
+        else if (a == "--set") sets.push_back(next());
+        else if (a == "-h" || a == "--help") usage("help");
+        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
+        else if (outdir.empty()) outdir = a;
+        else if (study_path.empty()) study_path = a;
+        else usage("too many arguments");
+    }
+    if (outdir.empty()) usage("OUTDIR missing");
+    if (facets < 3) usage("--facets must be >= 3");
+
+    granary::silo::SiloGeometry g;  // the thesis rig
+    std::string name = "thesis";
+    try {
+        if (!study_path.empty()) {
+            std::ifstream in(study_path);
+            if (!in) usage("cannot read " + study_path);
+            std::stringstream ss;
+            ss << in.rdbuf();
+            nlohmann::json j = nlohmann::json::parse(ss.str());
+            for (const std::string& s : sets) {
+                const auto eq = s.find('=');
+                if (eq == std::string::npos) usage("--set wants /pointer=value, got " + s);
+                j[nlohmann::json::json_pointer(s.substr(0, eq))] = parse_value(s.substr(eq + 1));
+            }
+            const granary::silo::Study st = granary::silo::parse_study(j);
+            const granary::silo::SiloCase* c = nullptr;
+            if (!case_name.empty()) {
+                for (const auto& k : st.cases)
+                    if (k.name == case_name) { c = &k; break; }
+                if (!c) usage("no case named " + case_name);
+            } else {
+                const int k = index < 0 ? 0 : index;
+                if (k >= static_cast<int>(st.cases.size())) usage("--index out of range");
+                c = &st.cases[k];
+            }
+            g = c->geometry;
+            name = c->name;
+        }
+    } catch (const std::exception& e) {
+        std::cerr << "write_silo_stl: " << e.what() << "\n";
+        return 1;
+    }
+
+    const double r_bin = 0.5 * g.bin_diameter_m;
+    const double r_out = 0.5 * g.outlet_diameter_m;
+    const double angle = g.hopper_angle_deg * std::numbers::pi / 180.0;
+    const double z_out = -(r_bin - r_out) / std::tan(angle);
+    const granary::dem::SiloMesh mesh =
+        granary::dem::make_silo_mesh(r_bin, 0.0, g.bin_height_m, r_out, z_out, facets);
+
+    // Outlet disc for the mass-flow counter: a fan, 10 % wider than the outlet so a centre
+    // crossing the outlet plane always crosses the disc. Normal +z.
+    std::vector<Triangle> disc;
+    const double r_disc = 1.1 * r_out;
+    for (int k = 0; k < facets; ++k) {
+        const double a0 = 2.0 * std::numbers::pi * k / facets, a1 = 2.0 * std::numbers::pi * (k + 1) / facets;
+        disc.push_back({{Vec3(0, 0, z_out), Vec3(r_disc * std::cos(a0), r_disc * std::sin(a0), z_out),
+                         Vec3(r_disc * std::cos(a1), r_disc * std::sin(a1), z_out)}});
+    }
+
+    try {
+        std::filesystem::create_directories(outdir);
+        granary::dem::write_stl_ascii(outdir + "/bin.stl", mesh.bin, "bin");
+        granary::dem::write_stl_ascii(outdir + "/hopper.stl", mesh.hopper, "hopper");
+        granary::dem::write_stl_ascii(outdir + "/outlet.stl", disc, "outlet");
+    } catch (const std::exception& e) {
+        std::cerr << "write_silo_stl: " << e.what() << "\n";
+        return 1;
+    }
+    nlohmann::json out = {{"case", name},
+                          {"facets_around", facets},
+                          {"bin_radius_m", r_bin},
+                          {"bin_height_m", g.bin_height_m},
+                          {"hopper_angle_deg", g.hopper_angle_deg},
+                          {"outlet_radius_m", r_out},
+                          {"outlet_z_m", z_out},
+                          {"bin_stl", outdir + "/bin.stl"},
+                          {"hopper_stl", outdir + "/hopper.stl"},
+                          {"outlet_stl", outdir + "/outlet.stl"},
+                          {"bin_facets", mesh.bin.size()},
+                          {"hopper_facets", mesh.hopper.size()}};
+    std::cout << out.dump(2) << "\n";
+    return 0;
+}
