@@ -7,7 +7,7 @@
 #             around, the same file in both codes), Test 15, dt 1e-5 s, DR 2.16, 30 % fines,
 #             0.3 kg (about 31 800 particles); 0.2 s of discharge timed; 3 repeats; median
 #   --dr3     also case `perf_dr3`: DR 3 (1.227 mm fines), 30 % fines, 0.15 kg (about 37 500)
-#   --quick   smoke invocation: case `smoke` (scaled rig, about 4 900 particles), 0.05 s, 1 repeat
+#   --quick   smoke invocation: case `tiny` (full rig, 0.02 kg, about 2 100 particles), 0.05 s, 1 repeat
 #   --out     work directory (default bench/liggghts/runs/vs); the settled beds are kept there
 #             and reused by later invocations (delete the directory to fill again)
 #
@@ -20,10 +20,11 @@
 #             first and last progress reports (all but the first 100-step chunk of the stretch)
 # particle-steps/s = particles in the settled bed x steps / wall seconds (same definition for
 # both). Wall seconds are given per full stretch (Granary's scaled by N / steps it timed).
-# Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.05 s
+# Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.25 s
 # over the whole timed invocation (loading the restart/checkpoint included), per particle.
 # LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
-# so both halves hold the same number of particles); Granary with --threads P.
+# so both halves hold the same number of particles), ranks yielding when idle (a shared machine
+# otherwise starves the busy-polling ranks); Granary with --threads P.
 # Runs are sequential, each with `nice`; the machine may be shared: the 1-minute load average
 # before each timing is printed with it.
 set -euo pipefail
@@ -32,7 +33,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/liggghts/common.sh"
 CASES="perf"; REPEATS=3; STRETCH=0.2; CONFIGS="1 2"; OUT=""
 while [ $# -gt 0 ]; do
     case $1 in
-        --quick) CASES="smoke"; REPEATS=1; STRETCH=0.05; shift ;;
+        --quick) CASES="tiny"; REPEATS=1; STRETCH=0.05; shift ;;
         --dr3) CASES="$CASES perf_dr3"; shift ;;
         --case) CASES=$2; shift 2 ;;
         --repeats) REPEATS=$2; shift 2 ;;
@@ -50,16 +51,16 @@ ensure_tools
 ensure_mpirun
 ensure_build
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-MPIRUN=(mpirun --oversubscribe --bind-to none)
+MPIRUN=(mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1)
 PEAK="python3 $BENCH_LIGGGHTS_DIR/peakrss.py"
 
 procs_for() { [ "$1" = 1 ] && echo "1 1 1" || echo "$1 1 1"; }
 
 liggghts_argv() {  # NP: sets LCMD, the command that runs in.silo of the current directory
     if [ "$1" = 1 ]; then
-        LCMD=($NICE liggghts -in in.silo -log log.liggghts -screen none)
+        LCMD=($NICE liggghts -in in.silo -log log.liggghts)
     else
-        LCMD=($NICE "${MPIRUN[@]}" -np "$1" liggghts -in in.silo -log log.liggghts -screen none)
+        LCMD=($NICE "${MPIRUN[@]}" -np "$1" liggghts -in in.silo -log log.liggghts)
     fi
 }
 
@@ -84,7 +85,7 @@ for CASE in $CASES; do
         python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$W/liggghts_settle" fill \
             --restart "$W/liggghts_settled.restart" >/dev/null
         liggghts_argv 1
-        (cd "$W/liggghts_settle" && "${LCMD[@]}") &
+        (cd "$W/liggghts_settle" && "${LCMD[@]}" > screen.txt 2>&1) &
         lpid=$!
     else
         lpid=""
@@ -102,7 +103,7 @@ for CASE in $CASES; do
             cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
             log "LIGGGHTS $CASE np $np repeat $r (load $(cat "$d/loadavg"))"
             liggghts_argv "$np"
-            (cd "$d" && $PEAK "$d/peak.json" -- "${LCMD[@]}") || log "LIGGGHTS failed: $d/log.liggghts"
+            (cd "$d" && $PEAK "$d/peak.json" -- "${LCMD[@]}" > screen.txt 2>&1) || log "LIGGGHTS failed: $d/log.liggghts"
 
             d=$W/granary_t${np}_r$r
             mkdir -p "$d"

@@ -48,7 +48,7 @@ run_liggghts() {  # seed
     python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$d/case.json" "$d/geo.json" "$d" full >/dev/null
     log "LIGGGHTS $CASE seed $1 -> $d"
     local t0=$SECONDS
-    (cd "$d" && $NICE liggghts -in in.silo -log log.liggghts -screen none) || { log "LIGGGHTS failed (see $d/log.liggghts)"; return 1; }
+    (cd "$d" && $NICE liggghts -in in.silo -log log.liggghts > screen.txt 2>&1) || { log "LIGGGHTS failed (see $d/log.liggghts)"; return 1; }
     log "LIGGGHTS $CASE seed $1 done in $((SECONDS - t0)) s"
 }
 

@@ -206,7 +206,8 @@ def main(argv):
     add("")
     if mode != "stretch":
         add("unfix stopper")
-    add("reset_timestep 0")
+    if mode != "stretch":
+        add("reset_timestep 0")
     add("fix flowC coarse massflow/mesh mesh outlet count once point_at_outlet 0. 0. %.9g" % (zout - 1.0))
     add("fix flowF fines massflow/mesh mesh outlet count once point_at_outlet 0. 0. %.9g" % (zout - 1.0))
     add("variable tdis equal step*dt")
@@ -214,9 +215,11 @@ def main(argv):
     add("variable outF equal f_flowF[1]")
     add("variable nC equal f_flowC[2]")
     add("variable nF equal f_flowF[2]")
+    add("variable outall equal f_flowC[1]+f_flowF[1]")
     add('fix record all print 100 "${tdis} ${outC} ${outF} ${nC} ${nF} ${natoms}" file %s screen no title "t_s out_coarse_kg out_fines_kg n_coarse n_fines atoms"'
         % os.path.join(os.path.abspath(outdir), "discharge.dat"))
     if mode == "stretch":
+        add("reset_timestep 0")   # after a restart it must come right before run
         add("run %d" % int(round(opts["stretch"] / dt)))
         return finish(L, outdir)
     # discharge until empty, jammed (nothing out for jam_time_s) or max_discharge_time_s
@@ -228,8 +231,8 @@ def main(argv):
     add("label dis")
     add("run %d pre no post no" % chunk)
     add('if "${natoms} == 0" then "jump SELF disdone"')
-    add('if "(${outC}+${outF}) > ${mprev}" then "variable stall equal 0" else "variable stall equal $(v_stall+1)"')
-    add("variable mprev equal $(v_outC+v_outF)")
+    add('if "${outall} > ${mprev}" then "variable stall equal 0" else "variable stall equal $(v_stall+1)"')
+    add("variable mprev equal ${outall}")
     add('if "${stall} >= %d" then "print GRANARY_JAMMED" "jump SELF disdone"' % jam_chunks)
     add("next idis")
     add("jump SELF dis")

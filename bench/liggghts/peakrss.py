@@ -3,7 +3,7 @@
 
 usage: peakrss.py OUT.json -- COMMAND ARGS...
 
-Samples /proc every 0.05 s: the sum of VmRSS over the command and all its descendants (so an
+Samples /proc every 0.25 s: the sum of VmRSS over the command and all its descendants (so an
 `mpirun -np 2` counts both ranks, and mpirun itself), keeping the maximum. Also records the
 largest single-process VmHWM seen (what /usr/bin/time -v reports for one process). Writes
 {"peak_rss_sum_kb", "max_vmhwm_kb", "wall_s", "returncode"} to OUT.json and exits with the
@@ -57,7 +57,7 @@ def main(argv):
             todo.extend(kids.get(p, []))
         peak = max(peak, sum(status_kb(p, "VmRSS") for p in tree))
         hwm = max([hwm] + [status_kb(p, "VmHWM") for p in tree])
-        time.sleep(0.05)
+        time.sleep(0.25)
     rc = proc.wait()
     with open(out, "w") as fh:
         json.dump({"peak_rss_sum_kb": peak, "max_vmhwm_kb": hwm, "wall_s": time.time() - t0,
