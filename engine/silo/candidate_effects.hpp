@@ -1,0 +1,69 @@
+#pragma once
+// Candidate causes of a model-vs-lab discrepancy, each a real extension of the silo model with
+// one or two parameters of physical range. The diagnosis (diagnosis.hpp) fits each candidate's
+// parameters to measured data and ranks them by held-out improvement.
+//
+// Registry (default_candidates(), in this order):
+//   particle_shape        slot only: clump particles are being built separately (available = false)
+//   size_spread           each species drawn uniformly in diameter from its sieve cut
+//                         [d (1 - w), d (1 + w)] instead of one size; w in [0, 0.2]
+//   batch_filling         lab filling: the fill poured in FillingSpec::batch_count batches one after
+//                         another (each let come to rest) through a narrow pour region; parameter:
+//                         pour-region radius / bin radius in [0.1, 0.9]. Not nested: the stream
+//                         fill of the baseline is no value of this family.
+//   hopper_roughness      hopper wall friction separate from the bin's: sliding friction of both
+//                         species on the hopper in [0.2, 1.0], and a factor in [0.5, 2.5] on the
+//                         case's own hopper rolling-friction coefficients
+//   pair_rolling          a fines-coarse rolling-friction coefficient of its own, in [0.1, 1.5]
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "silo/silo_case.hpp"
+
+namespace granary::silo {
+
+struct ParameterSpec {
+    std::string name;          // e.g. "hopper_sliding_friction"
+    std::string unit;          // "" for dimensionless
+    std::string description;
+    double min = 0.0, max = 1.0;   // physical range; apply() refuses values outside it
+};
+
+struct CandidateEffect {
+    std::string name;          // registry key, e.g. "hopper_roughness"
+    std::string title;         // e.g. "hopper wall roughness"
+    std::string description;
+    std::vector<ParameterSpec> parameters;   // one or two
+    bool available = true;     // false: a slot (listed in reports, never evaluated)
+    std::string unavailable_reason;
+    // The parameter values at which apply(base, values) reproduces base, or nullopt when the
+    // base case is no member of the family (e.g. a stream fill for batch_filling).
+    std::function<std::optional<std::vector<double>>(const SiloCase&)> baseline_values_fn;
+    std::function<SiloCase(const SiloCase&, const std::vector<double>&)> apply_fn;
+
+    // Throws std::logic_error for an unavailable candidate.
+    std::optional<std::vector<double>> baseline_values(const SiloCase& base) const;
+    // The base case with the effect switched on at `params`. Throws std::invalid_argument for a
+    // wrong count or a value outside its range, std::logic_error for an unavailable candidate.
+    // The case name gets no suffix (it still matches its measured mixture).
+    SiloCase apply(const SiloCase& base, const std::vector<double>& params) const;
+};
+
+// The registry described above.
+const std::vector<CandidateEffect>& default_candidates();
+// nullptr when no candidate has this name.
+const CandidateEffect* find_candidate(std::string_view name, const std::vector<CandidateEffect>& candidates = default_candidates());
+
+// Where a coarse fit probes one parameter with `count` (>= 1) runs. With the current value
+// `current` inside [min, max] (nested families): if current lies in the lowest (highest)
+// quarter of the range, the probes spread evenly over the side above (below) it, ending at the
+// far end; otherwise both sides get probes in proportion to their length (at least one each),
+// the outermost at the range ends. Without a current value (has_current = false): evenly
+// spaced over [min, max] including both ends (the midpoint for count = 1). Sorted, distinct
+// from current.
+std::vector<double> probe_values(const ParameterSpec& parameter, double current, bool has_current, int count);
+
+}  // namespace granary::silo

@@ -1,0 +1,385 @@
+// Fast tests of the diagnosis: candidate effects, probes, the comparison with measured data and
+// the decision logic, with a synthetic engine in place of the DEM (no simulation).
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "analysis/metrics.hpp"
+#include "silo/candidate_effects.hpp"
+#include "silo/diagnosis.hpp"
+#include "silo/study.hpp"
+#include "test_diagnosis_support.hpp"
+
+using namespace granary::silo;
+using granary::silo::test::measured_from_runs;
+using granary::silo::test::SyntheticEngine;
+using granary::silo::test::tiny_case;
+namespace analysis = granary::analysis;
+
+namespace {
+
+std::vector<SiloCase> two_cases() { return {tiny_case("f0.20", 0.2), tiny_case("f0.40", 0.4)}; }
+
+// "Measured" data: one synthetic run per case, seeds the diagnosis does not use.
+analysis::MeasuredDataset synthetic_measured(const std::vector<SiloCase>& truth, const SyntheticEngine& engine,
+                                             std::uint64_t seed = 900) {
+    std::vector<SiloResult> runs;
+    for (SiloCase c : truth) {
+        c.run.seed = seed;
+        runs.push_back(engine(c));
+    }
+    return measured_from_runs(truth, runs);
+}
+
+DiagnosisReport diagnose_synthetic(const std::vector<SiloCase>& truth, DiagnosisOptions options = {},
+                                   std::uint64_t seed = 900) {
+    const SyntheticEngine engine;
+    return diagnose(two_cases(), synthetic_measured(truth, engine, seed), options, engine.runner());
+}
+
+const CandidateResult& candidate(const DiagnosisReport& r, const std::string& name) {
+    for (const CandidateResult& c : r.candidates)
+        if (c.name == name) return c;
+    throw std::runtime_error("no candidate " + name);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- candidate effects
+
+TEST(CandidateEffects, RegistryHasTheFiveCandidatesWithShapeAsASlot) {
+    const auto& r = default_candidates();
+    std::vector<std::string> names;
+    for (const CandidateEffect& e : r) names.push_back(e.name);
+    EXPECT_EQ(names, (std::vector<std::string>{"particle_shape", "size_spread", "batch_filling", "hopper_roughness", "pair_rolling"}));
+    const CandidateEffect* shape = find_candidate("particle_shape");
+    ASSERT_NE(shape, nullptr);
+    EXPECT_FALSE(shape->available);
+    EXPECT_THROW(shape->apply(tiny_case("a", 0.2), {1.5}), std::logic_error);
+    for (const CandidateEffect& e : r) {
+        EXPECT_GE(e.parameters.size(), 1u);
+        EXPECT_LE(e.parameters.size(), 2u);
+        for (const ParameterSpec& p : e.parameters) EXPECT_LT(p.min, p.max) << e.name;
+    }
+    EXPECT_EQ(find_candidate("no_such"), nullptr);
+}
+
+TEST(CandidateEffects, BaselineValuesReproduceTheBaseCase) {
+    const SiloCase base = tiny_case("a", 0.3);
+    for (const char* name : {"size_spread", "hopper_roughness", "pair_rolling"}) {
+        const CandidateEffect& e = *find_candidate(name);
+        const auto values = e.baseline_values(base);
+        ASSERT_TRUE(values) << name;
+        EXPECT_EQ(case_to_json(e.apply(base, *values)), case_to_json(base)) << name;
+    }
+    EXPECT_FALSE(find_candidate("batch_filling")->baseline_values(base)) << "a stream fill is not in the batch family";
+}
+
+TEST(CandidateEffects, EachSetsItsOwnFields) {
+    const SiloCase base = tiny_case("a", 0.3);
+    const SiloCase s = find_candidate("size_spread")->apply(base, {0.15});
+    for (const SpeciesSpec& sp : s.species) {
+        EXPECT_EQ(sp.distribution, SizeDistribution::uniform_diameter);
+        EXPECT_NEAR(sp.diameter_min_m, 0.85 * sp.diameter_m, 1e-15);
+        EXPECT_NEAR(sp.diameter_max_m, 1.15 * sp.diameter_m, 1e-15);
+    }
+    const SiloCase f = find_candidate("batch_filling")->apply(base, {0.3});
+    EXPECT_EQ(f.filling.protocol, FillingProtocol::batches);
+    EXPECT_NEAR(f.filling.region_radius_m, 0.3 * 0.0225, 1e-15);
+    EXPECT_EQ(f.filling.batch_count, base.filling.batch_count);
+    const SiloCase narrow = find_candidate("batch_filling")->apply(base, {0.1});
+    EXPECT_GE(narrow.filling.region_radius_m, 0.75 * 0.0025) << "the pour region still holds a coarse grain";
+    const SiloCase h = find_candidate("hopper_roughness")->apply(base, {0.8, 2.0});
+    EXPECT_DOUBLE_EQ(h.contact.coarse_hopper.sliding_friction, 0.8);
+    EXPECT_DOUBLE_EQ(h.contact.fines_hopper.sliding_friction, 0.8);
+    EXPECT_DOUBLE_EQ(h.contact.coarse_hopper.rolling_friction, 2.0 * base.contact.coarse_hopper.rolling_friction);
+    EXPECT_DOUBLE_EQ(h.contact.fines_hopper.rolling_friction, 2.0 * base.contact.fines_hopper.rolling_friction);
+    EXPECT_EQ(case_to_json(h)["contact"]["coarse_bin"], case_to_json(base)["contact"]["coarse_bin"]) << "the bin is untouched";
+    const SiloCase p = find_candidate("pair_rolling")->apply(base, {1.2});
+    EXPECT_DOUBLE_EQ(p.contact.coarse_fines.rolling_friction, 1.2);
+    EXPECT_DOUBLE_EQ(p.contact.fines_fines.rolling_friction, base.contact.fines_fines.rolling_friction);
+}
+
+TEST(CandidateEffects, ApplyRefusesValuesOutsideTheRange) {
+    const SiloCase base = tiny_case("a", 0.3);
+    EXPECT_THROW(find_candidate("size_spread")->apply(base, {0.3}), std::invalid_argument);
+    EXPECT_THROW(find_candidate("size_spread")->apply(base, {-0.01}), std::invalid_argument);
+    EXPECT_THROW(find_candidate("hopper_roughness")->apply(base, {0.5}), std::invalid_argument) << "two parameters";
+    EXPECT_THROW(find_candidate("pair_rolling")->apply(base, {std::nan("")}), std::invalid_argument);
+}
+
+TEST(CandidateEffects, ProbeValues) {
+    const ParameterSpec p{"x", "", "", 0.0, 1.0};
+    EXPECT_EQ(probe_values(p, 0.0, true, 2), (std::vector<double>{0.5, 1.0}));
+    EXPECT_EQ(probe_values(p, 1.0, true, 2), (std::vector<double>{0.0, 0.5}));
+    EXPECT_EQ(probe_values(p, 0.5, true, 2), (std::vector<double>{0.0, 1.0}));
+    EXPECT_EQ(probe_values(p, 0.5, false, 3), (std::vector<double>{0.0, 0.5, 1.0}));
+    EXPECT_EQ(probe_values(p, 0.5, false, 1), (std::vector<double>{0.5}));
+    const auto q = probe_values({"s", "", "", 0.2, 1.0}, 0.4, true, 2);
+    ASSERT_EQ(q.size(), 2u);
+    EXPECT_NEAR(q[0], 0.7, 1e-12);
+    EXPECT_NEAR(q[1], 1.0, 1e-12);
+    for (double v : probe_values(p, 0.3, true, 4)) EXPECT_NE(v, 0.3);
+    EXPECT_THROW(probe_values(p, 0.5, true, 0), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- compare_with_measured
+
+TEST(CompareWithMeasured, ErrorsAreThesisEquationsAndNoiseIsNotCalledAnError) {
+    const SyntheticEngine engine;
+    const std::vector<SiloCase> cases = two_cases();
+    const analysis::MeasuredDataset measured = synthetic_measured(cases, engine);
+    std::vector<SiloResult> results;
+    for (const SiloCase& c : cases)
+        for (int r = 0; r < 4; ++r) {
+            SiloCase x = c;
+            x.run.seed = 1 + r;
+            results.push_back(engine(x));
+        }
+    const ModelComparison mc = compare_with_measured(cases, results, measured);
+    ASSERT_EQ(mc.cases.size(), 2u);
+    for (const CaseComparison& cc : mc.cases) {
+        ASSERT_TRUE(cc.fines_ratio);
+        const CurveComparison& f = *cc.fines_ratio;
+        const analysis::MeasuredSeries& m = *analysis::match_case(measured, cc.diameter_ratio, cc.fines_fraction)->find(analysis::Quantity::FinesRatio);
+        const analysis::CurveError e = analysis::curve_error(analysis::Curve{m.x, f.simulated_mean}, analysis::Curve{m.x, m.y});
+        EXPECT_DOUBLE_EQ(f.error.rmse, e.rmse);
+        EXPECT_DOUBLE_EQ(f.error.nrmse, e.nrmse);
+        double mean_y = 0;
+        for (double y : m.y) mean_y += y / m.y.size();
+        EXPECT_NEAR(f.error.nrmse, f.error.rmse / mean_y, 1e-12);
+        EXPECT_EQ(cc.replicates, 4);
+        EXPECT_TRUE(cc.flow_rate.present);
+        EXPECT_TRUE(cc.regions);
+        for (double s : f.replicate_std) EXPECT_GT(s, 0.0);
+    }
+    EXPECT_FALSE(mc.discrepancy_significant) << to_text(mc);
+
+    // The same data against a model with a rough hopper: flow rate and final rise are off.
+    std::vector<SiloCase> rough;
+    std::vector<SiloResult> rough_results;
+    for (const SiloCase& c : cases) rough.push_back(find_candidate("hopper_roughness")->apply(c, {0.9, 1.0}));
+    for (const SiloCase& c : rough)
+        for (int r = 0; r < 3; ++r) {
+            SiloCase x = c;
+            x.run.seed = 1 + r;
+            rough_results.push_back(engine(x));
+        }
+    CompareOptions o;
+    o.spread_from = &mc;
+    const ModelComparison bad = compare_with_measured(rough, rough_results, measured, o);
+    EXPECT_TRUE(bad.discrepancy_significant) << to_text(bad);
+    for (const CaseComparison& cc : bad.cases) {
+        EXPECT_TRUE(cc.flow_rate.significant);
+        EXPECT_LT(cc.flow_rate.relative_error, -0.2);
+        ASSERT_TRUE(cc.regions);
+        EXPECT_TRUE(cc.regions->final_rise.significant);
+        EXPECT_GT(cc.regions->final_rise.mean_residual, 0.0);
+    }
+    const std::string svg = svg_fines_ratio(mc.cases[0], &bad.cases[0], "rough");
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+    EXPECT_NE(svg_residuals(mc.cases[0]).find("</svg>"), std::string::npos);
+    EXPECT_NE(svg_flow_rate(mc, &bad).find("</svg>"), std::string::npos);
+    const nlohmann::json j = to_json(bad);
+    EXPECT_TRUE(j["overall"]["discrepancy_significant"].get<bool>());
+    EXPECT_EQ(j["cases"].size(), 2u);
+}
+
+TEST(CompareWithMeasured, UnmatchedAndUnknownCases) {
+    const SyntheticEngine engine;
+    const std::vector<SiloCase> cases = two_cases();
+    const analysis::MeasuredDataset measured = synthetic_measured({cases[0]}, engine);
+    std::vector<SiloResult> results{engine(cases[0]), engine(cases[1])};
+    const ModelComparison mc = compare_with_measured(cases, results, measured);
+    EXPECT_EQ(mc.cases.size(), 1u);
+    EXPECT_EQ(mc.unmatched_cases, std::vector<std::string>{"f0.40"});
+    SiloResult stray = engine(cases[0]);
+    stray.case_name = "nope";
+    EXPECT_THROW(compare_with_measured(cases, {stray}, measured), std::invalid_argument);
+    EXPECT_THROW(compare_with_measured({cases[1]}, {}, measured), std::invalid_argument);
+}
+
+TEST(CompareWithMeasured, FlowRateFromTheDischargedMassCurveWhenNoFlowRows) {
+    const SyntheticEngine engine;
+    SiloCase c = tiny_case("f0.20", 0.2);
+    analysis::MeasuredCase m;
+    m.mixture = "lab";
+    m.dr = 2.5;
+    m.fines_fraction = 0.2;
+    analysis::MeasuredSeries d;
+    for (int i = 0; i <= 20; ++i) {
+        d.x.push_back(0.01 * i);
+        d.y.push_back(0.015 * 0.01 * i);
+    }
+    m.series[analysis::Quantity::DischargedMass] = d;
+    const analysis::MeasuredDataset measured{{m}};
+    std::vector<SiloResult> results;
+    for (int r = 0; r < 3; ++r) {
+        c.run.seed = r + 1;
+        results.push_back(engine(c));
+    }
+    const ModelComparison mc = compare_with_measured({c}, results, measured);
+    ASSERT_EQ(mc.cases.size(), 1u);
+    EXPECT_TRUE(mc.cases[0].flow_rate.present);
+    EXPECT_EQ(mc.cases[0].flow_rate.source, "fit of discharged_mass");
+    EXPECT_NEAR(mc.cases[0].flow_rate.measured, 0.015, 1e-9);
+}
+
+// ---------------------------------------------------------------- decision logic (synthetic engine)
+
+TEST(DiagnosisLogic, NamesAHiddenRoughHopper) {
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("hopper_roughness")->apply(c, {0.8, 1.6}));
+    const DiagnosisReport r = diagnose_synthetic(truth);
+    EXPECT_EQ(r.verdict, Verdict::cause_named) << to_text(r);
+    ASSERT_FALSE(r.causes.empty());
+    EXPECT_EQ(r.causes.front(), "hopper_roughness") << to_text(r);
+    const CandidateResult& c = candidate(r, "hopper_roughness");
+    EXPECT_GT(c.improvement, 0.0);
+    EXPECT_GT(c.fitted[0], 0.55);
+    EXPECT_EQ(c.rank, 1);
+    ASSERT_EQ(c.gains.size(), 2u);
+    for (const CaseGain& g : c.gains)
+        if (g.held_out) {
+            EXPECT_LT(std::abs(g.flow_relative_error_after), std::abs(g.flow_relative_error_before));
+        }
+    EXPECT_TRUE(r.baseline.discrepancy_significant);
+    EXPECT_EQ(r.training_cases, std::vector<std::string>{"f0.20"});
+    EXPECT_EQ(r.held_out_cases, std::vector<std::string>{"f0.40"});
+}
+
+TEST(DiagnosisLogic, NamesHiddenBatchFilling) {
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("batch_filling")->apply(c, {0.25}));
+    const DiagnosisReport r = diagnose_synthetic(truth);
+    EXPECT_EQ(r.verdict, Verdict::cause_named) << to_text(r);
+    ASSERT_FALSE(r.causes.empty());
+    EXPECT_EQ(r.causes.front(), "batch_filling") << to_text(r);
+}
+
+TEST(DiagnosisLogic, NamesHiddenSizeSpread) {
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("size_spread")->apply(c, {0.12}));
+    const DiagnosisReport r = diagnose_synthetic(truth);
+    ASSERT_FALSE(r.causes.empty()) << to_text(r);
+    EXPECT_EQ(r.causes.front(), "size_spread") << to_text(r);
+}
+
+TEST(DiagnosisLogic, NoDiscrepancyForBaselineDataAcrossSeeds) {
+    for (std::uint64_t seed : {900u, 901u, 902u, 903u, 904u}) {
+        const DiagnosisReport r = diagnose_synthetic(two_cases(), {}, seed);
+        EXPECT_EQ(r.verdict, Verdict::no_significant_discrepancy) << "seed " << seed << "\n" << to_text(r);
+        EXPECT_TRUE(r.causes.empty());
+    }
+}
+
+TEST(DiagnosisLogic, UnexplainedWhenNoCandidateHasTheEffect) {
+    std::vector<SiloCase> truth = two_cases();
+    for (SiloCase& c : truth) c.geometry.bin_height_m = 0.12;   // the synthetic engine's wiggle no candidate makes
+    const DiagnosisReport r = diagnose_synthetic(truth);
+    EXPECT_EQ(r.verdict, Verdict::unexplained) << to_text(r);
+    EXPECT_TRUE(r.causes.empty());
+}
+
+TEST(DiagnosisLogic, TwoIndistinguishableCandidatesAreBothNamed) {
+    // A registry with the hopper candidate twice under two names: the data cannot tell them apart.
+    DiagnosisOptions o;
+    o.registry = {*find_candidate("hopper_roughness"), *find_candidate("hopper_roughness"), *find_candidate("pair_rolling")};
+    o.registry[1].name = "hopper_twin";
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("hopper_roughness")->apply(c, {0.8, 1.6}));
+    const DiagnosisReport r = diagnose_synthetic(truth, o);
+    EXPECT_EQ(r.verdict, Verdict::cannot_tell_apart) << to_text(r);
+    ASSERT_EQ(r.causes.size(), 2u);
+    std::vector<std::string> causes = r.causes;
+    std::sort(causes.begin(), causes.end());
+    EXPECT_EQ(causes, (std::vector<std::string>{"hopper_roughness", "hopper_twin"}));
+}
+
+TEST(DiagnosisLogic, ReportJsonTextPlotsAndProgress) {
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("hopper_roughness")->apply(c, {0.8, 1.6}));
+    const SyntheticEngine engine;
+    std::vector<DiagnosisProgress> seen;
+    DiagnosisOptions o;
+    o.max_runs_per_batch = 3;
+    const DiagnosisReport r = diagnose(two_cases(), synthetic_measured(truth, engine), o, engine.runner(),
+                                       [&](const DiagnosisProgress& p) { seen.push_back(p); });
+    ASSERT_FALSE(seen.empty());
+    EXPECT_EQ(seen.front().stage, "baseline");
+    EXPECT_EQ(seen.back().stage, "done");
+    EXPECT_DOUBLE_EQ(seen.back().fraction, 1.0);
+    for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i].runs_done, seen[i - 1].runs_done);
+    EXPECT_EQ(seen.back().runs_done, r.runs);
+
+    const nlohmann::json j = to_json(r);
+    EXPECT_EQ(j["verdict"], "cause_named");
+    EXPECT_EQ(j["causes"][0], "hopper_roughness");
+    EXPECT_EQ(j["candidates"].size(), 5u);
+    EXPECT_EQ(j["candidates"].back()["name"], "particle_shape");
+    EXPECT_FALSE(j["candidates"].back()["evaluated"].get<bool>());
+    EXPECT_TRUE(j["candidates"][0]["fitted"].contains("hopper_sliding_friction"));
+    EXPECT_TRUE(j["baseline"]["cases"][0]["regions"].contains("final_rise"));
+    EXPECT_EQ(nlohmann::json::parse(j.dump())["verdict"], "cause_named");
+    const std::string text = to_text(r);
+    EXPECT_NE(text.find("cause: hopper_roughness"), std::string::npos);
+    EXPECT_NE(text.find("WHAT THE BASELINE GETS WRONG"), std::string::npos);
+    EXPECT_NE(text.find("particle_shape"), std::string::npos);
+    const auto plots = diagnosis_plots(r);
+    EXPECT_TRUE(plots.count("f0.20_fines_ratio.svg"));
+    EXPECT_TRUE(plots.count("f0.40_residuals.svg"));
+    EXPECT_TRUE(plots.count("flow_rate.svg"));
+    EXPECT_NE(plots.at("f0.20_fines_ratio.svg").find("hopper_roughness"), std::string::npos);
+}
+
+TEST(DiagnosisLogic, BadInputs) {
+    const SyntheticEngine engine;
+    const analysis::MeasuredDataset measured = synthetic_measured(two_cases(), engine);
+    DiagnosisOptions o;
+    o.baseline_replicates = 1;
+    EXPECT_THROW(diagnose(two_cases(), measured, o, engine.runner()), std::invalid_argument);
+    o = {};
+    o.candidates = {"nope"};
+    EXPECT_THROW(diagnose(two_cases(), measured, o, engine.runner()), std::invalid_argument);
+    o = {};
+    EXPECT_THROW(diagnose({two_cases()[0]}, measured, o, engine.runner()), std::invalid_argument) << "nothing to hold out";
+    o.held_out_cases = {"f0.20", "f0.40"};
+    EXPECT_THROW(diagnose(two_cases(), measured, o, engine.runner()), std::invalid_argument) << "nothing to train on";
+    o = {};
+    std::atomic<bool> stop{true};
+    o.stop_requested = &stop;
+    EXPECT_THROW(diagnose(two_cases(), measured, o, engine.runner()), DiagnosisCancelled);
+    const DiagnosisRunner short_runner = [](const std::vector<SiloCase>&) { return std::vector<SiloResult>{}; };
+    EXPECT_THROW(diagnose(two_cases(), measured, {}, short_runner), std::runtime_error);
+}
+
+TEST(DiagnosisLogic, FailedRunsMakeACandidateUnscorableNotTheDiagnosisFail) {
+    // The engine "fails" (no samples, no flow) whenever the hopper is made rough.
+    const SyntheticEngine engine;
+    const DiagnosisRunner runner = [engine](const std::vector<SiloCase>& cases) {
+        std::vector<SiloResult> out;
+        for (const SiloCase& c : cases) {
+            if (c.contact.coarse_hopper.sliding_friction > 0.5) {
+                SiloResult failed;
+                failed.case_name = c.name;
+                failed.warnings = {"run failed: synthetic"};
+                out.push_back(failed);
+            } else {
+                out.push_back(engine(c));
+            }
+        }
+        return out;
+    };
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("batch_filling")->apply(c, {0.25}));
+    const DiagnosisReport r = diagnose(two_cases(), synthetic_measured(truth, engine), {}, runner);
+    const CandidateResult& h = candidate(r, "hopper_roughness");
+    EXPECT_FALSE(h.significant);
+    for (const FitProbe& p : h.probes)
+        if (p.parameters[0] > 0.5) {
+            EXPECT_TRUE(std::isinf(p.training_chi_square));
+        }
+    ASSERT_FALSE(r.causes.empty()) << to_text(r);
+    EXPECT_EQ(r.causes.front(), "batch_filling");
+}

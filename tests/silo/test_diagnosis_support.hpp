@@ -1,0 +1,150 @@
+#pragma once
+// Shared by the diagnosis tests: the tiny silo the twin experiments run, "measured" data made
+// from simulation results, and a synthetic stand-in for the engine (fast tests of the logic).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "analysis/measured_data.hpp"
+#include "silo/diagnosis.hpp"
+#include "silo/silo_case.hpp"
+#include "silo/silo_result.hpp"
+
+namespace granary::silo::test {
+
+// A silo shrunk to a few seconds of CPU per run: 45 mm bin, 35° hopper, 14 mm outlet (5.6 coarse
+// diameters), 3 g of 2.5 mm coarse and 1 mm fines (DR 2.5), about 1100-1900 particles. Softer
+// grains (E = 5 MPa, the engine's lower bound) allow a 2e-5 s step (45 % of the fines' Rayleigh
+// time). The fill is one stream from a cylinder covering most of the bin; batch_count is what the
+// batch_filling candidate (and the hidden filling effect) use.
+inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
+    SiloCase c;
+    c.name = name;
+    c.diameter_ratio = 2.5;
+    c.fines_fraction = fines_fraction;
+    c.fill_mass_kg = 0.003;
+    c.geometry.bin_diameter_m = 0.045;
+    c.geometry.bin_height_m = 0.08;
+    c.geometry.hopper_angle_deg = 35.0;
+    c.geometry.outlet_diameter_m = 0.014;
+    MaterialSpec soft;
+    soft.youngs_modulus_pa = 5e6;
+    c.contact.wall_material = soft;
+    SpeciesSpec coarse{.name = "coarse"};
+    coarse.diameter_m = 0.0025;
+    coarse.mass_fraction = 1.0 - fines_fraction;
+    coarse.material = soft;
+    SpeciesSpec fines{.name = "fines"};
+    fines.diameter_m = 0.0025 / 2.5;
+    fines.mass_fraction = fines_fraction;
+    fines.material = soft;
+    c.species = {coarse, fines};
+    c.filling.region_radius_m = 0.018;
+    c.filling.region_z_min_m = 0.024;
+    c.filling.region_z_max_m = 0.08;
+    c.filling.batch_count = 3;
+    c.run.time_step_s = 2e-5;
+    c.run.max_fill_time_s = 1.0;
+    c.run.max_settle_time_s = 0.3;
+    c.run.max_discharge_time_s = 1.0;
+    c.run.jam_time_s = 0.3;
+    c.run.segregation_samples = 10;
+    c.run.threads = 1;
+    c.run.force_lanes = 1;
+    return c;
+}
+
+// The lab's view of one run per case: its trolley samples (fines_ratio rows) and its flow-rate fit
+// (one flow_rate row). results[i] belongs to cases[i].
+inline analysis::MeasuredDataset measured_from_runs(const std::vector<SiloCase>& cases,
+                                                    const std::vector<SiloResult>& results) {
+    analysis::MeasuredDataset d;
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        analysis::MeasuredCase m;
+        m.mixture = cases[i].name;
+        m.dr = cases[i].diameter_ratio;
+        m.fines_fraction = cases[i].fines_fraction;
+        analysis::MeasuredSeries fr;
+        for (const SegregationSample& s : results[i].segregation) {
+            if (!fr.x.empty() && !(s.cumulative_mass_ratio > fr.x.back())) continue;
+            fr.x.push_back(std::min(s.cumulative_mass_ratio, 1.0));
+            fr.y.push_back(s.fines_ratio);
+        }
+        if (!fr.x.empty()) m.series[analysis::Quantity::FinesRatio] = fr;
+        if (results[i].flow.valid) {
+            analysis::MeasuredSeries fl;
+            fl.x = {0.0};
+            fl.y = {results[i].flow.rate_kg_s};
+            m.series[analysis::Quantity::FlowRate] = fl;
+        }
+        d.cases.push_back(std::move(m));
+    }
+    return d;
+}
+
+// ---- a synthetic engine: each candidate leaves its own signature, plus seed noise ----
+//   hopper sliding h, rolling factor f:  flow x (1 - 0.6 (h - 0.4)) (1 - 0.08 (f - 1)); final rise + 1.2 (h - 0.4)
+//   batch filling, pour fraction p:      early + 1.2 (0.9 - p) (1 - x)^3, late - 0.8 (0.9 - p) x^6
+//   size spread w:                       middle - 3 w sin(pi x)
+//   pair rolling r:                      flow x (1 - 0.05 (r - 0.7)); early - 0.4 (r - 0.7) (1 - x)^4
+//   bin height > 0.1 m (no candidate):   + 0.5 sin(6 pi x)
+struct SyntheticEngine {
+    double flow_noise = 0.04;     // relative, one run
+    double curve_noise = 0.08;    // absolute, per trolley sample
+    SiloResult operator()(const SiloCase& c) const {
+        std::mt19937_64 rng(c.run.seed * 1000003ULL + std::hash<std::string>{}(c.name));
+        std::normal_distribution<double> n01(0.0, 1.0);
+        const double h = c.contact.coarse_hopper.sliding_friction;
+        const double f = c.contact.coarse_hopper.rolling_friction / 0.6;
+        const bool batches = c.filling.protocol == FillingProtocol::batches;
+        const double p = c.filling.region_radius_m / (0.5 * c.geometry.bin_diameter_m);
+        const SpeciesSpec& coarse = c.species[0];
+        const double w = coarse.distribution == SizeDistribution::uniform_diameter
+                             ? (coarse.diameter_max_m - coarse.diameter_min_m) / (coarse.diameter_max_m + coarse.diameter_min_m)
+                             : 0.0;
+        const double r = c.contact.coarse_fines.rolling_friction;
+        SiloResult out;
+        out.case_name = c.name;
+        out.replicate = c.replicate;
+        out.flow.valid = true;
+        out.flow.rate_kg_s = 0.017 * (1 - 0.6 * (h - 0.4)) * (1 - 0.08 * (f - 1)) * (1 - 0.05 * (r - 0.7)) *
+                             (1 - c.fines_fraction * 0.2) * (1 + flow_noise * n01(rng));
+        out.porosity = std::nan("");
+        const int n = 10;
+        const double phase = 0.02 * n01(rng);
+        for (int k = 0; k < n; ++k) {
+            const double x = (k + 1.0) / n - 0.01 + phase * (k + 1 < n ? 1 : 0);
+            double y = 1 + 0.5 * std::exp(-x / 0.1) - 0.25 * std::sin(M_PI * x) + 0.4 * std::pow(x, 8);
+            y += 1.2 * (h - 0.4) * std::pow(x, 8);
+            if (batches) y += 1.2 * (0.9 - p) * std::pow(1 - x, 3) - 0.8 * (0.9 - p) * std::pow(x, 6);
+            y -= 3 * w * std::sin(M_PI * x);
+            y -= 0.4 * (r - 0.7) * std::pow(1 - x, 4);
+            if (c.geometry.bin_height_m > 0.1) y += 0.5 * std::sin(6 * M_PI * x);
+            y *= 1 + (1 - c.fines_fraction);   // stronger segregation at low fines fractions
+            y = y / 2 + 0.5;
+            y += curve_noise * n01(rng);
+            SegregationSample s;
+            s.cumulative_mass_ratio = std::min(x, 1.0);
+            s.fines_ratio = std::max(y, 0.0);
+            out.segregation.push_back(s);
+        }
+        return out;
+    }
+    DiagnosisRunner runner() const {
+        return [engine = *this](const std::vector<SiloCase>& cases) {
+            std::vector<SiloResult> out;
+            for (const SiloCase& c : cases) out.push_back(engine(c));
+            return out;
+        };
+    }
+};
+
+inline double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace granary::silo::test
