@@ -1,0 +1,116 @@
+// Engine throughput on a settled bed of the thesis material: 3.68 mm + 1.7 mm spheres,
+// 30 % fines by mass, Test 15 coefficients, dt = 1e-5 s, in a box. Prints particle-steps per
+// second for 1 and 2 threads, measured in the same run on the same settled state.
+//
+//   bench_settled_bed [--particles N] [--steps S] [--fines-diameter D]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <string>
+
+#include "dem/insertion.hpp"
+#include "dem/system.hpp"
+
+using namespace granary::dem;
+
+namespace {
+
+struct Options {
+    long long particles = 20000;
+    long long steps = 2000;
+    double fines_diameter = 0.0017;
+};
+
+Options parse(int argc, char** argv) {
+    Options o;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        if (!std::strcmp(argv[i], "--particles")) o.particles = std::atoll(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--steps")) o.steps = std::atoll(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--fines-diameter")) o.fines_diameter = std::atof(argv[i + 1]);
+        else {
+            std::fprintf(stderr, "unknown option %s\n", argv[i]);
+            std::exit(2);
+        }
+    }
+    return o;
+}
+
+// A box of side `width`, filled by rain from above and settled.
+void build_bed(System& sys, const Options& o) {
+    const Material pasta{2.5e7, 0.25, 1348.0};
+    const int coarse = sys.materials.add_type("coarse", pasta);
+    const int fines = sys.materials.add_type("fines", pasta);
+    const int wall = sys.materials.add_type("wall", pasta);
+    sys.materials.set_pair(coarse, coarse, {0.5, 0.4, 0.3});
+    sys.materials.set_pair(coarse, fines, {0.5, 0.4, 0.7});
+    sys.materials.set_pair(fines, fines, {0.5, 0.4, 0.7});
+    sys.materials.set_pair(coarse, wall, {0.5, 0.4, 0.6});
+    sys.materials.set_pair(fines, wall, {0.5, 0.4, 0.9});
+
+    std::vector<InsertionSpecies> species(2);
+    species[0] = {coarse, 1348.0, 0.00368, DiameterDistribution::single, 0, 0, 0.0};
+    species[1] = {fines, 1348.0, o.fines_diameter, DiameterDistribution::single, 0, 0, 0.0};
+    // Mass for the requested count at 30 % fines by mass.
+    const std::vector<double> w = number_fractions({0.7, 0.3}, {species[0].mean_particle_mass(), species[1].mean_particle_mass()});
+    const double mean_mass = w[0] * species[0].mean_particle_mass() + w[1] * species[1].mean_particle_mass();
+    const double total = mean_mass * static_cast<double>(o.particles);
+    species[0].target_mass_kg = 0.7 * total;
+    species[1].target_mass_kg = 0.3 * total;
+
+    const double volume = total / 1348.0 / 0.6;  // bed volume at ~0.6 solid fraction
+    const double width = std::cbrt(volume / 1.0);
+    sys.add_wall(std::make_unique<PlaneWall>(wall, "floor", Vec3(0, 0, 0), Vec3(0, 0, 1), false));
+    sys.add_wall(std::make_unique<PlaneWall>(wall, "x0", Vec3(0, 0, 0), Vec3(1, 0, 0), false));
+    sys.add_wall(std::make_unique<PlaneWall>(wall, "x1", Vec3(width, 0, 0), Vec3(-1, 0, 0), false));
+    sys.add_wall(std::make_unique<PlaneWall>(wall, "y0", Vec3(0, 0, 0), Vec3(0, 1, 0), false));
+    sys.add_wall(std::make_unique<PlaneWall>(wall, "y1", Vec3(0, width, 0), Vec3(0, -1, 0), false));
+
+    auto plan = plan_insertion(species, sys.rng());
+    const double r = 0.5 * width;
+    const RegionInserter inserter(CylinderRegion{r, r, r * 0.999, 0.0, 3.0 * width}, Vec3(0, 0, -0.5));
+    while (!plan.empty()) {
+        inserter.insert(sys, plan, 5000, species);
+        sys.run(1000);
+    }
+    while (sys.kinetic_energy() / static_cast<double>(sys.particles.size()) > 1e-9 && sys.time() < 1.5) sys.run(1000);
+}
+
+double time_steps(System& sys, long long steps) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sys.run(steps);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
+    const Options o = parse(argc, argv);
+    SystemSettings s;
+    s.time_step_s = 1e-5;
+    s.skin_m = 0.4 * o.fines_diameter;
+    s.threads = 2;
+    System sys(s);
+    build_bed(sys, o);
+    std::printf("settled bed: %zu particles, %d contacts, %.3f s simulated, KE %.3e J\n", sys.particles.size(),
+                sys.contact_count(), sys.time(), sys.kinetic_energy());
+
+    std::stringstream snapshot;  // both thread counts start from the same state
+    sys.save(snapshot);
+    const std::string state = snapshot.str();
+    double rate[3] = {0, 0, 0};
+    for (int threads : {1, 2}) {
+        std::stringstream in(state);
+        sys.load(in);
+        sys.set_threads(threads);
+        const long long rebuilds0 = sys.rebuild_count();
+        const double wall = time_steps(sys, o.steps);
+        rate[threads] = static_cast<double>(sys.particles.size()) * static_cast<double>(o.steps) / wall;
+        std::printf("threads %d: %lld steps in %.3f s -> %.3e particle-steps/s (%lld rebuilds)\n", threads, o.steps,
+                    wall, rate[threads], sys.rebuild_count() - rebuilds0);
+    }
+    std::printf("speed-up 2 threads / 1 thread: %.2f\n", rate[2] / rate[1]);
+}

@@ -1,0 +1,136 @@
+// End-to-end runs of a tiny silo: fill, settle, discharge, measurements; jam detection;
+// checkpoint-resume bit-exactness.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "silo/silo_run.hpp"
+
+using namespace granary::silo;
+
+namespace {
+
+SiloCase tiny_silo(double fines_fraction) {
+    SiloCase c;
+    c.name = "tiny";
+    c.geometry.bin_diameter_m = 0.04;
+    c.geometry.bin_height_m = 0.06;
+    c.geometry.outlet_diameter_m = 0.016;
+    c.fill_mass_kg = 0.008;
+    SpeciesSpec coarse;
+    coarse.name = "coarse";
+    coarse.mass_fraction = 1.0 - fines_fraction;
+    c.species.push_back(coarse);
+    if (fines_fraction > 0) {
+        SpeciesSpec fines;
+        fines.name = "fines";
+        fines.diameter_m = 0.0017;
+        fines.mass_fraction = fines_fraction;
+        c.species.push_back(fines);
+        c.diameter_ratio = 0.00368 / 0.0017;
+        c.fines_fraction = fines_fraction;
+    }
+    c.filling.region_radius_m = 0.015;
+    c.filling.region_z_min_m = 0.01;
+    c.filling.region_z_max_m = 0.06;
+    c.filling.insertion_rate_per_s = 100000;
+    c.run.threads = 1;
+    c.run.max_fill_time_s = 1.0;
+    c.run.max_settle_time_s = 0.5;
+    c.run.max_discharge_time_s = 3.0;
+    c.run.jam_time_s = 0.2;
+    c.run.segregation_samples = 10;
+    c.run.seed = 42;
+    return c;
+}
+
+double total_discharged(const TimeSample& s) {
+    double m = 0;
+    for (double d : s.discharged_kg) m += d;
+    return m;
+}
+
+}  // namespace
+
+TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
+    const SiloCase c = tiny_silo(0.3);
+    const SiloResult r = run_silo_case(c);
+
+    // Fill reaches each species' target mass to within one particle.
+    ASSERT_EQ(r.fill.size(), 2u);
+    const double coarse_mass = 1348 * 3.14159265 / 6 * std::pow(0.00368, 3);
+    const double fines_mass = 1348 * 3.14159265 / 6 * std::pow(0.0017, 3);
+    EXPECT_NEAR(r.fill[0].achieved_kg, r.fill[0].target_kg, coarse_mass);
+    EXPECT_NEAR(r.fill[1].achieved_kg, r.fill[1].target_kg, fines_mass);
+    EXPECT_GT(r.fill[1].count, r.fill[0].count);
+
+    EXPECT_FALSE(r.jammed);
+    EXPECT_NEAR(r.mass_left_kg, 0.0, 1e-12);
+    ASSERT_TRUE(r.flow.valid);
+    // Beverloo for this outlet is about 0.015 kg/s: the DEM must land in the same range.
+    EXPECT_GT(r.flow.rate_kg_s, 0.005);
+    EXPECT_LT(r.flow.rate_kg_s, 0.05);
+    EXPECT_GT(r.flow.r_squared, 0.95);
+    EXPECT_GT(r.flow.window_end_s, r.flow.window_start_s);
+
+    // Time series every 1 ms, discharged mass non-decreasing, ends at the fill mass.
+    ASSERT_GT(r.series.size(), 10u);
+    EXPECT_NEAR(r.series[1].time_s - r.series[0].time_s, 1e-3, 1e-9);
+    for (std::size_t k = 1; k < r.series.size(); ++k)
+        EXPECT_GE(total_discharged(r.series[k]), total_discharged(r.series[k - 1]));
+    EXPECT_NEAR(total_discharged(r.series.back()), r.fill[0].achieved_kg + r.fill[1].achieved_kg, 1e-12);
+
+    // Segregation curve: samples cover the stream; the mass-weighted mean ratio is 1.
+    ASSERT_GE(r.segregation.size(), 5u);
+    EXPECT_NEAR(r.segregation.back().cumulative_mass_ratio, 1.0, 1e-9);
+    double weighted = 0, mass = 0;
+    for (const SegregationSample& s : r.segregation) {
+        weighted += s.fines_ratio * s.mass_kg;
+        mass += s.mass_kg;
+    }
+    EXPECT_NEAR(weighted / mass, 1.0, 1e-9);
+    EXPECT_NEAR(r.arteaga_tuzun_limit, 4.0 / (4.0 + c.diameter_ratio), 1e-12);
+}
+
+TEST(SiloRun, BlockedOutletIsReportedAsJammedNotAsZeroFlow) {
+    SiloCase c = tiny_silo(0.0);
+    c.geometry.outlet_diameter_m = 0.005;  // narrower than 1.5 coarse diameters: a stable arch
+    const SiloResult r = run_silo_case(c);
+    EXPECT_TRUE(r.jammed);
+    EXPECT_FALSE(r.flow.valid);
+    EXPECT_GT(r.mass_left_kg, 0.5 * c.fill_mass_kg);
+}
+
+TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
+    const SiloCase c = tiny_silo(0.3);
+    const SiloResult reference = run_silo_case(c);
+
+    const std::string path = (std::filesystem::temp_directory_path() / "granary_test_resume.ckpt").string();
+    std::filesystem::remove(path);
+    std::atomic<bool> stop{false};
+    RunHooks hooks;
+    hooks.checkpoint_path = path;
+    hooks.stop_requested = &stop;
+    hooks.progress_every_s = 0.0;
+    int calls = 0;
+    hooks.on_progress = [&](const RunProgress& p) {
+        if (p.phase == "discharge" && ++calls == 20) stop = true;  // interrupt mid-discharge
+    };
+    EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
+    ASSERT_TRUE(std::filesystem::exists(path));
+
+    stop = false;
+    hooks.on_progress = nullptr;
+    const SiloResult resumed = run_silo_case(c, hooks);
+    std::filesystem::remove(path);
+
+    ASSERT_EQ(resumed.series.size(), reference.series.size());
+    for (std::size_t k = 0; k < reference.series.size(); ++k)
+        ASSERT_EQ(resumed.series[k].discharged_kg, reference.series[k].discharged_kg) << "sample " << k;
+    EXPECT_EQ(resumed.flow.rate_kg_s, reference.flow.rate_kg_s);
+    EXPECT_TRUE(resumed.porosity == reference.porosity || (std::isnan(resumed.porosity) && std::isnan(reference.porosity)));
+    EXPECT_EQ(resumed.steps, reference.steps);
+}
