@@ -2,7 +2,7 @@
 # Granary vs LIGGGHTS 3.8.0: speed of the same silo discharge, on 1 core and on 2.
 #
 # usage: bench/vs_liggghts.sh [--quick] [--dr3] [--repeats N] [--stretch S] [--configs "1 2"]
-#                             [--out DIR] [--case NAME]
+#                             [--out DIR] [--case NAME] [--report-only]
 #   default   case `perf` of bench/liggghts/cases.json: thesis rig (STL meshes, 96 facets
 #             around, the same file in both codes), Test 15, dt 1e-5 s, DR 2.16, 30 % fines,
 #             0.3 kg (about 31 800 particles); 0.2 s of discharge timed; 3 repeats; median
@@ -10,6 +10,7 @@
 #   --quick   smoke invocation: case `tiny` (full rig, 0.02 kg, about 2 100 particles), 0.05 s, 1 repeat
 #   --out     work directory (default bench/liggghts/runs/vs); the settled beds are kept there
 #             and reused by later invocations (delete the directory to fill again)
+#   --report-only  print the report of the runs already in --out
 #
 # Method (symmetrical): each code fills and settles the case once from the same insertion
 # settings (thesis section 5.2) and keeps the settled bed (Granary: run_case --stop-at-discharge
@@ -20,6 +21,7 @@
 #             first and last progress reports (all but the first 100-step chunk of the stretch)
 # particle-steps/s = particles in the settled bed x steps / wall seconds (same definition for
 # both). Wall seconds are given per full stretch (Granary's scaled by N / steps it timed).
+# W_kg_s: slope of the discharged mass over the second half of the stretch.
 # Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.25 s
 # over the whole timed invocation (loading the restart/checkpoint included), per particle.
 # LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
@@ -30,7 +32,7 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/liggghts/common.sh"
 
-CASES="perf"; REPEATS=3; STRETCH=0.2; CONFIGS="1 2"; OUT=""
+CASES="perf"; REPEATS=3; STRETCH=0.2; CONFIGS="1 2"; OUT=""; REPORT_ONLY=0
 while [ $# -gt 0 ]; do
     case $1 in
         --quick) CASES="tiny"; REPEATS=1; STRETCH=0.05; shift ;;
@@ -40,6 +42,7 @@ while [ $# -gt 0 ]; do
         --stretch) STRETCH=$2; shift 2 ;;
         --configs) CONFIGS=$2; shift 2 ;;
         --out) OUT=$2; shift 2 ;;
+        --report-only) REPORT_ONLY=1; shift ;;
         -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
@@ -69,53 +72,55 @@ for CASE in $CASES; do
     mkdir -p "$W"
     setup_case "$CASE" 1 "$W"
     GSETS=("${SETS[@]}")
-    # --- settle once per code (side by side, one core each) ---
-    if [ ! -s "$W/granary_settled.ckpt" ]; then
-        log "Granary: fill and settle $CASE"
-        rm -f "$W/granary_settled.ckpt"
-        $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads 1 \
-            --checkpoint "$W/granary_settled.ckpt" --stop-at-discharge --out "$W/granary_settle.json" \
-            2> "$W/granary_settle.stderr" &
-        gpid=$!
-    else
-        gpid=""
-    fi
-    if [ ! -s "$W/liggghts_settled.restart" ]; then
-        log "LIGGGHTS: fill and settle $CASE"
-        python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$W/liggghts_settle" fill \
-            --restart "$W/liggghts_settled.restart" >/dev/null
-        liggghts_argv 1
-        (cd "$W/liggghts_settle" && "${LCMD[@]}" > screen.txt 2>&1) &
-        lpid=$!
-    else
-        lpid=""
-    fi
-    [ -z "$gpid" ] || wait "$gpid" || { log "Granary settle failed: $W/granary_settle.stderr"; exit 1; }
-    [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS settle failed: $W/liggghts_settle/log.liggghts"; exit 1; }
-    grep -h GRANARY_SETTLED "$W/liggghts_settle/log.liggghts" | tail -1 >&2 || true
+    if [ "$REPORT_ONLY" = 0 ]; then
+        # --- settle once per code (side by side, one core each) ---
+        if [ ! -s "$W/granary_settled.ckpt" ]; then
+            log "Granary: fill and settle $CASE"
+            rm -f "$W/granary_settled.ckpt"
+            $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads 1 \
+                --checkpoint "$W/granary_settled.ckpt" --stop-at-discharge --out "$W/granary_settle.json" \
+                2> "$W/granary_settle.stderr" &
+            gpid=$!
+        else
+            gpid=""
+        fi
+        if [ ! -s "$W/liggghts_settled.restart" ]; then
+            log "LIGGGHTS: fill and settle $CASE"
+            python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$W/liggghts_settle" fill \
+                --restart "$W/liggghts_settled.restart" >/dev/null
+            liggghts_argv 1
+            (cd "$W/liggghts_settle" && "${LCMD[@]}" > screen.txt 2>&1) &
+            lpid=$!
+        else
+            lpid=""
+        fi
+        [ -z "$gpid" ] || wait "$gpid" || { log "Granary settle failed: $W/granary_settle.stderr"; exit 1; }
+        [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS settle failed: $W/liggghts_settle/log.liggghts"; exit 1; }
+        grep -h GRANARY_SETTLED "$W/liggghts_settle/log.liggghts" | tail -1 >&2 || true
 
-    # --- timed stretches, one at a time ---
-    for np in $CONFIGS; do
-        for r in $(seq 1 "$REPEATS"); do
-            d=$W/liggghts_np${np}_r$r
-            python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch \
-                --restart "$W/liggghts_settled.restart" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
-            cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
-            log "LIGGGHTS $CASE np $np repeat $r (load $(cat "$d/loadavg"))"
-            liggghts_argv "$np"
-            (cd "$d" && $PEAK "$d/peak.json" -- "${LCMD[@]}" > screen.txt 2>&1) || log "LIGGGHTS failed: $d/log.liggghts"
+        # --- timed stretches, one at a time ---
+        for np in $CONFIGS; do
+            for r in $(seq 1 "$REPEATS"); do
+                d=$W/liggghts_np${np}_r$r
+                python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch \
+                    --restart "$W/liggghts_settled.restart" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
+                cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
+                log "LIGGGHTS $CASE np $np repeat $r (load $(cat "$d/loadavg"))"
+                liggghts_argv "$np"
+                (cd "$d" && $PEAK "$d/peak.json" -- "${LCMD[@]}" > screen.txt 2>&1) || log "LIGGGHTS failed: $d/log.liggghts"
 
-            d=$W/granary_t${np}_r$r
-            mkdir -p "$d"
-            cp "$W/granary_settled.ckpt" "$d/ckpt"
-            cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
-            log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
-            $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
-                --checkpoint "$d/ckpt" --set "/run/max_discharge_time_s=$STRETCH" --set /run/jam_time_s=100 \
-                --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
-            rm -f "$d/ckpt"
+                d=$W/granary_t${np}_r$r
+                mkdir -p "$d"
+                cp "$W/granary_settled.ckpt" "$d/ckpt"
+                cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
+                log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
+                $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
+                    --checkpoint "$d/ckpt" --set "/run/max_discharge_time_s=$STRETCH" --set /run/jam_time_s=100 \
+                    --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
+                rm -f "$d/ckpt"
+            done
         done
-    done
+    fi
 
     # --- report ---
     python3 - "$W" "$STRETCH" "$CONFIGS" "$REPEATS" <<'PY' | tee "$W/report.txt"
@@ -162,7 +167,7 @@ def granary(np_, r):
                 timed_steps=dis["steps"])
 
 print("== %s: %d steps (%.3g s) of discharge from the settled bed, %d repeat(s), median" % (case["name"], nsteps, stretch, repeats))
-print("%-4s %-9s %9s %10s %12s %9s %10s %9s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "wall_s of repeats (load)"))
+print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "wall_s of repeats (load)"))
 for np_ in configs:
     res = {}
     for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
@@ -182,9 +187,10 @@ for np_ in configs:
         ratio = ""
         if code == "Granary" and "LIGGGHTS_rate" in res:
             ratio = "%.2f" % (rate / res["LIGGGHTS_rate"])
-        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %s" % (
+        rss = statistics.median(x["rss"] for x in runs)
+        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %s" % (
             np_, code, atoms, wall, rate, ratio, statistics.median(x["flow"] for x in runs),
-            statistics.median(x["rss"] for x in runs) / atoms,
+            rss / atoms, rss / 1024.0,
             " ".join("%.2f(%.1f)" % (x["wall"], x["load"]) for x in runs)))
 PY
 done

@@ -207,10 +207,10 @@ def main(argv):
     if mode != "stretch":
         add("unfix stopper")
     if mode != "stretch":
-        add("reset_timestep 0")
+        add("variable s0 equal $(step)")
     add("fix flowC coarse massflow/mesh mesh outlet count once point_at_outlet 0. 0. %.9g" % (zout - 1.0))
     add("fix flowF fines massflow/mesh mesh outlet count once point_at_outlet 0. 0. %.9g" % (zout - 1.0))
-    add("variable tdis equal step*dt")
+    add("variable tdis equal (step-%s)*dt" % ("${s0}" if mode != "stretch" else "0"))
     add("variable outC equal f_flowC[1]")
     add("variable outF equal f_flowF[1]")
     add("variable nC equal f_flowC[2]")
@@ -229,7 +229,7 @@ def main(argv):
     add("variable mprev equal -1")
     add("variable stall equal 0")
     add("label dis")
-    add("run %d pre no post no" % chunk)
+    add("run %d post no" % chunk)   # pre yes: massflow/print need their set-up
     add('if "${natoms} == 0" then "jump SELF disdone"')
     add('if "${outall} > ${mprev}" then "variable stall equal 0" else "variable stall equal $(v_stall+1)"')
     add("variable mprev equal ${outall}")
