@@ -59,10 +59,11 @@ std::string read_file(const std::string& path) {
     return s.str();
 }
 
-std::unique_ptr<Backend> connect(const CliArgs& cli) {
+// may_create: submitting to --db creates the file; reading a missing one is a typo.
+std::unique_ptr<Backend> connect(const CliArgs& cli, bool may_create = false) {
     if (auto db = cli.value("db")) {
         if (cli.value("server")) throw UsageError("give either --db or --server, not both");
-        if (!std::filesystem::exists(*db)) throw UsageError("no database file '" + *db + "'");
+        if (!may_create && !std::filesystem::exists(*db)) throw UsageError("no database file '" + *db + "'");
         return local_backend(*db);
     }
     std::string url = cli.value("server").value_or(server::env("GRANARY_SERVER").value_or("http://127.0.0.1:8080"));
@@ -94,7 +95,7 @@ int dispatch(const std::string& command, const std::vector<std::string>& args) {
         std::string text = read_file(pos[0]);
         // A fresh key per invocation: a retry after a lost reply cannot create the study twice.
         std::string key = cli.value("key").value_or("submit-" + server::random_hex(12));
-        auto backend = connect(cli);
+        auto backend = connect(cli, true);
         json out = backend->submit(text, std::filesystem::path(pos[0]).filename().string(), key);
         std::string note = out["created"].get<bool>() ? "submitted" : "already submitted with this key";
         return print(cli, out, note + ": " + format_study(out));

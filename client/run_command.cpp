@@ -114,12 +114,10 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
     }
 
     server::LocalJobSource source(db, queue, study_id);
-    server::Store watch(db);
-    server::StudyCatalog catalog(watch);
     options.checkpoint_dir = server::checkpoint_dir_for(db);
     options.progress_log_every_s = 15;
     options.idle_poll_s = 0.5;
-    options.finished = [&] { return catalog.finished(study_id); };
+    options.exit_when_drained = true;   // the source only serves this study
     options.log = [](const std::string& line) { std::fprintf(stderr, "granary: %s\n", line.c_str()); };
     server::WorkerIdentity who{server::make_worker_id(), server::host_name(), server::engine_version()};
     server::Worker worker(source, runner, who, options, stop);
@@ -127,12 +125,13 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
 
     auto backend = local_backend(db);
     json study = backend->study(study_id);
-    if (stop.load() && !catalog.finished(study_id)) {
+    if (stop.load() && (study["counts"]["queued"].get<int>() > 0 || study["counts"]["running"].get<int>() > 0)) {
         std::fprintf(stderr, "granary: interrupted; run the same command again to resume study %lld\n",
                      static_cast<long long>(study_id));
         return exit_code::interrupted;
     }
     std::printf("%s", format_results(backend->results(study_id)).c_str());
+    std::fflush(stdout);   // the table before the log lines that follow on stderr
     write_outputs(*backend, study_id, out_dir);
     std::fprintf(stderr, "granary: wrote %s/results.json, results.csv, segregation.csv, plots/*.svg, timeseries/\n",
                  out_dir.c_str());

@@ -322,12 +322,10 @@ void HttpApi::worker_routes(httplib::Server& server) {
         WorkerIdentity who = wire::identity_from(r);
         auto study = r.optional_integer("study_id");
         r.finish();
-        auto claim = JobQueue(store, config_.queue).claim(who, study);
-        if (!claim) {
-            res.status = 204;
-            return;
-        }
-        send_json(res, 200, wire::to_json(*claim));
+        JobQueue queue(store, config_.queue);
+        ClaimOutcome out{queue.claim(who, study), 0};
+        if (!out.claim) out.unfinished = queue.unfinished(study);
+        send_json(res, 200, wire::to_json(out));
     });
     post(server, "/api/worker/heartbeat", {},
          [this, lease_reply](const Request& req, Response& res, Store& store, const Query&) {

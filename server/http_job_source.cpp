@@ -49,11 +49,10 @@ LeaseOutcome HttpJobSource::lease_call(const std::string& path, const json& body
     return out;
 }
 
-std::optional<Claim> HttpJobSource::claim(const WorkerIdentity& who) {
+ClaimOutcome HttpJobSource::claim(const WorkerIdentity& who) {
     Reply reply = post("/api/worker/claim", wire::to_json(who));
-    if (reply.status == 204) return std::nullopt;
     try {
-        return wire::claim_from_json(reply.body);
+        return wire::claim_outcome_from_json(reply.body);
     } catch (const std::exception& e) {
         throw SourceRefused("server sent a malformed claim: " + std::string(e.what()));
     }

@@ -17,7 +17,7 @@ public:
     HttpJobSource(const std::string& server_url, std::string token, double timeout_s = 60.0);
     ~HttpJobSource() override;
 
-    std::optional<Claim> claim(const WorkerIdentity& who) override;
+    ClaimOutcome claim(const WorkerIdentity& who) override;
     LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) override;
     LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) override;
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) override;

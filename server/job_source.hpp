@@ -19,10 +19,17 @@ struct SourceRefused : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+// A claim, or none and how many jobs are still queued (backing off) or running elsewhere:
+// a crashed worker's job becomes claimable again when its lease expires.
+struct ClaimOutcome {
+    std::optional<Claim> claim;
+    int unfinished = 0;
+};
+
 class JobSource {
 public:
     virtual ~JobSource() = default;
-    virtual std::optional<Claim> claim(const WorkerIdentity& who) = 0;
+    virtual ClaimOutcome claim(const WorkerIdentity& who) = 0;
     virtual LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) = 0;
     virtual LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) = 0;
     virtual LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) = 0;

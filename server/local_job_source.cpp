@@ -19,8 +19,12 @@ auto LocalJobSource::locked(Fn&& fn) {
     }
 }
 
-std::optional<Claim> LocalJobSource::claim(const WorkerIdentity& who) {
-    return locked([&] { return queue_.claim(who, study_id_); });
+ClaimOutcome LocalJobSource::claim(const WorkerIdentity& who) {
+    return locked([&] {
+        ClaimOutcome out{queue_.claim(who, study_id_), 0};
+        if (!out.claim) out.unfinished = queue_.unfinished(study_id_);
+        return out;
+    });
 }
 LeaseOutcome LocalJobSource::heartbeat(const std::string& token, const std::optional<ProgressReport>& progress) {
     return locked([&] { return queue_.heartbeat(token, progress); });

@@ -14,7 +14,7 @@ public:
     // study_id: claim only that study's jobs (granary run).
     LocalJobSource(const std::string& db_path, QueueConfig config, std::optional<std::int64_t> study_id = std::nullopt);
 
-    std::optional<Claim> claim(const WorkerIdentity& who) override;
+    ClaimOutcome claim(const WorkerIdentity& who) override;
     LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) override;
     LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) override;
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) override;

@@ -73,6 +73,13 @@ std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<st
     });
 }
 
+int JobQueue::unfinished(std::optional<std::int64_t> study_id) {
+    Statement s = store_.prepare(
+        "SELECT COUNT(*) FROM jobs WHERE state IN ('queued', 'running') AND (?1 IS NULL OR study_id = ?1)");
+    s.bind(study_id).step();
+    return static_cast<int>(s.integer(0));
+}
+
 std::optional<JobQueue::HeldJob> JobQueue::find_held(const std::string& lease_token) {
     Statement s = store_.prepare(
         "SELECT id, current_attempt_id, failures, max_failures FROM jobs WHERE lease_token = ? AND state = 'running'");

@@ -60,6 +60,8 @@ public:
 
     // Takes the oldest claimable job (optionally of one study) under a new lease.
     std::optional<Claim> claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id = std::nullopt);
+    // Jobs queued or running (optionally of one study): 0 means the queue is drained.
+    int unfinished(std::optional<std::int64_t> study_id = std::nullopt);
     // Renews the lease and records progress.
     LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress);
     // Stores the result and marks the job done, in one transaction.

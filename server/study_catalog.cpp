@@ -107,13 +107,6 @@ json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
     return reply(id, created);
 }
 
-bool StudyCatalog::finished(std::int64_t study_id) {
-    Statement s = store_.prepare(
-        "SELECT COUNT(*) FROM jobs WHERE study_id = ? AND state IN ('queued', 'running')");
-    s.bind(study_id).step();
-    return s.integer(0) == 0;
-}
-
 json StudyCatalog::summary(std::int64_t study_id) {
     Statement head = store_.prepare(
         "SELECT name, source_name, source_sha256, idempotency_key, submitted_at FROM studies WHERE id = ?");

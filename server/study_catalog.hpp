@@ -36,9 +36,6 @@ public:
     nlohmann::json job(std::int64_t job_id);       // state, attempts, progress, error, provenance, result
     std::string timeseries_csv(std::int64_t job_id);
 
-    // True once no job of the study is queued or running.
-    bool finished(std::int64_t study_id);
-
 private:
     nlohmann::json summary(std::int64_t study_id);
     nlohmann::json job_rows(std::int64_t study_id);

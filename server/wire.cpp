@@ -47,6 +47,19 @@ Claim claim_from_json(const json& j) {
     return c;
 }
 
+json to_json(const ClaimOutcome& o) {
+    return {{"claim", o.claim ? to_json(*o.claim) : json(nullptr)}, {"unfinished", o.unfinished}};
+}
+
+ClaimOutcome claim_outcome_from_json(const json& j) {
+    FieldReader r(j, "");
+    ClaimOutcome o;
+    if (r.present("claim")) o.claim = claim_from_json(r.object("claim"));
+    o.unfinished = static_cast<int>(r.integer("unfinished"));
+    r.finish();
+    return o;
+}
+
 json to_json(const ProgressReport& p) {
     return {{"phase", p.phase},
             {"fraction_done", p.fraction_done},

@@ -3,6 +3,7 @@
 // readers are strict: they validate every field and reject unknown ones.
 #include <nlohmann/json.hpp>
 
+#include "job_source.hpp"
 #include "json_fields.hpp"
 #include "queue.hpp"
 #include "silo/silo_run.hpp"
@@ -14,6 +15,9 @@ WorkerIdentity identity_from(FieldReader& body);
 
 nlohmann::json to_json(const Claim& claim);
 Claim claim_from_json(const nlohmann::json& j);
+// {"claim": <claim> or null, "unfinished": n}
+nlohmann::json to_json(const ClaimOutcome& outcome);
+ClaimOutcome claim_outcome_from_json(const nlohmann::json& j);
 
 nlohmann::json to_json(const ProgressReport& progress);
 ProgressReport progress_from_json(const nlohmann::json& j, const std::string& path);

@@ -176,8 +176,7 @@ WorkerStats Worker::run() {
             continue;
         }
         if (step == Step::stopped) break;
-        if (options_.exit_when_idle) break;
-        if (options_.finished && options_.finished()) break;
+        if (step == Step::drained && options_.exit_when_drained) break;
         wait(options_.idle_poll_s);
     }
     return stats_;
@@ -185,9 +184,9 @@ WorkerStats Worker::run() {
 
 Worker::Step Worker::run_one() {
     if (stop_.load()) return Step::stopped;
-    std::optional<Claim> claim;
+    ClaimOutcome outcome;
     try {
-        claim = source_.claim(identity_);
+        outcome = source_.claim(identity_);
         if (source_was_down_) log(source_.describe() + " is reachable again");
         source_was_down_ = false;
     } catch (const SourceUnavailable& e) {
@@ -195,8 +194,8 @@ Worker::Step Worker::run_one() {
         source_was_down_ = true;
         return Step::idle;
     }
-    if (!claim) return Step::idle;
-    execute(*claim);
+    if (!outcome.claim) return outcome.unfinished == 0 ? Step::drained : Step::idle;
+    execute(*outcome.claim);
     return Step::ran;
 }
 

@@ -22,10 +22,9 @@ struct WorkerOptions {
     double progress_every_s = 2.0;
     double progress_log_every_s = 0.0;    // 0: no progress lines in the log
     double idle_poll_s = 1.0;             // wait between claims when the queue is empty
-    bool exit_when_idle = false;          // return at the first empty claim
+    bool exit_when_drained = false;       // return once no job is queued or running
     int max_jobs = 0;                     // 0: no limit
     double report_retry_s = 120.0;        // keep offering a result to an unreachable source this long
-    std::function<bool()> finished;       // optional: return once this is true (checked when idle)
     std::function<void(const std::string&)> log;   // one line per event; default: stderr
 };
 
@@ -38,11 +37,11 @@ public:
     Worker(JobSource& source, CaseRunner runner, WorkerIdentity identity, WorkerOptions options,
            const std::atomic<bool>& stop);
 
-    // Runs jobs until stopped, idle (exit_when_idle), max_jobs, or finished().
+    // Runs jobs until stopped, drained (exit_when_drained) or max_jobs.
     // Throws SourceRefused when the source will not serve this worker (bad token).
     WorkerStats run();
 
-    enum class Step { ran, idle, stopped };
+    enum class Step { ran, idle, drained, stopped };
     Step run_one();
 
     const WorkerStats& stats() const { return stats_; }

@@ -24,7 +24,8 @@ std::string worker_usage(const std::string& program) {
            "  --max-failures N       with --db: attempts that may fail before a job is failed (default 3)\n"
            "  --retry-backoff S      with --db: delay before the first retry (default 5)\n"
            "  --poll S               wait between claims when the queue is empty (default 1)\n"
-           "  --once                 exit when the queue is empty\n"
+           "  --progress-every S     wall seconds between progress reports (default 2)\n"
+           "  --once                 exit once no job is queued or running (a dead worker's job is waited for)\n"
            "  --max-jobs N           exit after N jobs\n"
            "  --worker-id ID         name in provenance and logs (default host:pid:random)\n";
 }
@@ -33,7 +34,7 @@ int run_worker_cli(const std::string& program, const std::vector<std::string>& a
     try {
         CliArgs cli(args,
                     {"db", "server", "token", "checkpoint-dir", "checkpoint-every", "lease", "max-failures",
-                     "retry-backoff", "poll", "max-jobs", "worker-id"},
+                     "retry-backoff", "poll", "max-jobs", "worker-id", "progress-every"},
                     {"once", "help"});
         if (cli.flag("help")) {
             std::printf("%s", worker_usage(program).c_str());
@@ -54,7 +55,8 @@ int run_worker_cli(const std::string& program, const std::vector<std::string>& a
         WorkerOptions options;
         options.checkpoint_every_s = cli.number("checkpoint-every", options.checkpoint_every_s, 0.01, 86400);
         options.idle_poll_s = cli.number("poll", options.idle_poll_s, 0.01, 3600);
-        options.exit_when_idle = cli.flag("once");
+        options.progress_every_s = cli.number("progress-every", options.progress_every_s, 0.05, 3600);
+        options.exit_when_drained = cli.flag("once");
         options.max_jobs = static_cast<int>(cli.integer("max-jobs", 0, 0, 1'000'000'000));
         options.checkpoint_dir = cli.value_or("checkpoint-dir", db ? checkpoint_dir_for(*db) : "granary-checkpoints");
 

@@ -31,7 +31,7 @@ protected:
     void run_all_jobs() {
         HttpJobSource source(server_.url(), InProcessServer::kToken);
         WorkerOptions o;
-        o.exit_when_idle = true;
+        o.exit_when_drained = true;
         o.checkpoint_dir = dir_.file("ckpt");
         o.heartbeat_every_s = 0.05;
         o.log = [](const std::string&) {};
@@ -188,18 +188,20 @@ TEST_F(HttpApiTest, WorkerEndpointsRejectAStaleLease) {
     auto claim = writer.Post("/api/worker/claim", R"({"worker_id":"a","host":"h","engine_version":"v"})",
                              "application/json");
     ASSERT_EQ(claim->status, 200);
-    json c = body_json(claim);
+    json c = body_json(claim)["claim"];
     writer.Post("/api/jobs/1/cancel", "", "application/json");
     json beat{{"lease_token", c["lease_token"]}};
     auto res = writer.Post("/api/worker/heartbeat", beat.dump(), "application/json");
     EXPECT_EQ(res->status, 409);
     EXPECT_NE(body_json(res)["error"]["reason"].get<std::string>().find("cancelled"), std::string::npos);
-    // Drain the queue, then an empty claim is 204.
+    // Take the rest; then a claim finds nothing, and says three jobs are still running.
     for (int i = 0; i < 3; ++i)
         writer.Post("/api/worker/claim", R"({"worker_id":"a","host":"h","engine_version":"v"})", "application/json");
     auto empty = writer.Post("/api/worker/claim", R"({"worker_id":"a","host":"h","engine_version":"v"})",
                              "application/json");
-    EXPECT_EQ(empty->status, 204);
+    EXPECT_EQ(empty->status, 200);
+    EXPECT_TRUE(body_json(empty)["claim"].is_null());
+    EXPECT_EQ(body_json(empty)["unfinished"], 3);
 }
 
 }  // namespace

@@ -37,7 +37,7 @@ protected:
         o.checkpoint_every_s = 0.01;
         o.heartbeat_every_s = 0.05;
         o.idle_poll_s = 0.02;
-        o.exit_when_idle = true;
+        o.exit_when_drained = true;
         o.log = [](const std::string&) {};
         return o;
     }
@@ -164,7 +164,7 @@ TEST_F(WorkerTest, AnUnreachableSourceIsRetriedNotFatal) {
     class DownSource : public JobSource {
     public:
         int claims = 0;
-        std::optional<Claim> claim(const WorkerIdentity&) override {
+        ClaimOutcome claim(const WorkerIdentity&) override {
             ++claims;
             throw SourceUnavailable("connection refused");
         }
@@ -176,7 +176,7 @@ TEST_F(WorkerTest, AnUnreachableSourceIsRetriedNotFatal) {
     } source;
     std::atomic<bool> stop{false};
     WorkerOptions o = options();
-    o.exit_when_idle = false;
+    o.exit_when_drained = false;
     std::thread stopper([&] {
         testing::wait_until([&] { return source.claims >= 3; }, 10);
         stop = true;
