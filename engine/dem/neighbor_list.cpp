@@ -4,16 +4,14 @@
 #include <cmath>
 #include <limits>
 
+#include <omp.h>
+
 namespace granary::dem {
 
 bool NeighborList::needs_rebuild(const ParticleStore& p) const {
     if (position_at_build.size() != p.size()) return true;
-    const double limit2 = 0.25 * skin_ * skin_;
-    const std::size_t n = p.size();
     bool moved = false;
-#pragma omp parallel for reduction(|| : moved) schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-        moved = moved || (p.position[i] - position_at_build[i]).squaredNorm() > limit2;
+    for (std::size_t i = 0; i < p.size() && !moved; ++i) moved = moved_too_far(i, p.position[i]);
     return moved;
 }
 
@@ -123,38 +121,46 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             if (owner_of_old[c] >= 0) bucket[fill[owner_of_old[c]]++] = static_cast<std::int32_t>(c);
     }
 
-    // 4. Pair lists, one particle at a time, in parallel over contiguous blocks.
-    std::vector<std::vector<std::int32_t>> partners_of(n);
-    std::vector<std::int32_t> count(n + 1, 0);
-#pragma omp parallel for schedule(dynamic, 256)
-    for (std::size_t i = 0; i < n; ++i) {
-        const Vec3& xi = p.position[i];
-        const double ri = p.radius[i];
-        const std::int64_t reach = static_cast<std::int64_t>(std::ceil((2.0 * ri + skin_) / grid.cell));
-        const std::int64_t cx = grid.coord(xi.x(), grid.origin.x(), grid.nx);
-        const std::int64_t cy = grid.coord(xi.y(), grid.origin.y(), grid.ny);
-        const std::int64_t cz = grid.coord(xi.z(), grid.origin.z(), grid.nz);
-        auto& list = partners_of[i];
-        for (std::int64_t z = std::max<std::int64_t>(0, cz - reach); z <= std::min(grid.nz - 1, cz + reach); ++z)
-            for (std::int64_t y = std::max<std::int64_t>(0, cy - reach); y <= std::min(grid.ny - 1, cy + reach); ++y) {
-                const std::int64_t row = (z * grid.ny + y) * grid.nx;
-                const std::int64_t x0 = std::max<std::int64_t>(0, cx - reach);
-                const std::int64_t x1 = std::min(grid.nx - 1, cx + reach);
-                for (std::int32_t j = grid.cell_start[row + x0]; j < grid.cell_start[row + x1 + 1]; ++j) {
-                    if (!owns(p, static_cast<std::int32_t>(i), j)) continue;
-                    const double cut = ri + p.radius[j] + skin_;
-                    if ((p.position[j] - xi).squaredNorm() < cut * cut) list.push_back(j);
+    // 4. Pair lists: each thread scans a contiguous block of owners into its own buffer;
+    //    the buffers, concatenated in thread order, are the CSR in owner order.
+    first.assign(n + 1, 0);
+    std::vector<std::vector<std::int32_t>> block_partners;
+#pragma omp parallel
+    {
+#pragma omp single
+        block_partners.resize(omp_get_num_threads());
+        std::vector<std::int32_t>& out = block_partners[omp_get_thread_num()];
+#pragma omp for schedule(static)
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3& xi = p.position[i];
+            const double ri = p.radius[i];
+            const std::int64_t reach = static_cast<std::int64_t>(std::ceil((2.0 * ri + skin_) / grid.cell));
+            const std::int64_t cx = grid.coord(xi.x(), grid.origin.x(), grid.nx);
+            const std::int64_t cy = grid.coord(xi.y(), grid.origin.y(), grid.ny);
+            const std::int64_t cz = grid.coord(xi.z(), grid.origin.z(), grid.nz);
+            const std::size_t before = out.size();
+            for (std::int64_t z = std::max<std::int64_t>(0, cz - reach); z <= std::min(grid.nz - 1, cz + reach); ++z)
+                for (std::int64_t y = std::max<std::int64_t>(0, cy - reach); y <= std::min(grid.ny - 1, cy + reach); ++y) {
+                    // Cells of one row are contiguous in the sorted particle order.
+                    const std::int64_t row = (z * grid.ny + y) * grid.nx;
+                    const std::int64_t x0 = std::max<std::int64_t>(0, cx - reach);
+                    const std::int64_t x1 = std::min(grid.nx - 1, cx + reach);
+                    for (std::int32_t j = grid.cell_start[row + x0]; j < grid.cell_start[row + x1 + 1]; ++j) {
+                        if (!owns(p, static_cast<std::int32_t>(i), j)) continue;
+                        const double cut = ri + p.radius[j] + skin_;
+                        if ((p.position[j] - xi).squaredNorm() < cut * cut) out.push_back(j);
+                    }
                 }
-            }
-        count[i + 1] = static_cast<std::int32_t>(list.size());
+            first[i + 1] = static_cast<std::int32_t>(out.size() - before);
+        }
     }
-    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
-    first.swap(count);
-    partner.assign(first.back(), 0);
+    for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
+    partner.clear();
+    partner.reserve(first.back());
+    for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
     history.assign(first.back(), ContactHistory{});
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-        std::copy(partners_of[i].begin(), partners_of[i].end(), partner.begin() + first[i]);
         // Carry over histories: few contacts per owner, so a linear search is cheapest.
         for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) {
             const OldContact& old = old_contacts[bucket[b]];

@@ -25,7 +25,11 @@ public:
     double skin() const { return skin_; }
     void set_skin(double s) { skin_ = s; }
 
-    // True when some particle moved more than half the skin since the last build.
+    // The rebuild criterion: particle i has moved more than half the skin since the build.
+    bool moved_too_far(std::size_t i, const Vec3& x) const {
+        return (x - position_at_build[i]).squaredNorm() > 0.25 * skin_ * skin_;
+    }
+    // True when the particle count changed or some particle moved too far.
     bool needs_rebuild(const ParticleStore& p) const;
 
     // Sorts p by cell and rebuilds the pair list. Returns the permutation applied

@@ -43,12 +43,20 @@ void System::set_wall_active(int wall, bool active) {
     forces_current_ = false;
 }
 
+void System::refresh_pair_table() {
+    const int types = materials.type_count();
+    pair_table_.resize(types * types);
+    for (int a = 0; a < types; ++a)
+        for (int b = 0; b < types; ++b) pair_table_[a * types + b] = materials.pair(a, b);
+}
+
 void System::rebuild() {
     std::vector<char> remove(particles.size(), 0);
     for (StepHook* h : hooks_) h->select_removals(*this, remove);
     if (std::find(remove.begin(), remove.end(), 1) != remove.end()) particles.remove_flagged(remove);
     neighbors_.build(particles);
     wall_contacts_.build(particles, walls_, settings_.skin_m);
+    refresh_pair_table();
 
     // Lane boundaries balance the pair entries, not the particle count.
     const int lanes = settings_.force_lanes;
@@ -108,10 +116,7 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
     ParticleStore& p = particles;
     const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
     const int types = materials.type_count();
-    std::vector<PairConstants> pair_table(types * types);
-    for (int a = 0; a < types; ++a)
-        for (int b = 0; b < types; ++b) pair_table[a * types + b] = materials.pair(a, b);
-
+    const PairConstants* pair_table = pair_table_.data();
     for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
         const Vec3 xi = p.position[i];
         const double ri = p.radius[i];
@@ -137,10 +142,11 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
 }
 
 template <class Rolling>
-void System::wall_forces_and_gravity() {
+void System::wall_forces_gravity_and_kick(bool kick) {
     ParticleStore& p = particles;
     const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
     const Vec3 g = settings_.gravity_m_s2;
+    const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
 #pragma omp parallel num_threads(settings_.threads)
     {
@@ -192,12 +198,16 @@ void System::wall_forces_and_gravity() {
                     if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
             }
             p.force[i] += p.mass[i] * g;
+            if (kick) {  // the second half kick, fused here to pass over the particles once
+                p.velocity[i] += (half_dt * p.inv_mass[i]) * p.force[i];
+                p.angular_velocity[i] += (half_dt * p.inv_inertia[i]) * p.torque[i];
+            }
         }
     }
 }
 
 template <class Rolling>
-void System::compute_forces_with() {
+void System::compute_forces_with(bool kick) {
     ParticleStore& p = particles;
     const std::size_t n = p.size();
     const int lanes = settings_.force_lanes;
@@ -211,36 +221,33 @@ void System::compute_forces_with() {
         Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
         pair_forces_lane<Rolling>(lane, f, t);
     }
-    wall_forces_and_gravity<Rolling>();
+    wall_forces_gravity_and_kick<Rolling>(kick);
 }
 
-void System::compute_forces() {
+void System::compute_forces(bool kick) {
     switch (settings_.rolling) {
-        case RollingModel::none: compute_forces_with<NoRolling>(); break;
-        case RollingModel::epsd2: compute_forces_with<Epsd2Rolling>(); break;
-        case RollingModel::cdt: compute_forces_with<CdtRolling>(); break;
-        case RollingModel::epsd: compute_forces_with<EpsdRolling>(); break;
+        case RollingModel::none: compute_forces_with<NoRolling>(kick); break;
+        case RollingModel::epsd2: compute_forces_with<Epsd2Rolling>(kick); break;
+        case RollingModel::cdt: compute_forces_with<CdtRolling>(kick); break;
+        case RollingModel::epsd: compute_forces_with<EpsdRolling>(kick); break;
     }
     forces_current_ = true;
 }
 
-void System::half_kick() {
+bool System::kick_drift() {
     ParticleStore& p = particles;
-    const double h = 0.5 * settings_.time_step_s;
+    const double dt = settings_.time_step_s, h = 0.5 * dt;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static) num_threads(settings_.threads)
+    const bool resized = neighbors_.position_at_build.size() != p.size();
+    bool moved = false;
+#pragma omp parallel for schedule(static) reduction(|| : moved) num_threads(settings_.threads)
     for (std::int64_t i = 0; i < n; ++i) {
         p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
         p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
+        p.position[i] += dt * p.velocity[i];
+        moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
     }
-}
-
-void System::drift() {
-    ParticleStore& p = particles;
-    const double dt = settings_.time_step_s;
-    const std::int64_t n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static) num_threads(settings_.threads)
-    for (std::int64_t i = 0; i < n; ++i) p.position[i] += dt * p.velocity[i];
+    return moved || resized;
 }
 
 void System::step() {
@@ -253,18 +260,16 @@ void System::step() {
         const std::vector<ContactHistory> pair_histories = neighbors_.history;
         const std::vector<WallSlot> wall_slots = wall_contacts_.slots;
         advance_histories_ = false;
-        compute_forces();
+        compute_forces(false);
         advance_histories_ = true;
         neighbors_.history = pair_histories;
         wall_contacts_.slots = wall_slots;
     }
-    half_kick();
-    drift();
+    const bool moved = kick_drift();  // half kick + drift, and the skin check
     time_s_ = static_cast<double>(++step_) * settings_.time_step_s;
     for (StepHook* h : hooks_) h->after_drift(*this);
-    if (rebuild_pending_ || neighbors_.needs_rebuild(particles)) rebuild();
-    compute_forces();
-    half_kick();
+    if (rebuild_pending_ || moved) rebuild();
+    compute_forces(true);  // forces, then the second half kick
 }
 
 void System::run(long long steps) {
@@ -340,6 +345,7 @@ void System::load(std::istream& in) {
     r.vector(lane_begin_);
     lane_force_.resize(settings_.force_lanes - 1);
     lane_torque_.resize(settings_.force_lanes - 1);
+    refresh_pair_table();
 }
 
 }  // namespace granary::dem

@@ -76,12 +76,12 @@ public:
 
 private:
     void rebuild();
-    void compute_forces();
+    void refresh_pair_table();
+    void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
-    template <class Rolling> void wall_forces_and_gravity();
-    template <class Rolling> void compute_forces_with();
-    void half_kick();
-    void drift();
+    template <class Rolling> void wall_forces_gravity_and_kick(bool kick);
+    template <class Rolling> void compute_forces_with(bool kick);
+    bool kick_drift();  // returns true when some particle moved more than half the skin
 
     SystemSettings settings_;
     std::vector<std::unique_ptr<Wall>> walls_;
@@ -90,6 +90,7 @@ private:
     WallContactList wall_contacts_;
     std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
     std::vector<std::int32_t> lane_begin_;
+    std::vector<PairConstants> pair_table_;  // type_count^2, refreshed at rebuilds
     Rng rng_;
     double time_s_ = 0.0;
     long long step_ = 0;
