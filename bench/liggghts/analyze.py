@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Discharged mass vs time from LIGGGHTS and Granary runs, analysed the same way (stdlib only).
 
-usage: analyze.py [--low 0.2] [--high 0.8] [--samples 20] [--json OUT.json]
-                  [--granary RUN.json ...] [--liggghts discharge.dat ...]
+usage: analyze.py [--low 0.2] [--high 0.8] [--samples 20] [--json OUT.json] [--save-series DIR]
+                  [--granary RUN.json ...] [--liggghts discharge.dat ...] [--series CODE FILE ...]
 
 --granary   output of bench/run_case (result.series: time_s, discharged_kg per species)
 --liggghts  the discharge.dat written by a make_deck.py deck (t_s out_coarse_kg out_fines_kg ...)
+--series    a series saved by --save-series (CODE is Granary or LIGGGHTS)
 
 Each run is reduced to cumulative (coarse, fines) discharged mass on its 1 ms grid, then:
   flow rate   least-squares slope of total discharged mass vs time over the points whose mass
@@ -21,6 +22,12 @@ per-code mean and min-max over seeds.
 import json
 import math
 import sys
+
+
+def load_series(path, code):
+    r = load_liggghts(path)
+    r["code"] = code
+    return r
 
 
 def load_liggghts(path):
@@ -119,7 +126,7 @@ def segregation(run, samples):
 
 
 def main(argv):
-    low, high, samples, jout = 0.2, 0.8, 20, None
+    low, high, samples, jout, save_dir = 0.2, 0.8, 20, None, None
     runs = []
     i = 1
     while i < len(argv):
@@ -136,6 +143,10 @@ def main(argv):
             runs.append(load_granary(argv[i + 1])); i += 2
         elif a == "--liggghts":
             runs.append(load_liggghts(argv[i + 1])); i += 2
+        elif a == "--series":          # CODE FILE: a saved series (t_s coarse_kg fines_kg)
+            runs.append(load_series(argv[i + 2], argv[i + 1])); i += 3
+        elif a == "--save-series":     # DIR: write every run's series there (code_sSEED.dat)
+            save_dir = argv[i + 1]; i += 2
         else:
             sys.exit(__doc__)
     if not runs:
@@ -220,6 +231,15 @@ def main(argv):
                   % (math.sqrt(rms / n), n, inside, n))
     if jout:
         json.dump(summary, open(jout, "w"), indent=1)
+    if save_dir:
+        import os
+        os.makedirs(save_dir, exist_ok=True)
+        for r in runs:
+            name = "%s_%s.dat" % (r["code"].lower(), os.path.basename(os.path.dirname(os.path.abspath(r["path"]))).split("_")[-1])
+            with open(os.path.join(save_dir, name), "w") as fh:
+                fh.write("t_s out_coarse_kg out_fines_kg  # %s run %s\n" % (r["code"], r["path"]))
+                for a, b, c in zip(r["t"], r["coarse"], r["fines"]):
+                    fh.write("%.4f %.9g %.9g\n" % (a, b, c))
     return 0
 
 

@@ -5,7 +5,7 @@
 #
 # usage: bench/liggghts/compare.sh CASE [--seeds N | --seed-list "1 2 3"] [--out DIR]
 #            [--only granary|liggghts] [--sequential] [--granary-threads N] [--analyze-only]
-#            [--set /json/pointer=value ...]
+#            [--set /json/pointer=value ...] [--save] [--with-saved]
 #   CASE         a case name in bench/liggghts/cases.json: mono, binary, perf, perf_dr3, smoke
 #   --seeds N    seeds 1..N in each code (default 1)
 #   --out DIR    work directory (default bench/liggghts/runs/CASE); one subdirectory per code
@@ -14,6 +14,10 @@
 #   --sequential run the two codes one after the other (default: side by side, one core each,
 #                Granary with 1 thread unless --granary-threads)
 #   --set        passed to both codes (changes the study before it is expanded)
+#   --save       copy every run's series (t, coarse, fines), the table and summary.json to
+#                bench/liggghts/results/CASE/ (small text files, to commit: runs do not outlive
+#                a session, so seeds can be accumulated over several sessions)
+#   --with-saved also analyse the series saved there (seeds not rerun in this --out)
 # Environment: BUILD_DIR (default build/), NICE (default "nice -n 10"), GRANARY_WALLS=stl|analytic
 # (Granary uses the same STL meshes as LIGGGHTS unless the case scales its geometry).
 set -euo pipefail
@@ -21,7 +25,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 [ $# -ge 1 ] || { sed -n '2,20p' "$0"; exit 2; }
 CASE=$1; shift
-SEEDS="1"; OUT=""; ONLY=""; SEQUENTIAL=0; GTHREADS=1; ANALYZE_ONLY=0; EXTRA=()
+SEEDS="1"; OUT=""; ONLY=""; SEQUENTIAL=0; GTHREADS=1; ANALYZE_ONLY=0; EXTRA=(); SAVE=0; FROM_RESULTS=""
 while [ $# -gt 0 ]; do
     case $1 in
         --seeds) SEEDS=$(seq 1 "$2"); shift 2 ;;
@@ -31,6 +35,8 @@ while [ $# -gt 0 ]; do
         --sequential) SEQUENTIAL=1; shift ;;
         --granary-threads) GTHREADS=$2; shift 2 ;;
         --analyze-only) ANALYZE_ONLY=1; shift ;;
+        --save) SAVE=1; shift ;;
+        --with-saved) FROM_RESULTS=$BENCH_LIGGGHTS_DIR/results/$CASE; shift ;;
         --set) EXTRA+=(--set "$2"); shift 2 ;;
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
@@ -78,7 +84,24 @@ fi
 
 ARGS=()
 for f in "$OUT"/granary_s*/run.json; do [ -s "$f" ] && ARGS+=(--granary "$f"); done
-for f in "$OUT"/liggghts_s*/discharge.dat; do [ -s "$f" ] && ARGS+=(--liggghts "$f"); done
+for f in "$OUT"/liggghts_s*/discharge.dat; do [ -s "$f" ] && [ "$(wc -l < "$f")" -gt 1 ] && ARGS+=(--liggghts "$f"); done
+if [ -n "$FROM_RESULTS" ]; then
+    # series saved earlier (other sessions) in bench/liggghts/results/CASE, unless rerun here
+    for f in "$FROM_RESULTS"/granary_s*.dat "$FROM_RESULTS"/liggghts_s*.dat; do
+        [ -s "$f" ] || continue
+        b=$(basename "$f" .dat); code=${b%%_*}; seed=${b#*_}
+        [ -e "$OUT/${code}_$seed" ] && continue
+        [ "$code" = granary ] && ARGS+=(--series Granary "$f") || ARGS+=(--series LIGGGHTS "$f")
+    done
+fi
 [ ${#ARGS[@]} -gt 0 ] || { echo "no finished runs in $OUT" >&2; exit 1; }
 echo "== $CASE: Granary vs LIGGGHTS 3.8.0 ($OUT)"
-python3 "$BENCH_LIGGGHTS_DIR/analyze.py" --json "$OUT/summary.json" "${ARGS[@]}" | tee "$OUT/table.txt"
+python3 "$BENCH_LIGGGHTS_DIR/analyze.py" --json "$OUT/summary.json" --save-series "$OUT/series" "${ARGS[@]}" | tee "$OUT/table.txt"
+if [ "$SAVE" = 1 ]; then
+    # small text files, meant to be committed: the series of every run, the table, the summary
+    R=$BENCH_LIGGGHTS_DIR/results/$CASE
+    mkdir -p "$R"
+    cp "$OUT"/series/*.dat "$R"/ 2>/dev/null || true
+    cp "$OUT/table.txt" "$OUT/summary.json" "$R"/
+    log "saved series and table in $R"
+fi

@@ -160,8 +160,6 @@ def main(argv):
     if mode != "stretch":
         add("fix stopper all wall/gran model %s primitive type 3 zplane %.9g" % (model, zout))
     add("")
-    add("group coarse type 1")
-    add("group fines type 2")
     add("compute kt all ke")
     add("compute kr all erotate/sphere")
     add("variable natoms equal atoms")
@@ -208,6 +206,9 @@ def main(argv):
         add("unfix stopper")
     if mode != "stretch":
         add("variable s0 equal $(step)")
+    # groups are static in LIGGGHTS: define them once the particles exist
+    add("group coarse type 1")
+    add("group fines type 2")
     add("fix flowC coarse massflow/mesh mesh outlet count once point_at_outlet 0. 0. %.9g" % (zout - 1.0))
     add("fix flowF fines massflow/mesh mesh outlet count once point_at_outlet 0. 0. %.9g" % (zout - 1.0))
     add("variable tdis equal (step-%s)*dt" % ("${s0}" if mode != "stretch" else "0"))
