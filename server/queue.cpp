@@ -156,10 +156,13 @@ LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::Silo
             .bind(now, now, held->attempt_id)
             .run();
         ResultStore(store_).save(held->job_id, held->attempt_id, result);
+        // Upsert: a job quicker than its first heartbeat has no progress row yet.
         store_
-            .prepare("UPDATE progress SET phase = 'done', fraction_done = 1, eta_s = 0, updated_at = ?"
-                     " WHERE job_id = ?")
-            .bind(now, held->job_id)
+            .prepare("INSERT INTO progress (job_id, attempt_id, phase, fraction_done, simulated_time_s,"
+                     " particles_inside, eta_s, updated_at) VALUES (?1, ?2, 'done', 1, 0, 0, 0, ?3)"
+                     " ON CONFLICT (job_id) DO UPDATE SET attempt_id = ?2, phase = 'done', fraction_done = 1,"
+                     " eta_s = 0, updated_at = ?3")
+            .bind(held->job_id, held->attempt_id, now)
             .run();
         return {true, "", "done"};
     });

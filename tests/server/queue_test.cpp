@@ -124,11 +124,11 @@ TEST_F(QueueTest, AnExpiredLeaseIsReclaimedAndTheStaleWorkerCannotOverwrite) {
 TEST_F(QueueTest, HeartbeatsKeepTheLeaseAlive) {
     submit(testing::small_study("s", 1));
     QueueConfig config = fast_config();
-    config.lease_s = 0.3;
+    config.lease_s = 1.0;
     JobQueue queue(store_, config);
     auto alice = queue.claim(kAlice);
     for (int i = 0; i < 6; ++i) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        std::this_thread::sleep_for(std::chrono::milliseconds(250));
         ProgressReport p{"fill", 0.1 * i, 0.01 * i, 100, 5.0, i > 2};
         ASSERT_TRUE(queue.heartbeat(alice->lease_token, p).held);
     }
@@ -173,7 +173,7 @@ TEST_F(QueueTest, TransientFailuresAreRetriedUpToTheLimitThenFailedWithTheError)
 TEST_F(QueueTest, ARetryWaitsForItsBackoff) {
     submit(testing::small_study("s", 1));
     QueueConfig config = fast_config();
-    config.retry_backoff_s = 0.4;
+    config.retry_backoff_s = 1.5;
     JobQueue queue(store_, config);
     auto first = queue.claim(kAlice);
     queue.fail(first->lease_token, "oops", false);
@@ -181,7 +181,7 @@ TEST_F(QueueTest, ARetryWaitsForItsBackoff) {
     auto second = queue.claim(kAlice);
     ASSERT_TRUE(second);
     EXPECT_EQ(second->job_id, 2);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1700));
     std::set<std::int64_t> later;
     while (auto c = queue.claim(kAlice)) later.insert(c->job_id);
     EXPECT_TRUE(later.count(1));

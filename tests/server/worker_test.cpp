@@ -141,20 +141,22 @@ TEST_F(WorkerTest, AStopCheckpointsReleasesAndTheNextRunResumesToTheSameResult) 
 }
 
 TEST_F(WorkerTest, CancellingARunningJobStopsItsRunner) {
-    submit(testing::small_study_json("s", 1));
+    json study = testing::small_study_json("s", 1);
+    study.erase("matrix");
+    study["cases"] = {{{"name", "only"}}};
+    submit(study);
     std::atomic<bool> stop{false};
     std::thread canceller([&] {
         testing::wait_until([&] { return count("SELECT COUNT(*) FROM jobs WHERE state = 'running'") > 0; }, 20);
         Store own(dir_.file("w.db"));
         JobQueue(own, config_).cancel_job(1);
     });
-    WorkerOptions o = options();
     auto started = std::chrono::steady_clock::now();
-    auto stats = run_worker(FakeRunner({200, 0.01, ""}), o, stop);   // 2 s per job if not stopped
+    auto stats = run_worker(FakeRunner({1000, 0.01, ""}), options(), stop);   // 10 s unless stopped
     canceller.join();
     EXPECT_EQ(stats.lost, 1);
-    EXPECT_EQ(stats.completed, 3);
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 8.0);
+    EXPECT_EQ(stats.completed, 0);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 6.0);
     Statement s = store_.prepare("SELECT state FROM jobs WHERE id = 1");
     s.step();
     EXPECT_EQ(s.text(0), "cancelled");
