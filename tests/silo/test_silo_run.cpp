@@ -16,9 +16,9 @@ namespace {
 SiloCase tiny_silo(double fines_fraction) {
     SiloCase c;
     c.name = "tiny";
-    c.geometry.bin_diameter_m = 0.04;
+    c.geometry.bin_diameter_m = 0.05;
     c.geometry.bin_height_m = 0.06;
-    c.geometry.outlet_diameter_m = 0.016;
+    c.geometry.outlet_diameter_m = 0.022;  // 6 coarse diameters: flows freely
     c.fill_mass_kg = 0.008;
     SpeciesSpec coarse;
     coarse.name = "coarse";
@@ -33,7 +33,7 @@ SiloCase tiny_silo(double fines_fraction) {
         c.diameter_ratio = 0.00368 / 0.0017;
         c.fines_fraction = fines_fraction;
     }
-    c.filling.region_radius_m = 0.015;
+    c.filling.region_radius_m = 0.02;
     c.filling.region_z_min_m = 0.01;
     c.filling.region_z_max_m = 0.06;
     c.filling.insertion_rate_per_s = 100000;
@@ -70,9 +70,9 @@ TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
     EXPECT_FALSE(r.jammed);
     EXPECT_NEAR(r.mass_left_kg, 0.0, 1e-12);
     ASSERT_TRUE(r.flow.valid);
-    // Beverloo for this outlet is about 0.015 kg/s: the DEM must land in the same range.
-    EXPECT_GT(r.flow.rate_kg_s, 0.005);
-    EXPECT_LT(r.flow.rate_kg_s, 0.05);
+    // Beverloo for this outlet is about 0.045 kg/s: the DEM must land in the same range.
+    EXPECT_GT(r.flow.rate_kg_s, 0.015);
+    EXPECT_LT(r.flow.rate_kg_s, 0.15);
     EXPECT_GT(r.flow.r_squared, 0.95);
     EXPECT_GT(r.flow.window_end_s, r.flow.window_start_s);
 
