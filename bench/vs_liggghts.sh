@@ -22,6 +22,9 @@
 # particle-steps/s = particles in the settled bed x steps / wall seconds (same definition for
 # both). Wall seconds are given per full stretch (Granary's scaled by N / steps it timed).
 # W_kg_s: slope of the discharged mass over the second half of the stretch.
+# cpu_s / proc_s: CPU seconds (user + system, all processes) and wall seconds of the whole timed
+# invocation (start-up and restart/checkpoint loading included); cpu_s well below P x proc_s
+# means the run was starved by other load on the machine.
 # Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.25 s
 # over the whole timed invocation (loading the restart/checkpoint included), per particle.
 # LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
@@ -72,6 +75,7 @@ for CASE in $CASES; do
     mkdir -p "$W"
     setup_case "$CASE" 1 "$W"
     GSETS=("${SETS[@]}")
+    K=$(case_index "$CASE")
     if [ "$REPORT_ONLY" = 0 ]; then
         # --- settle once per code (side by side, one core each) ---
         if [ ! -s "$W/granary_settled.ckpt" ]; then
@@ -115,7 +119,7 @@ for CASE in $CASES; do
                 cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
                 log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
                 $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
-                    --checkpoint "$d/ckpt" --set "/run/max_discharge_time_s=$STRETCH" --set /run/jam_time_s=100 \
+                    --checkpoint "$d/ckpt" --set "/cases/$K/run/max_discharge_time_s=$STRETCH" --set "/cases/$K/run/jam_time_s=100" \
                     --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
                 rm -f "$d/ckpt"
             done
@@ -152,7 +156,8 @@ def liggghts(np_, r):
             t.append(float(s[0])); mm.append(float(s[1]) + float(s[2]))
     peak = json.load(open(os.path.join(d, "peak.json")))
     return dict(wall=float(wall), steps=int(steps), atoms=atoms, flow=fit(t, mm),
-                rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()))
+                rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
+                cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
 
 def granary(np_, r):
     d = os.path.join(W, "granary_t%s_r%d" % (np_, r))
@@ -161,13 +166,15 @@ def granary(np_, r):
     t = [s["time_s"] for s in j["result"]["series"]]
     mm = [sum(s["discharged_kg"]) for s in j["result"]["series"]]
     peak = json.load(open(os.path.join(d, "peak.json")))
+    if dis["steps"] > nsteps:
+        raise ValueError("Granary ran %d discharge steps, more than the stretch" % dis["steps"])
     wall = dis["wall_seconds"] * nsteps / dis["steps"]     # per full stretch
     return dict(wall=wall, steps=nsteps, atoms=dis["particles_at_start"], flow=fit(t, mm),
                 rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
-                timed_steps=dis["steps"])
+                timed_steps=dis["steps"], cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
 
 print("== %s: %d steps (%.3g s) of discharge from the settled bed, %d repeat(s), median" % (case["name"], nsteps, stretch, repeats))
-print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "wall_s of repeats (load)"))
+print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "wall_s of repeats (load)"))
 for np_ in configs:
     res = {}
     for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
@@ -188,9 +195,10 @@ for np_ in configs:
         if code == "Granary" and "LIGGGHTS_rate" in res:
             ratio = "%.2f" % (rate / res["LIGGGHTS_rate"])
         rss = statistics.median(x["rss"] for x in runs)
-        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %s" % (
+        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %8.1f %8.1f %s" % (
             np_, code, atoms, wall, rate, ratio, statistics.median(x["flow"] for x in runs),
-            rss / atoms, rss / 1024.0,
+            rss / atoms, rss / 1024.0, statistics.median(x["cpu"] for x in runs),
+            statistics.median(x["pwall"] for x in runs),
             " ".join("%.2f(%.1f)" % (x["wall"], x["load"]) for x in runs)))
 PY
 done

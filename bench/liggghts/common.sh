@@ -37,6 +37,12 @@ ensure_build() {
     WRITE_STL=$BUILD_DIR/bench/write_silo_stl
 }
 
+# case_index CASE: index of CASE in the cases array of $CASES_JSON (for /cases/K/... pointers:
+# a case's own sections override the base ones, so per-case values must be set there).
+case_index() {
+    python3 -c 'import json,sys; print([c.get("name") for c in json.load(open(sys.argv[1]))["cases"]].index(sys.argv[2]))' "$CASES_JSON" "$1"
+}
+
 # setup_case CASE SEED DIR [extra --set ...]: writes DIR/case.json (expanded Granary case),
 # DIR/geo/{bin,hopper,outlet}.stl and DIR/geo.json. Sets SETS (the --set list used for Granary:
 # seed, and the STL walls unless the case scales its geometry).
@@ -51,7 +57,7 @@ setup_case() {
         # Same meshes in both codes (the study format refuses STL with scale_geometry).
         # Set on the case itself: other cases of the file may scale their geometry.
         local k
-        k=$(python3 -c 'import json,sys; print([c.get("name") for c in json.load(open(sys.argv[1]))["cases"]].index(sys.argv[2]))' "$CASES_JSON" "$case")
+        k=$(case_index "$case")
         SETS+=(--set "/cases/$k/geometry/bin_stl=$dir/geo/bin.stl" --set "/cases/$k/geometry/hopper_stl=$dir/geo/hopper.stl")
     fi
     "$RUN_CASE" "$CASES_JSON" --case "$case" "${SETS[@]}" --print-case > "$dir/case.json"

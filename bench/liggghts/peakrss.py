@@ -5,12 +5,14 @@ usage: peakrss.py OUT.json -- COMMAND ARGS...
 
 Samples /proc every 0.25 s: the sum of VmRSS over the command and all its descendants (so an
 `mpirun -np 2` counts both ranks, and mpirun itself), keeping the maximum. Also records the
-largest single-process VmHWM seen (what /usr/bin/time -v reports for one process). Writes
-{"peak_rss_sum_kb", "max_vmhwm_kb", "wall_s", "returncode"} to OUT.json and exits with the
+largest single-process VmHWM seen (what /usr/bin/time -v reports for one process), and the CPU
+seconds (user + system) of the whole tree. Writes
+{"peak_rss_sum_kb", "max_vmhwm_kb", "wall_s", "cpu_s", "returncode"} to OUT.json and exits with the
 command's return code. Standard output and error of the command pass through.
 """
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -46,6 +48,7 @@ def main(argv):
         sys.exit(__doc__)
     out, cmd = argv[1], argv[3:]
     t0 = time.time()
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.Popen(cmd)
     peak, hwm = 0, 0
     while proc.poll() is None:
@@ -59,9 +62,11 @@ def main(argv):
         hwm = max([hwm] + [status_kb(p, "VmHWM") for p in tree])
         time.sleep(0.25)
     rc = proc.wait()
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     with open(out, "w") as fh:
         json.dump({"peak_rss_sum_kb": peak, "max_vmhwm_kb": hwm, "wall_s": time.time() - t0,
-                   "returncode": rc}, fh)
+                   "cpu_s": cpu, "returncode": rc}, fh)
     return rc
 
 
