@@ -28,8 +28,8 @@
 # Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.25 s
 # over the whole timed invocation (loading the restart/checkpoint included), per particle.
 # LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
-# so both halves hold the same number of particles), ranks yielding when idle (a shared machine
-# otherwise starves the busy-polling ranks); Granary with --threads P.
+# so both halves hold the same number of particles); Granary with --threads P. Waiting ranks
+# yield and waiting OpenMP threads sleep (OMP_WAIT_POLICY=PASSIVE); POLITE=0 makes both spin.
 # Runs are sequential, each with `nice`; the machine may be shared: the 1-minute load average
 # before each timing is printed with it.
 set -euo pipefail
@@ -57,7 +57,15 @@ ensure_tools
 ensure_mpirun
 ensure_build
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-MPIRUN=(mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1)
+# Idle waiting, the same in both codes: MPI ranks yield, OpenMP threads sleep (a shared machine
+# otherwise starves the spinning ones). On a quiet machine POLITE=0 lets both spin.
+if [ "${POLITE:-1}" = 1 ]; then
+    MPIRUN=(mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1)
+    export OMP_WAIT_POLICY=PASSIVE
+else
+    MPIRUN=(mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 0)
+    export OMP_WAIT_POLICY=ACTIVE
+fi
 PEAK="python3 $BENCH_LIGGGHTS_DIR/peakrss.py"
 
 procs_for() { [ "$1" = 1 ] && echo "1 1 1" || echo "$1 1 1"; }
