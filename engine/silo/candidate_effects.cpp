@@ -188,8 +188,7 @@ std::vector<double> probe_values(const ParameterSpec& p, double current, bool ha
     const double lo = p.min, hi = p.max, span = hi - lo;
     std::vector<double> v;
     if (!has_current || current < lo || current > hi) {
-        if (count == 1) return {0.5 * (lo + hi)};
-        for (int k = 0; k < count; ++k) v.push_back(lo + span * k / (count - 1));
+        for (int k = 0; k < count; ++k) v.push_back(lo + span * (k + 0.5) / count);
         return v;
     }
     const double below = current - lo, above = hi - current;

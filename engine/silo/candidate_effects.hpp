@@ -61,9 +61,9 @@ const CandidateEffect* find_candidate(std::string_view name, const std::vector<C
 // `current` inside [min, max] (nested families): if current lies in the lowest (highest)
 // quarter of the range, the probes spread evenly over the side above (below) it, ending at the
 // far end; otherwise both sides get probes in proportion to their length (at least one each),
-// the outermost at the range ends. Without a current value (has_current = false): evenly
-// spaced over [min, max] including both ends (the midpoint for count = 1). Sorted, distinct
-// from current.
+// the outermost at the range ends. Without a current value (has_current = false): the centres
+// of `count` equal parts of [min, max] (0.3 and 0.7 of the way for count = 2), as the range
+// ends of a non-nested family are often extreme. Sorted, distinct from current.
 std::vector<double> probe_values(const ParameterSpec& parameter, double current, bool has_current, int count);
 
 }  // namespace granary::silo

@@ -1192,23 +1192,29 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
                     if (on_line) line.push_back({ev.params[j], ev.chi});
                 }
                 std::sort(line.begin(), line.end());
-                if (line.size() < 3) continue;
+                if (line.size() < 2) continue;
                 std::size_t i = 0;
                 for (std::size_t k = 1; k < line.size(); ++k)
                     if (line[k].second < line[i].second) i = k;
-                const std::size_t mid = std::clamp<std::size_t>(i, 1, line.size() - 2);
-                const auto v = parabola_vertex(line[mid - 1].first, line[mid - 1].second, line[mid].first, line[mid].second,
-                                               line[mid + 1].first, line[mid + 1].second);
-                if (!v) continue;
                 const ParameterSpec& p = s.effect->parameters[j];
-                const double x = std::clamp(*v, std::max(p.min, line[mid - 1].first), std::min(p.max, line[mid + 1].first));
+                std::optional<double> x;
+                if (line.size() >= 3) {
+                    const std::size_t mid = std::clamp<std::size_t>(i, 1, line.size() - 2);
+                    if (const auto v = parabola_vertex(line[mid - 1].first, line[mid - 1].second, line[mid].first,
+                                                       line[mid].second, line[mid + 1].first, line[mid + 1].second))
+                        x = std::clamp(*v, std::max(p.min, line[mid - 1].first), std::min(p.max, line[mid + 1].first));
+                }
+                // No usable parabola, and the best point ends the line: step half-way to the range end beyond it.
+                if (!x && i == 0) x = 0.5 * (line[0].first + p.min);
+                if (!x && i == line.size() - 1) x = 0.5 * (line[i].first + p.max);
+                if (!x) continue;
                 bool fresh = true;
                 for (const auto& [xv, chi] : line)
-                    if (std::abs(xv - x) < 0.05 * (p.max - p.min)) fresh = false;
+                    if (std::abs(xv - *x) < 0.05 * (p.max - p.min)) fresh = false;
                 if (!fresh) continue;
                 Evaluation ev;
                 ev.params = best;
-                ev.params[j] = x;
+                ev.params[j] = *x;
                 ev.stage = "refine";
                 refine.push_back({&s, std::move(ev)});
             }
@@ -1234,7 +1240,7 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
             s.res.improvement = -kInf;
             continue;
         }
-        if (best.stage == "baseline") {
+        if (best.stage == "baseline" || !(best.chi < base_train.chi_square())) {
             s.res.evaluated = true;
             s.res.note = "no probe fitted the training cases better than the baseline values";
             s.res.held_out_score = {s.res.held_out_baseline.chi_square, base_held.residual.size(), k,
@@ -1249,7 +1255,9 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
     driver.runs_planned = driver.runs_done + static_cast<int>(held_cases.size());
     std::vector<SiloResult> held_results =
         driver.run(held_cases, "held_out", "fitted candidates on " + std::to_string(n_held) + " held-out cases");
-    std::map<std::string, ScoredPoints> held_points;
+    std::map<std::string, ScoredPoints> all_points;   // every matched case, at the fitted parameters
+    std::set<std::string> all_names = train_names;
+    all_names.insert(held_names.begin(), held_names.end());
     std::size_t at = 0;
     for (CandidateState* s : to_hold) {
         const std::size_t n = static_cast<std::size_t>(n_held * Rc);
@@ -1261,7 +1269,6 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
         const std::size_t k = s->effect->parameters.size();
         const ModelComparison hc = compare_with_measured(held, mine, measured, cand_opt);
         const ScoredPoints p = scored_points(hc, report.baseline, held_names);
-        held_points[s->res.name] = p;
         s->res.evaluated = true;
         s->res.held_out_score = {p.chi_square(), p.residual.size(), k, p.chi_square() + 2.0 * k};
         s->res.improvement = s->res.held_out_baseline.aic - s->res.held_out_score.aic;
@@ -1292,6 +1299,7 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
         all.insert(all.end(), mine.begin(), mine.end());
         ModelComparison fc = compare_with_measured(matched, all, measured, cand_opt);
         fc.label = s->res.name;
+        all_points[s->res.name] = scored_points(fc, report.baseline, all_names);
         for (const CaseComparison& before : report.baseline.cases) {
             const CaseComparison* after = find_case(&fc, before.case_name);
             if (!after) continue;
@@ -1355,7 +1363,7 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
         report.verdict = Verdict::cause_named;
         if (significant.size() >= 2) {
             const CandidateResult& second = *significant[1];
-            const Difference d = chi_square_difference(held_points[second.name], held_points[first.name]);
+            const Difference d = chi_square_difference(all_points[second.name], all_points[first.name]);
             const double gap = d.delta + 2.0 * (static_cast<double>(second.parameters.size()) - static_cast<double>(first.parameters.size()));
             report.best_vs_second_z = d.noise > 0 ? gap / d.noise : kNaN;
             if (!(report.best_vs_second_z >= opt.distinguish_z)) {

@@ -7,7 +7,9 @@
 //    between replicate simulations (seeds), so that noise is not called an error; SVG plots.
 // 2. Diagnosis (diagnose): each candidate cause (candidate_effects.hpp) is fitted to the
 //    training cases with a few runs (a coarse probe of each parameter, one pass per parameter,
-//    optionally a parabolic refinement), then scored on the held-out cases. Candidates are
+//    then refinement: the vertex of the parabola through the best point and its neighbours, or a
+//    half step towards the range end beyond a best end point), then scored on the held-out cases.
+//    Candidates are
 //    ranked by held-out improvement over the baseline, penalised for parameters (chi-square with
 //    the replicate spread as the error model, + 2 per parameter). The report names the cause,
 //    or two causes that cannot be told apart, or says there is no significant discrepancy.
@@ -255,7 +257,10 @@ struct DiagnosisReport {
     std::vector<std::string> training_cases, held_out_cases;
     ModelComparison baseline;            // what the model gets wrong (all cases)
     std::vector<CandidateResult> candidates;   // ranked first, then the unevaluated
-    double best_vs_second_z = 0.0;       // separation of the two best significant candidates
+    // Separation of the two best explaining candidates: AIC difference over all cases (training and
+    // held-out, both fitted on the same training cases) / its noise; below options.distinguish_z
+    // the verdict is cannot_tell_apart.
+    double best_vs_second_z = 0.0;
     int runs = 0;
     double wall_seconds = 0.0;
     nlohmann::json options;              // the options used (without the registry's functions)

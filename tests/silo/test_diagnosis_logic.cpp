@@ -114,8 +114,13 @@ TEST(CandidateEffects, ProbeValues) {
     EXPECT_EQ(probe_values(p, 0.0, true, 2), (std::vector<double>{0.5, 1.0}));
     EXPECT_EQ(probe_values(p, 1.0, true, 2), (std::vector<double>{0.0, 0.5}));
     EXPECT_EQ(probe_values(p, 0.5, true, 2), (std::vector<double>{0.0, 1.0}));
-    EXPECT_EQ(probe_values(p, 0.5, false, 3), (std::vector<double>{0.0, 0.5, 1.0}));
+    const auto free3 = probe_values(p, 0.5, false, 3);
+    ASSERT_EQ(free3.size(), 3u);
+    EXPECT_NEAR(free3[0], 1.0 / 6, 1e-12);
+    EXPECT_NEAR(free3[1], 0.5, 1e-12);
+    EXPECT_NEAR(free3[2], 5.0 / 6, 1e-12);
     EXPECT_EQ(probe_values(p, 0.5, false, 1), (std::vector<double>{0.5}));
+    EXPECT_EQ(probe_values(p, 0.5, false, 2), (std::vector<double>{0.25, 0.75}));
     const auto q = probe_values({"s", "", "", 0.2, 1.0}, 0.4, true, 2);
     ASSERT_EQ(q.size(), 2u);
     EXPECT_NEAR(q[0], 0.7, 1e-12);

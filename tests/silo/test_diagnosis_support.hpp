@@ -1,6 +1,7 @@
 #pragma once
 // Shared by the diagnosis tests: the tiny silo the twin experiments run, "measured" data made
 // from simulation results, and a synthetic stand-in for the engine (fast tests of the logic).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -58,29 +59,37 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     return c;
 }
 
-// The lab's view of one run per case: its trolley samples (fines_ratio rows) and its flow-rate fit
-// (one flow_rate row). results[i] belongs to cases[i].
+// The lab's view of some runs of each case (results matched to cases by name): every trolley
+// sample of every run, merged in order of M/M0, as fines_ratio rows (a sample that ties an earlier
+// x, such as each run's last at M/M0 = 1, moves up by 1e-9), and one flow_rate row per run, as
+// the lab repeats its discharges. Each row is then one run's measurement.
 inline analysis::MeasuredDataset measured_from_runs(const std::vector<SiloCase>& cases,
                                                     const std::vector<SiloResult>& results) {
     analysis::MeasuredDataset d;
-    for (std::size_t i = 0; i < cases.size(); ++i) {
+    for (const SiloCase& c : cases) {
         analysis::MeasuredCase m;
-        m.mixture = cases[i].name;
-        m.dr = cases[i].diameter_ratio;
-        m.fines_fraction = cases[i].fines_fraction;
+        m.mixture = c.name;
+        m.dr = c.diameter_ratio;
+        m.fines_fraction = c.fines_fraction;
+        std::vector<std::pair<double, double>> samples;
+        analysis::MeasuredSeries fl;
+        for (const SiloResult& r : results) {
+            if (r.case_name != c.name) continue;
+            for (const SegregationSample& s : r.segregation)
+                samples.push_back({std::min(s.cumulative_mass_ratio, 1.0), s.fines_ratio});
+            if (r.flow.valid) {
+                fl.x.push_back(0.0);
+                fl.y.push_back(r.flow.rate_kg_s);
+            }
+        }
+        std::sort(samples.begin(), samples.end());
         analysis::MeasuredSeries fr;
-        for (const SegregationSample& s : results[i].segregation) {
-            if (!fr.x.empty() && !(s.cumulative_mass_ratio > fr.x.back())) continue;
-            fr.x.push_back(std::min(s.cumulative_mass_ratio, 1.0));
-            fr.y.push_back(s.fines_ratio);
+        for (const auto& [x, y] : samples) {
+            fr.x.push_back(fr.x.empty() || x > fr.x.back() ? x : fr.x.back() + 1e-9);
+            fr.y.push_back(y);
         }
         if (!fr.x.empty()) m.series[analysis::Quantity::FinesRatio] = fr;
-        if (results[i].flow.valid) {
-            analysis::MeasuredSeries fl;
-            fl.x = {0.0};
-            fl.y = {results[i].flow.rate_kg_s};
-            m.series[analysis::Quantity::FlowRate] = fl;
-        }
+        if (!fl.y.empty()) m.series[analysis::Quantity::FlowRate] = fl;
         d.cases.push_back(std::move(m));
     }
     return d;
@@ -145,6 +154,56 @@ struct SyntheticEngine {
 
 inline double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// ---- twin experiments on the real engine ----
+
+// The two mixtures the twin tests use: f0.20 trains, f0.30 is held out (low fines fractions
+// segregate most; about 1100 and 1500 particles).
+inline std::vector<SiloCase> twin_cases() { return {tiny_case("f0.20", 0.2), tiny_case("f0.30", 0.3)}; }
+
+struct TwinOutcome {
+    DiagnosisReport report;
+    double measured_seconds = 0.0, diagnosis_seconds = 0.0;
+};
+
+// "Measured" data: three runs per mixture of the engine with `hidden` switched on (set on the
+// case fields directly, not through the candidate code), seeds 101-103 (the diagnosis uses 1-3):
+// the seed-to-seed scatter of a run is the sampling noise, as in a lab experiment repeated three
+// times. Then the diagnosis of the baseline model with the default options, two runs at a time,
+// one thread each. Progress and the text report go to stdout.
+inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hidden, int measured_runs = 3) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<SiloCase> base = twin_cases();
+    std::vector<SiloCase> truth;
+    for (const SiloCase& b : base)
+        for (int k = 0; k < measured_runs; ++k) {
+            SiloCase c = b;
+            hidden(c);
+            c.run.seed = 101 + static_cast<std::uint64_t>(k);
+            truth.push_back(c);
+        }
+    const DiagnosisRunner runner = make_local_runner(2, 1);
+    const analysis::MeasuredDataset measured = measured_from_runs(base, runner(truth));
+    TwinOutcome out;
+    out.measured_seconds = seconds_since(t0);
+    std::printf("measured data: %d runs in %.0f s\n", static_cast<int>(truth.size()), out.measured_seconds);
+    const auto t1 = std::chrono::steady_clock::now();
+    out.report = diagnose(base, measured, DiagnosisOptions{}, runner, [&](const DiagnosisProgress& p) {
+        std::printf("[%6.1f s] %-8s %2d/%2d runs  %s\n", seconds_since(t1), p.stage.c_str(), p.runs_done, p.runs_planned,
+                    p.message.c_str());
+        std::fflush(stdout);
+    });
+    out.diagnosis_seconds = seconds_since(t1);
+    std::printf("%s\nmeasured data %.0f s, diagnosis %.0f s (%d runs), total %.0f s\n", to_text(out.report).c_str(),
+                out.measured_seconds, out.diagnosis_seconds, out.report.runs, seconds_since(t0));
+    return out;
+}
+
+inline const CandidateResult& find_result(const DiagnosisReport& r, const std::string& name) {
+    for (const CandidateResult& c : r.candidates)
+        if (c.name == name) return c;
+    throw std::runtime_error("no candidate " + name + " in the report");
 }
 
 }  // namespace granary::silo::test
