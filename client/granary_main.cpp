@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
     try {
         return dispatch(command, args);
     } catch (const UsageError& e) {
-        std::fprintf(stderr, "granary: %s\n%s", e.what(), command == "run" ? kRunUsage : kUsage);
+        std::fprintf(stderr, "granary: %s (see granary %s--help)\n", e.what(), command == "run" ? "run " : "");
         return exit_code::usage;
     } catch (const server::ServiceError& e) {
         std::fprintf(stderr, "granary: %s%s%s\n", e.field.c_str(), e.field.empty() ? "" : ": ", e.reason.c_str());

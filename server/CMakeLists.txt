@@ -1,15 +1,29 @@
 # Owned by the service work (issue 4): store, queue, worker, HTTP.
 get_filename_component(GRANARY_ROOT ${CMAKE_CURRENT_SOURCE_DIR} DIRECTORY)
 
-# cpp-httplib: a CMake package where one exists, else Debian's compiled library via pkg-config
-# (its Cflags carry the feature macros the library was built with, which the header must match).
+# cpp-httplib: a CMake package where one exists; else Debian's compiled library, through
+# pkg-config when present (its Cflags carry the feature macros the library was built with,
+# which the header must match), or found directly with those same macros.
 find_package(httplib CONFIG QUIET)
 if(TARGET httplib::httplib)
   set(GRANARY_HTTPLIB httplib::httplib)
 else()
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-  set(GRANARY_HTTPLIB PkgConfig::CPP_HTTPLIB)
+  find_package(PkgConfig QUIET)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(CPP_HTTPLIB QUIET IMPORTED_TARGET cpp-httplib)
+  endif()
+  if(TARGET PkgConfig::CPP_HTTPLIB)
+    set(GRANARY_HTTPLIB PkgConfig::CPP_HTTPLIB)
+  else()
+    find_path(HTTPLIB_INCLUDE_DIR httplib.h REQUIRED)
+    find_library(HTTPLIB_LIBRARY cpp-httplib REQUIRED)
+    add_library(granary_httplib INTERFACE)
+    target_include_directories(granary_httplib INTERFACE ${HTTPLIB_INCLUDE_DIR})
+    target_link_libraries(granary_httplib INTERFACE ${HTTPLIB_LIBRARY} Threads::Threads)
+    target_compile_definitions(granary_httplib INTERFACE CPPHTTPLIB_OPENSSL_SUPPORT CPPHTTPLIB_ZLIB_SUPPORT
+                                                         CPPHTTPLIB_BROTLI_SUPPORT)
+    set(GRANARY_HTTPLIB granary_httplib)
+  endif()
 endif()
 find_package(OpenSSL REQUIRED)   # SHA-256 of study files, random lease tokens
 

@@ -128,7 +128,9 @@ public:
     Child& operator=(const Child&) = delete;
 
     pid_t pid() const { return pid_; }
-    void signal(int sig) const { ::kill(pid_, sig); }
+    void signal(int sig) const {
+        if (!status_) ::kill(pid_, sig);   // never a reaped pid: it may belong to someone else now
+    }
     bool running() {
         if (status_) return false;
         int st = 0;
