@@ -24,7 +24,8 @@
 # W_kg_s: slope of the discharged mass over the second half of the stretch.
 # cpu_s / proc_s: CPU seconds (user + system, all processes) and wall seconds of the whole timed
 # invocation (start-up and restart/checkpoint loading included); cpu_s well below P x proc_s
-# means the run was starved by other load on the machine.
+# means the run was starved by other load on the machine; p-steps/cpu = particles x steps /
+# cpu_s, the contention-robust figure (it includes the start-up, so it slightly favours neither).
 # Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.25 s
 # over the whole timed invocation (loading the restart/checkpoint included), per particle.
 # LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
@@ -182,7 +183,7 @@ def granary(np_, r):
                 timed_steps=dis["steps"], cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
 
 print("== %s: %d steps (%.3g s) of discharge from the settled bed, %d repeat(s), median" % (case["name"], nsteps, stretch, repeats))
-print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "wall_s of repeats (load)"))
+print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %12s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "p-steps/cpu", "wall_s of repeats (load)"))
 for np_ in configs:
     res = {}
     for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
@@ -203,10 +204,12 @@ for np_ in configs:
         if code == "Granary" and "LIGGGHTS_rate" in res:
             ratio = "%.2f" % (rate / res["LIGGGHTS_rate"])
         rss = statistics.median(x["rss"] for x in runs)
-        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %8.1f %8.1f %s" % (
+        cpus = [x["cpu"] for x in runs if x["cpu"] == x["cpu"]]
+        cpu = statistics.median(cpus) if cpus else float("nan")
+        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %8.1f %8.1f %12.3g %s" % (
             np_, code, atoms, wall, rate, ratio, statistics.median(x["flow"] for x in runs),
-            rss / atoms, rss / 1024.0, statistics.median(x["cpu"] for x in runs),
-            statistics.median(x["pwall"] for x in runs),
+            rss / atoms, rss / 1024.0, cpu,
+            statistics.median(x["pwall"] for x in runs), atoms * nsteps / cpu,
             " ".join("%.2f(%.1f)" % (x["wall"], x["load"]) for x in runs)))
 PY
 done
