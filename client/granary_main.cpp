@@ -51,14 +51,6 @@ long long parse_id(const std::string& text, const char* what) {
     throw UsageError(std::string(what) + " must be a positive integer, not '" + text + "'");
 }
 
-std::string read_file(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw UsageError("cannot read '" + path + "'");
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
 // may_create: submitting to --db creates the file; reading a missing one is a typo.
 std::unique_ptr<Backend> connect(const CliArgs& cli, bool may_create = false) {
     if (auto db = cli.value("db")) {

@@ -48,15 +48,15 @@ void write_file(const fs::path& path, const std::string& content) {
     fs::rename(tmp, path);
 }
 
+}  // namespace
+
 std::string read_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw server::UsageError("cannot read study file '" + path + "'");
+    if (!in || std::filesystem::is_directory(path)) throw server::UsageError("cannot read '" + path + "'");
     std::stringstream s;
     s << in.rdbuf();
     return s.str();
 }
-
-}  // namespace
 
 void write_outputs(Backend& backend, long long study_id, const std::string& out_dir) {
     fs::path out(out_dir);

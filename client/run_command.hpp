@@ -10,6 +10,8 @@
 namespace granary::client {
 
 int run_command(const std::vector<std::string>& args, const server::CaseRunner& runner);
+// The whole file; UsageError naming it when it cannot be read.
+std::string read_file(const std::string& path);
 extern const char* const kRunUsage;
 
 // Writes results.json, results.csv, segregation.csv, plots/*.svg and timeseries/*.csv.

@@ -21,6 +21,11 @@ std::string clip(const std::string& text) {
 
 double finite_or(double x, double fallback) { return std::isfinite(x) ? x : fallback; }
 
+// A user's retry: back in the queue with a clean slate (the attempts keep the history).
+constexpr const char* kRequeueForRetry =
+    "UPDATE jobs SET state = 'queued', failures = 0, not_before = 0, last_error = NULL, error_kind = NULL,"
+    " finished_at = NULL, updated_at = ?1 WHERE state IN ('failed', 'cancelled') AND ";
+
 }  // namespace
 
 const std::string& JobQueue::instance_id() {
@@ -294,12 +299,7 @@ std::string JobQueue::retry_job(std::int64_t job_id) {
         if (state != "failed" && state != "cancelled")
             throw conflict("state", "job " + std::to_string(job_id) + " is " + state +
                                         "; only failed or cancelled jobs can be retried");
-        double now = now_unix();
-        store_
-            .prepare("UPDATE jobs SET state = 'queued', failures = 0, not_before = 0, last_error = NULL,"
-                     " error_kind = NULL, finished_at = NULL, updated_at = ? WHERE id = ?")
-            .bind(now, job_id)
-            .run();
+        store_.prepare(std::string(kRequeueForRetry) + "id = ?2").bind(now_unix(), job_id).run();
         return "queued";
     });
 }
@@ -327,12 +327,7 @@ int JobQueue::retry_study(std::int64_t study_id) {
         Statement exists = store_.prepare("SELECT 1 FROM studies WHERE id = ?");
         exists.bind(study_id);
         if (!exists.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
-        store_
-            .prepare("UPDATE jobs SET state = 'queued', failures = 0, not_before = 0, last_error = NULL,"
-                     " error_kind = NULL, finished_at = NULL, updated_at = ?"
-                     " WHERE study_id = ? AND state IN ('failed', 'cancelled')")
-            .bind(now_unix(), study_id)
-            .run();
+        store_.prepare(std::string(kRequeueForRetry) + "study_id = ?2").bind(now_unix(), study_id).run();
         return store_.changes();
     });
 }

@@ -1,0 +1,68 @@
+// granary-server settings (flags, config file, environment) and the study ETA estimate.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "cli_args.hpp"
+#include "eta.hpp"
+#include "server_config.hpp"
+#include "support/test_env.hpp"
+
+namespace granary::server {
+namespace {
+
+TEST(ServerConfig, DefaultsBindLoopbackAndGenerateATokenWhenNoneIsGiven) {
+    unsetenv("GRANARY_TOKEN");
+    ServerConfig c = load_server_config({});
+    EXPECT_EQ(c.host, "127.0.0.1");
+    EXPECT_EQ(c.port, 8080);
+    EXPECT_TRUE(c.token_generated);
+    EXPECT_EQ(c.api.token.size(), 32u);
+}
+
+TEST(ServerConfig, FileThenEnvironmentThenFlags) {
+    testing::TempDir dir;
+    testing::write_text(dir.file("c.json"), R"({"db": "from-file.db", "port": 9000, "token": "file-token-1",
+                                               "lease_s": 12, "max_failures": 5, "max_study_bytes": 4096})");
+    setenv("GRANARY_TOKEN", "env-token-12", 1);
+    ServerConfig c = load_server_config({"--config", dir.file("c.json"), "--port", "9100"});
+    unsetenv("GRANARY_TOKEN");
+    EXPECT_EQ(c.db_path, "from-file.db");
+    EXPECT_EQ(c.port, 9100);
+    EXPECT_EQ(c.api.token, "env-token-12");
+    EXPECT_FALSE(c.token_generated);
+    EXPECT_EQ(c.api.queue.lease_s, 12);
+    EXPECT_EQ(c.api.queue.max_failures, 5);
+    EXPECT_EQ(c.api.max_study_bytes, 4096u);
+}
+
+TEST(ServerConfig, MistakesNameTheirSetting) {
+    testing::TempDir dir;
+    testing::write_text(dir.file("c.json"), R"({"prot": 9000})");
+    auto message = [](const std::vector<std::string>& args) {
+        try {
+            load_server_config(args);
+        } catch (const UsageError& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    EXPECT_NE(message({"--config", dir.file("c.json")}).find("/prot: unknown field"), std::string::npos);
+    EXPECT_NE(message({"--port", "70000"}).find("--port"), std::string::npos);
+    EXPECT_NE(message({"--lease", "soon"}).find("--lease"), std::string::npos);
+    EXPECT_NE(message({"--colour", "red"}).find("unknown option --colour"), std::string::npos);
+    EXPECT_NE(message({"--token", "short"}).find("at least 8"), std::string::npos);
+    EXPECT_NE(message({"--config", dir.file("missing.json")}).find("cannot read"), std::string::npos);
+}
+
+TEST(Eta, FromRunningJobsAndTheMeanDurationOfFinishedOnes) {
+    EXPECT_EQ(estimate_eta_s({}, 0, std::nullopt, 0), 0.0);
+    EXPECT_FALSE(estimate_eta_s({}, 3, std::nullopt, 0));   // nothing to go on yet
+    // Two running jobs reporting their own ETA, four queued at 100 s each, two workers.
+    EXPECT_DOUBLE_EQ(*estimate_eta_s({{0.5, 10.0, 50}, {0.2, 30.0, 20}}, 4, 100.0, 2), (10 + 30 + 400) / 2.0);
+    // No finished job: a running job's pace stands in for the duration (20 s at 25 % -> 80 s).
+    EXPECT_DOUBLE_EQ(*estimate_eta_s({{0.25, std::nullopt, 20}}, 1, std::nullopt, 1), 60 + 80);
+}
+
+}  // namespace
+}  // namespace granary::server
