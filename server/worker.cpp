@@ -122,6 +122,8 @@ private:
     void beat(const ProgressReport& report) {
         try {
             LeaseOutcome out = worker_.source_.heartbeat(claim_.lease_token, report);
+            if (beats_failing_) worker_.log(job_label(claim_) + ": heartbeats get through again");
+            beats_failing_ = false;
             if (!out.held) {
                 lost_reason_ = out.reason;
                 lease_lost_ = true;
@@ -129,7 +131,8 @@ private:
             }
         } catch (const std::exception& e) {
             // Unreachable for now: keep running; the server decides when the lease is gone.
-            worker_.log(job_label(claim_) + ": heartbeat failed: " + e.what());
+            if (!beats_failing_) worker_.log(job_label(claim_) + ": heartbeat failed (will keep trying): " + e.what());
+            beats_failing_ = true;
         }
     }
 
@@ -143,6 +146,7 @@ private:
     std::mutex mutex_;
     std::condition_variable wake_;
     bool finished_ = false;
+    bool beats_failing_ = false;   // heartbeat thread only
     std::optional<ProgressReport> progress_;
     std::thread thread_;
 };
