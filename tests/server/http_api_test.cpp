@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <thread>
 
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
@@ -76,6 +77,21 @@ TEST_F(HttpApiTest, SubmittingReturnsTheStudyAndItsJobs) {
     json one = body_json(server_.reader().Get("/api/studies/2"));
     EXPECT_EQ(one["state"], "queued");
     EXPECT_EQ(one["progress"], 0.0);
+}
+
+TEST_F(HttpApiTest, ConcurrentSubmissionsWithOneKeyCreateOneStudy) {
+    std::vector<std::thread> clients;
+    std::vector<int> statuses(4, 0);
+    for (int i = 0; i < 4; ++i)
+        clients.emplace_back([&, i] {
+            auto res = server_.writer().Post("/api/studies", {{"Idempotency-Key", "race-key"}}, testing::small_study(),
+                                             "application/json");
+            statuses[i] = res ? res->status : -1;
+        });
+    for (auto& c : clients) c.join();
+    EXPECT_EQ(std::count(statuses.begin(), statuses.end(), 201), 1);
+    EXPECT_EQ(std::count(statuses.begin(), statuses.end(), 200), 3);
+    EXPECT_EQ(body_json(server_.reader().Get("/api/studies"))["studies"].size(), 1u);
 }
 
 TEST_F(HttpApiTest, ResultsPlotsAndJobDetailsAfterTheWorkIsDone) {
