@@ -37,6 +37,10 @@ double chi_square_quantile(double n, double z) {
     return n * c * c * c;
 }
 
+// A fines-ratio point's share of the score: z^2, at most k^2, so that one sample from a heavy tail
+// (a trolley sample of a few grains, a clump of fines leaving together) cannot carry a verdict.
+double robust_square(double z, double k) { return k > 0 ? std::min(z * z, k * k) : z * z; }
+
 // Corrections for a variance estimated with nu degrees of freedom (see diagnosis.hpp).
 double combined_dof(double own, double pooled) {
     if (!(own > 0)) return pooled;
@@ -169,6 +173,7 @@ struct MeasuredScalar {
     double value = 0.0;
     int n = 0;
     std::optional<double> err;   // standard error of the mean, from y_err
+    double scatter_se = 0.0;     // standard error from the repetitions' own scatter (n >= 2), else 0
     std::string source;
 };
 
@@ -178,6 +183,7 @@ MeasuredScalar measured_scalar(const MeasuredCase& m, Quantity q, const SiloCase
         out.present = true;
         out.value = analysis::mean(s->y);
         out.n = static_cast<int>(s->y.size());
+        if (out.n >= 2) out.scatter_se = analysis::replicate_stats(s->y).std_error;
         if (!s->y_err.empty()) {
             double sum = 0.0;
             for (double e : s->y_err) sum += e * e;
@@ -220,7 +226,7 @@ const CaseComparison* find_case(const ModelComparison* mc, const std::string& na
     return nullptr;
 }
 
-void finish_curve(CurveComparison& cv, int runs, double z, bool scored) {
+void finish_curve(CurveComparison& cv, int runs, double z, double robust_k, bool scored) {
     const std::size_t n = cv.x.size();
     cv.sigma.assign(n, kNaN);
     cv.residual.assign(n, kNaN);
@@ -241,7 +247,7 @@ void finish_curve(CurveComparison& cv, int runs, double z, bool scored) {
             continue;
         }
         sum_sigma2 += cv.sigma[i] * cv.sigma[i];
-        chi += cv.residual[i] * cv.residual[i] / (cv.sigma[i] * cv.sigma[i]);
+        chi += robust_square(cv.residual[i] / cv.sigma[i], robust_k);
     }
     try {
         cv.error = analysis::curve_error(Curve{cv.x, cv.simulated_mean}, Curve{cv.x, cv.measured});
@@ -279,16 +285,19 @@ bool simulate_curve(CurveComparison& cv, const std::vector<const SiloResult*>& r
     return true;
 }
 
-// Leave-one-out scatter of the runs' raw samples, assigned to the nearest measured x. A sample's
-// deviation from the mean of the other R - 1 runs' curves has variance s^2 + s_c^2 / (R - 1),
-// with s_c^2 (interpolated curves) between s^2 / 2 and s^2: divided by 1 + 0.75 / (R - 1).
+// Region of M/M0 a point belongs to: 0 early (<= early_end), 1 middle, 2 final (> final_start).
+int region_of(double x, const CompareOptions& o) { return x <= o.early_end ? 0 : (x <= o.final_start ? 1 : 2); }
+
+// Leave-one-out scatter of the runs' raw samples. A sample's deviation from the mean of the other
+// R - 1 runs' curves has variance s^2 + s_c^2 / (R - 1), with s_c^2 (interpolated curves) between
+// s^2 / 2 and s^2: divided by 1 + 0.75 / (R - 1). A deviation counts for the measured point(s)
+// nearest in M/M0 (all of them on a tie) and for its region; a point's variance is half its own,
+// half its region's (its own alone rests on about R deviations).
 std::vector<double> sample_variance(const std::vector<double>& x, const std::vector<Curve>& curves,
-                                    std::vector<double>& dof) {
+                                    const CompareOptions& o, std::vector<double>& dof) {
     const std::size_t n = x.size(), runs = curves.size();
-    std::vector<double> sum(n, 0.0);
-    std::vector<int> count(n, 0);
-    double total = 0.0;
-    int total_n = 0;
+    std::vector<double> sum(n, 0.0), region_sum(3, 0.0);
+    std::vector<int> count(n, 0), region_count(3, 0);
     for (std::size_t r = 0; r < runs; ++r)
         for (std::size_t k = 0; k < curves[r].x.size(); ++k) {
             const double at = curves[r].x[k];
@@ -296,23 +305,57 @@ std::vector<double> sample_variance(const std::vector<double>& x, const std::vec
             for (std::size_t q = 0; q < runs; ++q)
                 if (q != r) others += analysis::interpolate(curves[q], at);
             const double e = curves[r].y[k] - others / static_cast<double>(runs - 1);
-            std::size_t i = 0;
-            for (std::size_t j = 1; j < n; ++j)
-                if (std::abs(x[j] - at) < std::abs(x[i] - at)) i = j;
-            sum[i] += e * e;
-            ++count[i];
-            total += e * e;
-            ++total_n;
+            double nearest = kInf;
+            for (std::size_t j = 0; j < n; ++j) nearest = std::min(nearest, std::abs(x[j] - at));
+            for (std::size_t j = 0; j < n; ++j)
+                if (std::abs(x[j] - at) <= nearest + 1e-6) {
+                    sum[j] += e * e;
+                    ++count[j];
+                }
+            region_sum[region_of(at, o)] += e * e;
+            ++region_count[region_of(at, o)];
         }
     const double correction = 1.0 + 0.75 / static_cast<double>(runs - 1);
-    const double pooled = total / std::max(total_n, 1) / correction;
+    int all_count = 0;
+    double all_sum = 0.0;
+    for (int g = 0; g < 3; ++g) {
+        all_count += region_count[g];
+        all_sum += region_sum[g];
+    }
     std::vector<double> v(n);
     dof.assign(n, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
-        v[i] = 0.5 * ((count[i] ? sum[i] / count[i] / correction : pooled) + pooled);
-        dof[i] = count[i] ? combined_dof(count[i], total_n) : total_n;
+        const int g = region_of(x[i], o);
+        const bool region_known = region_count[g] >= 2;
+        const double region = (region_known ? region_sum[g] / region_count[g] : all_sum / std::max(all_count, 1)) / correction;
+        // R deviations at one x (one per run, each against the others' mean) carry R - 1 degrees of freedom.
+        const double per = static_cast<double>(runs - 1) / static_cast<double>(runs);
+        const double region_dof = per * (region_known ? region_count[g] : all_count);
+        v[i] = count[i] ? 0.5 * (sum[i] / count[i] / correction + region) : region;
+        dof[i] = count[i] ? combined_dof(per * count[i], region_dof) : region_dof;
     }
     return v;
+}
+
+// Variance of the runs' interpolated curves at each measured point, half-way pooled with the
+// point's region.
+std::vector<double> pooled_curve_variance(const std::vector<double>& x, const std::vector<double>& var,
+                                          const CompareOptions& o) {
+    std::vector<double> region_sum(3, 0.0), out(x.size());
+    std::vector<int> region_count(3, 0);
+    double all = 0.0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        region_sum[region_of(x[i], o)] += var[i];
+        ++region_count[region_of(x[i], o)];
+        all += var[i];
+    }
+    all /= static_cast<double>(std::max<std::size_t>(x.size(), 1));
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        const int g = region_of(x[i], o);
+        const double region = region_count[g] >= 2 ? region_sum[g] / region_count[g] : all;
+        out[i] = 0.5 * (var[i] + region);
+    }
+    return out;
 }
 
 void compare_fines_ratio(CaseWork& w, const CompareOptions& o) {
@@ -335,17 +378,14 @@ void compare_fines_ratio(CaseWork& w, const CompareOptions& o) {
         cv.sample_std = ref->fines_ratio->sample_std;
         cv.spread_dof = ref->fines_ratio->spread_dof;
     } else if (runs >= 2) {
-        double pooled = 0.0;
-        for (double v : var) pooled += v;
-        pooled /= static_cast<double>(var.size());
-        for (double v : var) cv.replicate_std.push_back(std::max(std::sqrt(0.5 * (v + pooled)), o.min_fines_ratio_std));
-        for (double v : sample_variance(cv.x, curves, cv.spread_dof))
+        for (double v : pooled_curve_variance(cv.x, var, o)) cv.replicate_std.push_back(std::max(std::sqrt(v), o.min_fines_ratio_std));
+        for (double v : sample_variance(cv.x, curves, o, cv.spread_dof))
             cv.sample_std.push_back(std::max(std::sqrt(v), o.min_fines_ratio_std));
     } else {
         cv.replicate_std.assign(cv.x.size(), kNaN);
         w.cc.notes.push_back("fines_ratio: one run, no replicate spread; not scored");
     }
-    finish_curve(cv, runs, o.discrepancy_z, true);
+    finish_curve(cv, runs, o.discrepancy_z, o.robust_k, true);
     if (std::isfinite(cv.chi_square)) {
         try {
             w.cc.regions = analysis::residual_by_region(Curve{cv.x, cv.simulated_mean}, Curve{cv.x, cv.measured},
@@ -369,7 +409,7 @@ void compare_discharged_mass(CaseWork& w, const CompareOptions& o) {
     if (!simulate_curve(cv, w.runs, discharged_curve, curves, var)) return;
     const int runs = static_cast<int>(curves.size());
     for (double v : var) cv.replicate_std.push_back(std::isfinite(v) ? std::sqrt(v) : kNaN);
-    finish_curve(cv, runs, o.discrepancy_z, false);
+    finish_curve(cv, runs, o.discrepancy_z, o.robust_k, false);
     w.cc.discharged_mass = std::move(cv);
 }
 
@@ -419,7 +459,7 @@ void finish_scalars(std::vector<CaseWork>& work, bool flow, const CompareOptions
         const double c = mean_inflation(dof);
         sc.replicate_std = s;
         sc.spread_dof = dof;
-        sc.measured_noise = ms.err ? *ms.err : std::sqrt(c) * s / std::sqrt(static_cast<double>(ms.n));
+        sc.measured_noise = ms.err ? *ms.err : std::max(std::sqrt(c) * s / std::sqrt(static_cast<double>(ms.n)), ms.scatter_se);
         sc.sigma = std::sqrt(c * s * s / mo.n + sc.measured_noise * sc.measured_noise);
         sc.residual = sc.simulated_mean - sc.measured;
         sc.relative_error = sc.measured != 0 ? sc.residual / sc.measured : kNaN;
@@ -481,18 +521,25 @@ void summarise(ModelComparison& mc, const CompareOptions& o) {
 
 struct ScoredPoints {
     std::vector<double> residual, sigma, measured_noise, dof;
+    std::vector<char> capped;      // fines-ratio points (robust), not scalars
+    double robust_k = 0.0;
     bool complete = true;          // false: the model lacks a point the reference scores
+    double term(std::size_t i) const {
+        const double z = residual[i] / sigma[i];
+        return capped[i] ? robust_square(z, robust_k) : z * z;
+    }
     double chi_square() const {
         if (!complete) return kInf;
         double s = 0.0;
-        for (std::size_t i = 0; i < residual.size(); ++i) s += residual[i] * residual[i] / (sigma[i] * sigma[i]);
+        for (std::size_t i = 0; i < residual.size(); ++i) s += term(i);
         return s;
     }
 };
 
 ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& reference,
-                           const std::set<std::string>& cases) {
+                           const std::set<std::string>& cases, double robust_k) {
     ScoredPoints p;
+    p.robust_k = robust_k;
     for (const CaseComparison& ref : reference.cases) {
         if (!cases.count(ref.case_name)) continue;
         const CaseComparison* mine = find_case(&model, ref.case_name);
@@ -505,6 +552,7 @@ ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& 
                     p.sigma.push_back(f.sigma[i]);
                     p.measured_noise.push_back(f.measured_noise[i]);
                     p.dof.push_back(f.spread_dof[i]);
+                    p.capped.push_back(1);
                 }
             } else {
                 p.complete = false;
@@ -513,11 +561,13 @@ ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& 
                     p.sigma.push_back(kNaN);
                     p.measured_noise.push_back(kNaN);
                     p.dof.push_back(kNaN);
+                    p.capped.push_back(1);
                 }
             }
         }
         const auto scalar = [&](const ScalarComparison& r, const ScalarComparison* m) {
             if (!scored(r)) return;
+            p.capped.push_back(0);
             if (m && scored(*m)) {
                 p.residual.push_back(m->residual);
                 p.sigma.push_back(m->sigma);
@@ -553,8 +603,7 @@ Difference chi_square_difference(const ScoredPoints& a, const ScoredPoints& b) {
     }
     double var = 0.0;
     for (std::size_t i = 0; i < a.residual.size(); ++i) {
-        d.delta += a.residual[i] * a.residual[i] / (a.sigma[i] * a.sigma[i]) -
-                   b.residual[i] * b.residual[i] / (b.sigma[i] * b.sigma[i]);
+        d.delta += a.term(i) - b.term(i);
         const double rho = a.measured_noise[i] * a.measured_noise[i] / (a.sigma[i] * b.sigma[i]);
         var += 4.0 * (1.0 - std::min(rho * rho, 1.0)) * difference_factor(std::min(a.dof[i], b.dof[i]));
     }
@@ -1014,6 +1063,8 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
     if (opt.fit_replicates < 1) throw std::invalid_argument("fit_replicates: at least 1");
     if (opt.probes_per_parameter < 1) throw std::invalid_argument("probes_per_parameter: at least 1");
     if (opt.refine_steps < 0) throw std::invalid_argument("refine_steps: must not be negative");
+    if (opt.fit_replicates > opt.baseline_replicates)
+        throw std::invalid_argument("fit_replicates: at most baseline_replicates (the candidates reuse the baseline's seeds)");
     if (!runner) throw std::invalid_argument("runner: missing");
     const std::vector<CandidateEffect>& registry = opt.registry.empty() ? default_candidates() : opt.registry;
 
@@ -1030,7 +1081,8 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
                       {"min_explained_fraction", opt.min_explained_fraction},
                       {"discrepancy_z", opt.compare.discrepancy_z},
                       {"early_end", opt.compare.early_end},
-                      {"final_start", opt.compare.final_start}};
+                      {"final_start", opt.compare.final_start},
+                      {"robust_k", opt.compare.robust_k}};
 
     // Candidates to consider.
     std::vector<const CandidateEffect*> selected;
@@ -1111,13 +1163,21 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
     report.baseline.label = "baseline";
     CompareOptions cand_opt = opt.compare;
     cand_opt.spread_from = &report.baseline;
-    const ScoredPoints base_train = scored_points(report.baseline, report.baseline, train_names);
-    const ScoredPoints base_held = scored_points(report.baseline, report.baseline, held_names);
+    // The candidates run with the seeds of the first fit_replicates baseline replicates (common
+    // random numbers: with the same seed the fill starts alike), so they are compared with those
+    // baseline runs, not with the mean of all of them; the rest only sharpen the spread.
+    std::vector<SiloResult> paired_results;
+    for (std::size_t i = 0; i < base_results.size(); ++i)
+        if (static_cast<int>(i % static_cast<std::size_t>(Rb)) < Rc) paired_results.push_back(base_results[i]);
+    ModelComparison paired = compare_with_measured(matched, paired_results, measured, cand_opt);
+    paired.label = "baseline (paired seeds)";
+    const ScoredPoints base_train = scored_points(paired, report.baseline, train_names, opt.compare.robust_k);
+    const ScoredPoints base_held = scored_points(paired, report.baseline, held_names, opt.compare.robust_k);
     if (base_held.residual.empty()) report.warnings.push_back("the held-out cases have nothing to score");
 
     const auto training_score = [&](Evaluation& ev) {
         const ModelComparison mc = compare_with_measured(train, ev.results, measured, cand_opt);
-        const ScoredPoints p = scored_points(mc, report.baseline, train_names);
+        const ScoredPoints p = scored_points(mc, report.baseline, train_names, opt.compare.robust_k);
         ev.chi = p.chi_square();
         ev.n_points = p.residual.size();
     };
@@ -1268,7 +1328,7 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
         Evaluation& best = s->evals[s->best];
         const std::size_t k = s->effect->parameters.size();
         const ModelComparison hc = compare_with_measured(held, mine, measured, cand_opt);
-        const ScoredPoints p = scored_points(hc, report.baseline, held_names);
+        const ScoredPoints p = scored_points(hc, report.baseline, held_names, opt.compare.robust_k);
         s->res.evaluated = true;
         s->res.held_out_score = {p.chi_square(), p.residual.size(), k, p.chi_square() + 2.0 * k};
         s->res.improvement = s->res.held_out_baseline.aic - s->res.held_out_score.aic;
@@ -1299,8 +1359,8 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases_in, const M
         all.insert(all.end(), mine.begin(), mine.end());
         ModelComparison fc = compare_with_measured(matched, all, measured, cand_opt);
         fc.label = s->res.name;
-        all_points[s->res.name] = scored_points(fc, report.baseline, all_names);
-        for (const CaseComparison& before : report.baseline.cases) {
+        all_points[s->res.name] = scored_points(fc, report.baseline, all_names, opt.compare.robust_k);
+        for (const CaseComparison& before : paired.cases) {
             const CaseComparison* after = find_case(&fc, before.case_name);
             if (!after) continue;
             CaseGain g;

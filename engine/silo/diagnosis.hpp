@@ -18,10 +18,12 @@
 // seeds (from the baseline's replicates; pooled, see below). A model evaluated with R replicates
 // predicts their mean, whose noise is s_i^2 / R. The measurement has its own noise: y_err_i^2
 // when the data give error bars, otherwise the lab run is taken to scatter like one simulated
-// run (s_i^2), divided by the number of repetitions averaged (flow rate, porosity). So
-//     sigma_i^2 = s_i^2 / R + m_i^2,   chi^2 = sum (sim_i - meas_i)^2 / sigma_i^2.
+// run (s_i^2), divided by the number of repetitions averaged (flow rate, porosity; when the
+// repetitions scatter more than that, their own standard error is taken instead). So
+//     sigma_i^2 = s_i^2 / R + m_i^2,   chi^2 = sum (sim_i - meas_i)^2 / sigma_i^2
+// (with a cap on single fines-ratio points, CompareOptions::robust_k).
 // Replicate spreads from 2-4 seeds are noisy, so they are pooled: a fines-ratio point's variance
-// is the mean of its own and its curve's average variance; the flow rate's relative spread and
+// is the mean of its own and its region's (early, middle, final); the flow rate's relative spread and
 // the porosity's spread are shrunk half-way to their averages over the cases. Floors keep sigma
 // away from zero (CompareOptions). What noise remains in an estimated variance (nu effective
 // degrees of freedom: 4 / (1/nu_own + 1/nu_pooled) for a half-way mix) would make chi^2 too
@@ -82,7 +84,7 @@ struct ScalarComparison {              // flow rate or porosity of one case
     std::string source;                  // "flow_rate rows", "fit of discharged_mass", "porosity rows"
     double measured = 0.0;               // mean of the measured repetitions
     int measured_repetitions = 0;
-    double measured_noise = 0.0;         // m (see above)
+    double measured_noise = 0.0;         // m (see above): y_err, else max(s / sqrt(n), the repetitions' standard error)
     double simulated_mean = 0.0;
     int simulated_runs = 0;              // replicates that gave a value
     double replicate_std = 0.0;          // s (pooled)
@@ -127,6 +129,11 @@ struct CompareOptions {
     double match_tolerance = 1e-6;       // for analysis::match_case
     double early_end = 0.2, final_start = 0.8;   // region bounds in M/M0
     double discrepancy_z = 2.326;        // one-sided normal quantile of p (2.326: p = 1 %)
+    // A fines-ratio point adds min(z^2, robust_k^2) to chi^2 (0: plain chi^2): a trolley sample
+    // holds few grains at small scale and scatters with heavy tails (a clump of fines leaving
+    // together, the last sample of a run), so one sample counts at most as a 3-sigma deviation.
+    // Flow rate and porosity add z^2.
+    double robust_k = 3.0;
     double min_fines_ratio_std = 0.02;   // floors on the replicate spread s
     double min_flow_relative_std = 0.01;
     double min_porosity_std = 0.002;
@@ -184,8 +191,11 @@ struct DiagnosisOptions {
     std::vector<std::string> candidates;       // names to evaluate; empty: every available one
     std::vector<std::string> held_out_cases;   // case names; empty: every second matched case
                                                // (2nd, 4th, ...) is held out, the rest train
-    int baseline_replicates = 3;               // >= 2: the error model comes from their spread
-    int fit_replicates = 2;                    // per probe and per held-out evaluation
+    int baseline_replicates = 4;               // >= 2: the error model comes from their spread
+    // Per probe and per held-out evaluation; <= baseline_replicates. A candidate's replicate r
+    // runs with the seed of the baseline's replicate r and is scored against the baseline's
+    // first fit_replicates runs (common random numbers: a paired comparison).
+    int fit_replicates = 2;
     int probes_per_parameter = 2;
     int refine_steps = 1;                      // parabolic refinements per parameter (0: grid only)
     std::uint64_t seed = 1;                    // replicate r runs with seed + r, for every model
@@ -214,7 +224,7 @@ struct FitProbe {
     int runs = 0;
 };
 
-struct CaseGain {                        // before = baseline, after = fitted candidate
+struct CaseGain {                        // before = baseline (the paired runs), after = fitted candidate
     std::string case_name;
     bool held_out = false;
     bool has_fines_ratio = false;
@@ -232,7 +242,8 @@ struct CandidateResult {
     std::optional<std::vector<double>> baseline_parameters;   // nullopt: family does not nest the baseline
     std::vector<double> fitted;
     std::vector<FitProbe> probes;        // every point tried on the training cases, in order
-    analysis::ModelScore held_out_baseline, held_out_score;   // aic = chi^2 + 2 k (k = 0 for the baseline)
+    // aic = chi^2 + 2 k (k = 0 for the baseline, scored with the paired runs)
+    analysis::ModelScore held_out_baseline, held_out_score;
     double improvement = 0.0;            // held_out_baseline.aic - held_out_score.aic
     double improvement_noise = 0.0;      // its standard deviation if the candidate were no better
     double improvement_z = 0.0;          // improvement / improvement_noise

@@ -1,0 +1,18 @@
+// Negative control: "measured" data from the baseline model itself (other seeds). The diagnosis
+// must answer "no significant discrepancy" and name no cause, although it fits every candidate.
+#include <gtest/gtest.h>
+
+#include "test_diagnosis_support.hpp"
+
+using namespace granary::silo;
+using namespace granary::silo::test;
+
+TEST(DiagnosisTwin, BaselineDataGiveNoSignificantDiscrepancy) {
+    const TwinOutcome out = run_twin_experiment([](SiloCase&) {});
+    const DiagnosisReport& r = out.report;
+    EXPECT_EQ(r.verdict, Verdict::no_significant_discrepancy);
+    EXPECT_TRUE(r.causes.empty());
+    EXPECT_FALSE(r.baseline.discrepancy_significant);
+    for (const CandidateResult& c : r.candidates) EXPECT_FALSE(c.explains) << c.name;
+    EXPECT_GT(r.runs, 20) << "the candidates were fitted and scored, not skipped";
+}
