@@ -8,6 +8,7 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "result_store.hpp"
+#include "silo/study.hpp"
 
 namespace granary::server {
 
@@ -304,22 +305,48 @@ std::string JobQueue::retry_job(std::int64_t job_id) {
     });
 }
 
+int JobQueue::cancel_open_jobs(const std::string& where, std::int64_t id) {
+    std::vector<std::tuple<std::int64_t, std::string, std::optional<std::int64_t>>> open;
+    {
+        Statement s = store_.prepare("SELECT id, state, current_attempt_id FROM jobs"
+                                     " WHERE " + where + " AND state IN ('queued', 'running')");
+        s.bind(id);
+        while (s.step()) open.emplace_back(s.integer(0), s.text(1), s.opt_integer(2));
+    }
+    double now = now_unix();
+    for (const auto& [job, state, attempt] : open) cancel_in_transaction(job, state, attempt, now);
+    return static_cast<int>(open.size());
+}
+
 int JobQueue::cancel_study(std::int64_t study_id) {
     return store_.write([&] {
         Statement exists = store_.prepare("SELECT 1 FROM studies WHERE id = ?");
         exists.bind(study_id);
         if (!exists.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
-        std::vector<std::tuple<std::int64_t, std::string, std::optional<std::int64_t>>> open;
-        {
-            Statement s = store_.prepare("SELECT id, state, current_attempt_id FROM jobs"
-                                         " WHERE study_id = ? AND state IN ('queued', 'running')");
-            s.bind(study_id);
-            while (s.step()) open.emplace_back(s.integer(0), s.text(1), s.opt_integer(2));
-        }
-        double now = now_unix();
-        for (const auto& [id, state, attempt] : open) cancel_in_transaction(id, state, attempt, now);
-        return static_cast<int>(open.size());
+        return cancel_open_jobs("study_id = ?1 AND diagnosis_id IS NULL", study_id);   // a diagnosis cancels its own
     });
+}
+
+int JobQueue::cancel_diagnosis_jobs(std::int64_t diagnosis_id) {
+    return store_.write([&] { return cancel_open_jobs("diagnosis_id = ?1", diagnosis_id); });
+}
+
+std::int64_t JobQueue::enqueue(Store& store, std::int64_t study_id, std::optional<std::int64_t> case_index,
+                               const silo::SiloCase& c, int max_failures, double now,
+                               std::optional<std::int64_t> diagnosis_id, const std::optional<std::string>& run_key) {
+    store
+        .prepare("INSERT INTO jobs (study_id, case_index, case_name, replicate, diameter_ratio, fines_fraction, seed,"
+                 " threads, case_json, max_failures, created_at, updated_at, diagnosis_id, run_key)"
+                 " VALUES (?1, COALESCE(?2, -(SELECT COALESCE(MAX(id), 0) + 1 FROM jobs)), ?3, ?4, ?5, ?6, ?7, ?8,"
+                 " ?9, ?10, ?11, ?11, ?12, ?13) ON CONFLICT (run_key) DO NOTHING")
+        .bind(study_id, case_index, c.name, c.replicate, c.diameter_ratio, c.fines_fraction, c.run.seed, c.run.threads,
+              silo::case_to_json(c).dump(), max_failures, now, diagnosis_id, run_key)
+        .run();
+    if (store.changes() == 1) return store.last_insert_id();
+    Statement existing = store.prepare("SELECT id FROM jobs WHERE run_key = ?");
+    existing.bind(run_key);
+    if (!existing.step()) throw StoreError("job insert changed nothing and no job has its run_key", 0);
+    return existing.integer(0);
 }
 
 int JobQueue::retry_study(std::int64_t study_id) {
@@ -327,7 +354,9 @@ int JobQueue::retry_study(std::int64_t study_id) {
         Statement exists = store_.prepare("SELECT 1 FROM studies WHERE id = ?");
         exists.bind(study_id);
         if (!exists.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
-        store_.prepare(std::string(kRequeueForRetry) + "study_id = ?2").bind(now_unix(), study_id).run();
+        store_.prepare(std::string(kRequeueForRetry) + "study_id = ?2 AND diagnosis_id IS NULL")
+            .bind(now_unix(), study_id)
+            .run();
         return store_.changes();
     });
 }

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "silo/silo_case.hpp"
 #include "silo/silo_result.hpp"
 #include "store.hpp"
 
@@ -79,6 +80,16 @@ public:
     std::string retry_job(std::int64_t job_id);
     int cancel_study(std::int64_t study_id);               // returns jobs changed
     int retry_study(std::int64_t study_id);
+    int cancel_diagnosis_jobs(std::int64_t diagnosis_id);  // its queued and running runs; returns how many
+
+    // Inserts a queued job for case c; call inside the caller's write transaction. A study's
+    // case has its case_index; a diagnosis run (diagnosis_id and run_key set, case_index
+    // nullopt) is stored with case_index -id. When a job with that run_key exists already,
+    // nothing is inserted. Returns the job's id (the existing one for a known run_key).
+    static std::int64_t enqueue(Store& store, std::int64_t study_id, std::optional<std::int64_t> case_index,
+                                const silo::SiloCase& c, int max_failures, double now,
+                                std::optional<std::int64_t> diagnosis_id = std::nullopt,
+                                const std::optional<std::string>& run_key = std::nullopt);
 
     const QueueConfig& config() const { return config_; }
 
@@ -93,6 +104,7 @@ private:
     void cancel_in_transaction(std::int64_t job_id, const std::string& state, std::optional<std::int64_t> attempt,
                                double now);
     void requeue_in_transaction(std::int64_t job_id, double now);
+    int cancel_open_jobs(const std::string& where, std::int64_t id);   // in the caller's transaction
     double backoff_after(int failures) const;
     const std::string& instance_id();
 

@@ -127,7 +127,7 @@ ResultsReport ResultsReport::load(Store& store, std::int64_t study_id) {
             "SELECT j.id, j.case_name, j.diameter_ratio, j.fines_fraction, j.state, r.flow_rate_kg_s, r.flow_valid,"
             " r.beverloo_kg_s, r.jammed, r.porosity, r.bulk_density_kg_m3, r.arteaga_tuzun_limit"
             " FROM jobs j LEFT JOIN results r ON r.job_id = j.id AND j.state = 'done'"
-            " WHERE j.study_id = ? ORDER BY j.case_index");
+            " WHERE j.study_id = ? AND j.diagnosis_id IS NULL ORDER BY j.case_index");
         s.bind(study_id);
         while (s.step()) {
             std::string name = s.text(1);

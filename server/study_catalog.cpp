@@ -10,6 +10,7 @@
 #include "errors.hpp"
 #include "eta.hpp"
 #include "json_fields.hpp"
+#include "queue.hpp"
 #include "result_store.hpp"
 #include "silo/study.hpp"
 
@@ -91,17 +92,8 @@ json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
             .bind(parsed.name, sub.source_name, sub.text, sha, sub.idempotency_key, now)
             .run();
         std::int64_t study_id = store_.last_insert_id();
-        Statement insert = store_.prepare(
-            "INSERT INTO jobs (study_id, case_index, case_name, replicate, diameter_ratio, fines_fraction, seed,"
-            " threads, case_json, max_failures, created_at, updated_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
-        for (std::size_t i = 0; i < parsed.cases.size(); ++i) {
-            const silo::SiloCase& c = parsed.cases[i];
-            insert.reset();
-            insert
-                .bind(study_id, i, c.name, c.replicate, c.diameter_ratio, c.fines_fraction, c.run.seed, c.run.threads,
-                      silo::case_to_json(c).dump(), policy.max_failures, now, now)
-                .run();
-        }
+        for (std::size_t i = 0; i < parsed.cases.size(); ++i)
+            JobQueue::enqueue(store_, study_id, static_cast<std::int64_t>(i), parsed.cases[i], policy.max_failures, now);
         return {study_id, true};
     });
     return reply(id, created);
@@ -123,7 +115,7 @@ json StudyCatalog::summary(std::int64_t study_id) {
     for (const char* state : kStates) counts[state] = 0;
     int total = 0;
     {
-        Statement s = store_.prepare("SELECT state, COUNT(*) FROM jobs WHERE study_id = ? GROUP BY state");
+        Statement s = store_.prepare("SELECT state, COUNT(*) FROM jobs WHERE study_id = ? AND diagnosis_id IS NULL GROUP BY state");
         s.bind(study_id);
         while (s.step()) {
             counts[s.text(0)] = s.integer(1);
@@ -138,7 +130,7 @@ json StudyCatalog::summary(std::int64_t study_id) {
         Statement s = store_.prepare(
             "SELECT COALESCE(p.fraction_done, 0), p.eta_s, a.started_at FROM jobs j"
             " JOIN attempts a ON a.id = j.current_attempt_id LEFT JOIN progress p ON p.job_id = j.id"
-            " WHERE j.study_id = ? AND j.state = 'running'");
+            " WHERE j.study_id = ? AND j.diagnosis_id IS NULL AND j.state = 'running'");
         s.bind(study_id);
         while (s.step()) running.push_back({s.real(0), s.opt_real(1), now - s.real(2)});
         Statement w = store_.prepare(
@@ -151,7 +143,7 @@ json StudyCatalog::summary(std::int64_t study_id) {
     {
         Statement s = store_.prepare(
             "SELECT AVG(a.ended_at - a.started_at) FROM jobs j JOIN results r ON r.job_id = j.id"
-            " JOIN attempts a ON a.id = r.attempt_id WHERE j.study_id = ?");
+            " JOIN attempts a ON a.id = r.attempt_id WHERE j.study_id = ? AND j.diagnosis_id IS NULL");
         s.bind(study_id).step();
         mean_duration = s.opt_real(0);
     }
@@ -171,7 +163,7 @@ json StudyCatalog::job_rows(std::int64_t study_id) {
     Statement s = store_.prepare(
         "SELECT j.id, j.case_name, j.replicate, j.diameter_ratio, j.fines_fraction, j.state,"
         " (SELECT COUNT(*) FROM attempts a WHERE a.job_id = j.id), p.phase, p.fraction_done, p.eta_s, j.last_error"
-        " FROM jobs j LEFT JOIN progress p ON p.job_id = j.id WHERE j.study_id = ? ORDER BY j.case_index");
+        " FROM jobs j LEFT JOIN progress p ON p.job_id = j.id WHERE j.study_id = ? AND j.diagnosis_id IS NULL ORDER BY j.case_index");
     s.bind(study_id);
     while (s.step()) {
         jobs.push_back({{"id", s.integer(0)},
@@ -328,6 +320,13 @@ std::string StudyCatalog::timeseries_csv(std::int64_t job_id) {
         }
         return out.str();
     });
+}
+
+silo::Study StudyCatalog::parsed_study(std::int64_t study_id) {
+    Statement s = store_.prepare("SELECT source_text FROM studies WHERE id = ?");
+    s.bind(study_id);
+    if (!s.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
+    return silo::parse_study_text(s.text(0));
 }
 
 }  // namespace granary::server

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "silo/study.hpp"
 #include "store.hpp"
 
 namespace granary::server {
@@ -35,6 +36,8 @@ public:
     nlohmann::json study(std::int64_t study_id);   // <summary> + "jobs"
     nlohmann::json job(std::int64_t job_id);       // state, attempts, progress, error, provenance, result
     std::string timeseries_csv(std::int64_t job_id);
+    // The study file as parsed (its cases expanded); not_found when there is no such study.
+    silo::Study parsed_study(std::int64_t study_id);
 
 private:
     nlohmann::json summary(std::int64_t study_id);
