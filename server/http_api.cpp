@@ -4,9 +4,11 @@
 
 #include <charconv>
 
+#include "diagnosis_service.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
 #include "json_fields.hpp"
+#include "measured_catalog.hpp"
 #include "metrics.hpp"
 #include "results_report.hpp"
 #include "silo/study.hpp"
@@ -79,10 +81,6 @@ std::int64_t parse_id(const std::string& text, const std::string& field) {
 
 // Cancel and retry take no parameters; an empty body or {} is accepted.
 void expect_empty_object(const Request& req) { FieldReader(parse_body(req.body, true), "").finish(); }
-
-ServiceError not_served_yet(const std::string& what) {
-    return {ErrorKind::not_implemented, "path", what + " is planned but not served yet"};
-}
 
 }  // namespace
 
@@ -214,6 +212,7 @@ void HttpApi::install(httplib::Server& server) {
     service_routes(server);
     study_routes(server);
     job_routes(server);
+    diagnosis_routes(server);
     worker_routes(server);
 }
 
@@ -277,13 +276,44 @@ void HttpApi::study_routes(httplib::Server& server) {
              int changed = JobQueue(store, config_.queue).retry_study(id);
              send_json(res, 200, {{"changed", changed}, {"study", StudyCatalog(store).study(id)}});
          });
-    // Seams for later work: measured data upload and model diagnosis.
-    post(server, R"(/api/studies/([^/]+)/measured)", {}, [](const Request&, Response&, Store&, const Query&) {
-        throw not_served_yet("measured data upload");
+    post(server, R"(/api/studies/([^/]+)/measured)", {"file"},
+         [](const Request& req, Response& res, Store& store, const Query& q) {
+             MeasuredUpload up{parse_id(req.matches[1], "study_id"), req.body,
+                               MeasuredCatalog::format_of(req.get_header_value("Content-Type")), q.get("file").value_or("")};
+             send_json(res, 201, MeasuredCatalog(store).upload(up));
+         });
+    get(server, R"(/api/studies/([^/]+)/measured)", {"version"},
+        [](const Request& req, Response& res, Store& store, const Query& q) {
+            std::optional<int> version;
+            if (auto v = q.get("version")) version = static_cast<int>(parse_id(*v, "version"));
+            send_json(res, 200, MeasuredCatalog(store).measured(parse_id(req.matches[1], "study_id"), version));
+        });
+    post(server, R"(/api/studies/([^/]+)/diagnose)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        std::optional<std::string> key;
+        if (req.has_header("Idempotency-Key")) key = req.get_header_value("Idempotency-Key");
+        json out = DiagnosisCatalog(store).submit(parse_id(req.matches[1], "study_id"), parse_body(req.body, true), key);
+        send_json(res, out["created"].get<bool>() ? 202 : 200, out);
     });
-    post(server, R"(/api/studies/([^/]+)/diagnose)", {}, [](const Request&, Response&, Store&, const Query&) {
-        throw not_served_yet("diagnosis");
+    get(server, R"(/api/studies/([^/]+)/diagnoses)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        send_json(res, 200, DiagnosisCatalog(store).list(parse_id(req.matches[1], "study_id")));
     });
+}
+
+void HttpApi::diagnosis_routes(httplib::Server& server) {
+    get(server, R"(/api/diagnoses/([^/]+))", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        send_json(res, 200, DiagnosisCatalog(store).diagnosis(parse_id(req.matches[1], "diagnosis_id")));
+    });
+    get(server, R"(/api/diagnoses/([^/]+)/report\.txt)", {},
+        [](const Request& req, Response& res, Store& store, const Query&) {
+            res.status = 200;
+            res.set_content(DiagnosisCatalog(store).report_text(parse_id(req.matches[1], "diagnosis_id")),
+                            "text/plain; charset=utf-8");
+        });
+    post(server, R"(/api/diagnoses/([^/]+)/cancel)", {},
+         [](const Request& req, Response& res, Store& store, const Query&) {
+             expect_empty_object(req);
+             send_json(res, 200, DiagnosisCatalog(store).cancel(parse_id(req.matches[1], "diagnosis_id")));
+         });
 }
 
 void HttpApi::job_routes(httplib::Server& server) {

@@ -44,6 +44,7 @@ private:
 
     void study_routes(httplib::Server& server);
     void job_routes(httplib::Server& server);
+    void diagnosis_routes(httplib::Server& server);
     void worker_routes(httplib::Server& server);
     void service_routes(httplib::Server& server);
 

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "cli_args.hpp"
+#include "diagnosis_service.hpp"
 #include "http_api.hpp"
 #include "server_config.hpp"
 #include "stop_signals.hpp"
@@ -82,13 +83,20 @@ int main(int argc, char** argv) {
                 stopped.wait_for(lock, period, [&] { return stopping; });
             }
         });
+        // Diagnoses are driven here, one at a time; their runs go through the queue to the workers.
+        // One left running by an earlier server (stopped or crashed) is taken up again.
+        std::atomic<bool> stop_diagnoses{false};
+        DiagnosisOrchestrator orchestrator(config.db_path, {config.api.queue});
+        std::thread diagnoses([&] { orchestrator.run(stop_diagnoses); });
         bool ok = http.listen_after_bind();
         {
             std::lock_guard lock(mutex);
             stopping = true;
         }
         stopped.notify_all();
+        stop_diagnoses = true;
         reaper.join();
+        diagnoses.join();
         std::fprintf(stderr, "granary-server: stopped\n");
         (void)ok;   // false after stop() too; a failed bind was reported above
         return 0;

@@ -149,8 +149,22 @@ std::vector<BadRequest> malformed_requests() {
         {"POST", "/api/worker/fail", R"({"lease_token": "nope", "error": "x", "deterministic": false})", "lease_token"},
         {"POST", "/api/worker/release", R"({"lease_token": "nope"})", "lease_token"},
         {"POST", "/api/worker/release", R"({"lease_token": "nope", "why": "bored"})", "why"},
-        {"POST", "/api/studies/1/measured", "{}", "path"},
-        {"POST", "/api/studies/1/diagnose", "{}", "path"},
+        // Measured data and diagnoses (study 1 has no measured data, so no diagnosis can start).
+        {"POST", "/api/studies/1/measured", "{}", "/rows"},
+        {"POST", "/api/studies/1/measured", R"({"rows": [{"mixture": "A"}]})", "/rows/0/dr"},
+        {"POST", "/api/studies/1/measured?sheet=2", "{}", "sheet"},
+        {"POST", "/api/studies/9/measured", "{}", "study_id"},
+        {"GET", "/api/studies/1/measured", "", "measured"},
+        {"GET", "/api/studies/1/measured?version=0", "", "version"},
+        {"POST", "/api/studies/1/diagnose", "{}", "measured"},
+        {"POST", "/api/studies/1/diagnose", R"({"colour": "red"})", "/colour"},
+        {"POST", "/api/studies/1/diagnose", "[]", "/"},
+        {"POST", "/api/studies/x/diagnose", "{}", "study_id"},
+        {"GET", "/api/studies/9/diagnoses", "", "study_id"},
+        {"GET", "/api/diagnoses/1", "", "diagnosis_id"},
+        {"GET", "/api/diagnoses/one", "", "diagnosis_id"},
+        {"GET", "/api/diagnoses/1/report.txt", "", "diagnosis_id"},
+        {"POST", "/api/diagnoses/1/cancel", "", "diagnosis_id"},
     };
     auto studies = study_mutations();
     out.insert(out.end(), studies.begin(), studies.end());
@@ -176,7 +190,7 @@ TEST(Fuzz, EveryMalformedRequestGetsANamedFourHundredAndChangesNothing) {
                                                      : writer.Delete(bad.path.c_str(), bad.headers);
         ASSERT_TRUE(res) << httplib::to_string(res.error());
         EXPECT_GE(res->status, 400);
-        EXPECT_TRUE(res->status < 500 || (res->status == 501 && bad.expect_field == "path")) << res->body;
+        EXPECT_LT(res->status, 500) << res->body;
         json body = json::parse(res->body, nullptr, false);
         ASSERT_TRUE(body.is_object()) << res->body;
         ASSERT_TRUE(body["error"].is_object()) << res->body;

@@ -188,16 +188,6 @@ TEST_F(HttpApiTest, WritesNeedTheTokenAndReadsFromLoopbackDoNot) {
     EXPECT_FALSE(is_loopback_address("1270.0.0.1"));
 }
 
-TEST_F(HttpApiTest, TheSeamsForLaterWorkAnswerNotImplemented) {
-    post_study(testing::small_study());
-    for (const char* path : {"/api/studies/1/measured", "/api/studies/1/diagnose"}) {
-        auto res = server_.writer().Post(path, "{}", "application/json");
-        ASSERT_TRUE(res);
-        EXPECT_EQ(res->status, 501) << path;
-        EXPECT_EQ(body_json(res)["error"]["field"], "path");
-    }
-}
-
 TEST_F(HttpApiTest, WorkerEndpointsRejectAStaleLease) {
     post_study(testing::small_study("s", 1));
     auto writer = server_.writer();

@@ -7,6 +7,8 @@
 //   case name contains "bad":   throws StudyError (deterministic failure)
 //   case name contains "flaky": throws std::runtime_error every time (transient failure)
 //   case name contains "jam":   the result is jammed
+// The result is plausible enough for a diagnosis (a segregation curve with a final rise and a
+// small seed-dependent scatter, a discharge series, flow rate and porosity).
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -89,8 +91,13 @@ public:
             r.series.push_back({t, {r.flow.rate_kg_s * t * 0.6, r.flow.rate_kg_s * t * 0.4},
                                 {1.0 - r.flow.rate_kg_s * t * 0.6, 0.5 - r.flow.rate_kg_s * t * 0.4}, 500 - 40 * i});
         }
-        for (int i = 1; i <= 5; ++i)
-            r.segregation.push_back({0.3, c.fines_fraction, 1.0 + 0.1 * (3 - i), 0.2 * i});
+        // A plausible segregation curve for the diagnosis: fines first, then depleted, then a
+        // final rise, with a little seed-dependent scatter (replicates differ, as real runs do).
+        for (int i = 1; i <= 5; ++i) {
+            const double noise = 0.01 * static_cast<double>((c.run.seed * 7 + i * 3) % 5) - 0.02;
+            const double shape = i == 5 ? 1.15 : 1.0 + 0.1 * (3 - i);
+            r.segregation.push_back({0.3, c.fines_fraction * (shape + noise), shape + noise, 0.2 * i});
+        }
         r.steps = 1000;
         return r;
     }

@@ -1,0 +1,266 @@
+// Measured data upload and diagnoses over the HTTP API (server in a thread of this process),
+// with the orchestrator and a fake worker in threads too: the diagnosis's runs go through the
+// job queue end to end.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "analysis/measured_data.hpp"
+#include "diagnosis_service.hpp"
+#include "local_job_source.hpp"
+#include "support/diagnosis_support.hpp"
+#include "support/fake_runner.hpp"
+#include "support/in_process_server.hpp"
+#include "support/study_db.hpp"
+#include "worker.hpp"
+
+namespace granary::server {
+namespace {
+
+using nlohmann::json;
+using testing::body_json;
+using testing::InProcessServer;
+using testing::TempDir;
+
+// A thread that runs until the fixture ends.
+class Background {
+public:
+    template <class Fn>
+    explicit Background(Fn fn) : thread_([this, fn] { fn(stop_); }) {}
+    ~Background() {
+        stop_ = true;
+        thread_.join();
+    }
+
+private:
+    std::atomic<bool> stop_{false};
+    std::thread thread_;
+};
+
+class DiagnosisApiTest : public ::testing::Test {
+protected:
+    DiagnosisApiTest() : db_(dir_.file("diag.db")), server_(db_) {
+        auto res = server_.writer().Post("/api/studies?file=small.json", testing::small_study(), "application/json");
+        EXPECT_EQ(res->status, 201);   // study 1: 4 cases x 2 replicates
+    }
+
+    httplib::Result upload(const std::string& body, const std::string& type = "text/csv", int study = 1) {
+        return server_.writer().Post(("/api/studies/" + std::to_string(study) + "/measured").c_str(), body, type.c_str());
+    }
+    httplib::Result diagnose(const json& options) {
+        return server_.writer().Post("/api/studies/1/diagnose", options.dump(), "application/json");
+    }
+    json diagnosis(int id) { return body_json(server_.reader().Get(("/api/diagnoses/" + std::to_string(id)).c_str())); }
+    bool wait_for_status(int id, const std::string& status, double timeout_s) {
+        return testing::wait_until([&] { return diagnosis(id)["status"] == status; }, timeout_s, 0.05);
+    }
+    long long count(const std::string& sql) { return testing::db_count(db_, sql); }
+
+    void start_orchestrator() {
+        orchestrator_ = std::make_unique<Background>([this](const std::atomic<bool>& stop) {
+            OrchestratorOptions o{InProcessServer::default_config().queue, 0.02, [](const std::string&) {}};
+            DiagnosisOrchestrator(db_, o).run(stop);
+        });
+    }
+    void start_worker() {
+        worker_ = std::make_unique<Background>([this](const std::atomic<bool>& stop) {
+            LocalJobSource source(db_, InProcessServer::default_config().queue);
+            WorkerOptions o;
+            o.checkpoint_dir = dir_.file("ckpt");
+            o.idle_poll_s = 0.02;
+            o.heartbeat_every_s = 0.2;
+            o.log = [](const std::string&) {};
+            Worker(source, testing::FakeRunner({3, 0.001, ""}), {"w", "h", "v"}, o, stop).run();
+        });
+    }
+
+    TempDir dir_;
+    std::string db_;
+    InProcessServer server_;
+    std::unique_ptr<Background> worker_, orchestrator_;
+};
+
+struct BadUpload {
+    std::string what, body, content_type, field, reason;
+};
+
+TEST_F(DiagnosisApiTest, AnUploadThatFailsValidationNamesTheFieldAndStoresNothing) {
+    const std::string header = "mixture,dr,fines_fraction,quantity,x,y\n";
+    const std::vector<BadUpload> bad = {
+        {"unknown case", header + "A,2.16,0.1,fines_ratio,0.2,1.1\nB,2.5,0.1,fines_ratio,0.2,1.1\n", "text/csv",
+         "line 3, column dr", "matches no case"},
+        {"NaN", header + "A,2.16,0.1,fines_ratio,0.2,nan\n", "text/csv", "line 2, column y", ""},
+        {"x not increasing", header + "A,2.16,0.1,fines_ratio,0.4,1.1\nA,2.16,0.1,fines_ratio,0.3,1.0\n", "text/csv",
+         "line 3, column x", "greater than the previous x"},
+        {"negative mass", header + "A,2.16,0.1,discharged_mass,0.5,-0.1\n", "text/csv", "line 2, column y",
+         "must not be negative"},
+        {"unknown quantity", header + "A,2.16,0.1,temperature,0,20\n", "text/csv", "line 2, column quantity",
+         "unknown quantity"},
+        {"bad header", "mixture,dr,fines,quantity,x,y\nA,2.16,0.1,flow_rate,0,0.1\n", "text/csv", "line 1", "header"},
+        {"no rows", header, "text/csv", "rows", "no data rows"},
+        {"two mixtures, one case",
+         header + "A,2.16,0.1,flow_rate,0,0.1\nB,2.16,0.1,flow_rate,0,0.1\n", "text/csv", "dataset", "both match"},
+        {"JSON unknown key", R"({"rows": [{"mixture": "A", "dr": 2.16, "fines_fraction": 0.1, "quantity": "flow_rate",
+                                "x": 0, "y": 0.1, "colour": "red"}]})",
+         "application/json", "/rows/0/colour", "unknown key"},
+        {"JSON unknown case", R"({"rows": [{"mixture": "A", "dr": 2.16, "fines_fraction": 0.1, "quantity": "flow_rate",
+                                "x": 0, "y": 0.1}, {"mixture": "Z", "dr": 4, "fines_fraction": 0.1,
+                                "quantity": "flow_rate", "x": 0, "y": 0.1}]})",
+         "application/json", "/rows/1/dr", "matches no case"},
+        {"not CSV or JSON", header + "A,2.16,0.1,flow_rate,0,0.1\n", "text/plain", "Content-Type", "text/csv"},
+    };
+    for (const BadUpload& b : bad) {
+        SCOPED_TRACE(b.what);
+        auto res = upload(b.body, b.content_type);
+        ASSERT_TRUE(res);
+        EXPECT_EQ(res->status, 400) << res->body;
+        json error = body_json(res)["error"];
+        EXPECT_EQ(error["field"], b.field) << res->body;
+        EXPECT_NE(error["reason"].get<std::string>().find(b.reason), std::string::npos) << res->body;
+    }
+    EXPECT_EQ(count("SELECT COUNT(*) FROM measured_datasets"), 0);
+    EXPECT_EQ(upload(testing::small_measured_csv(), "text/csv", 7)->status, 404);
+    EXPECT_EQ(server_.reader().Get("/api/studies/1/measured")->status, 404);
+}
+
+TEST_F(DiagnosisApiTest, AGoodUploadRoundTripsAndANewUploadIsANewVersion) {
+    const std::string csv = testing::small_measured_csv();
+    auto first = server_.writer().Post("/api/studies/1/measured?file=lab.csv", csv, "text/csv; charset=utf-8");
+    ASSERT_EQ(first->status, 201) << first->body;
+    json stored = body_json(first);
+    EXPECT_EQ(stored["version"], 1);
+    EXPECT_EQ(stored["format"], "csv");
+    EXPECT_EQ(stored["source_name"], "lab.csv");
+    ASSERT_EQ(stored["mixtures"].size(), 4u);
+    EXPECT_EQ(stored["mixtures"][0]["case"], "dr2.16_f0.10");
+    EXPECT_EQ(stored["mixtures"][0]["quantities"]["fines_ratio"], 5);
+    const json expected = analysis::to_json(analysis::parse_measured_csv(csv));
+    json got = body_json(server_.reader().Get("/api/studies/1/measured"));
+    EXPECT_EQ(got["data"], expected);
+    EXPECT_EQ(analysis::measured_from_json(got["data"]), analysis::parse_measured_csv(csv));
+
+    // The same content as JSON, with one value changed: version 2 is current, version 1 kept.
+    json doc = expected;
+    doc["rows"][0]["y"] = 1.25;
+    auto second = upload(doc.dump(), "application/json");
+    ASSERT_EQ(second->status, 201) << second->body;
+    json latest = body_json(server_.reader().Get("/api/studies/1/measured"));
+    EXPECT_EQ(latest["version"], 2);
+    EXPECT_EQ(latest["versions"], 2);
+    EXPECT_EQ(latest["format"], "json");
+    EXPECT_EQ(latest["data"]["rows"][0]["y"], 1.25);
+    EXPECT_EQ(body_json(server_.reader().Get("/api/studies/1/measured?version=1"))["data"], expected);
+}
+
+TEST_F(DiagnosisApiTest, BadDiagnoseOptionsAreRefusedByName) {
+    auto none = diagnose(json::object());
+    EXPECT_EQ(none->status, 409);
+    EXPECT_EQ(body_json(none)["error"]["field"], "measured");
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    const std::vector<std::pair<json, std::string>> bad = {
+        {{{"colour", "red"}}, "/colour"},
+        {{{"candidates", {"pair_rolling", "telepathy"}}}, "/candidates/1"},
+        {{{"candidates", "pair_rolling"}}, "/candidates"},
+        {{{"held_out_cases", {"dr9_f0.10"}}}, "/held_out_cases/0"},
+        {{{"baseline_replicates", 1}}, "/baseline_replicates"},
+        {{{"fit_replicates", 3}, {"baseline_replicates", 2}}, "/fit_replicates"},
+        {{{"refine_steps", -1}}, "/refine_steps"},
+        {{{"seed", "one"}}, "/seed"},
+        {{{"min_explained_fraction", 2}}, "/min_explained_fraction"},
+        {{{"held_out_cases", {"dr2.16_f0.10", "dr2.16_f0.30", "dr3_f0.10", "dr3_f0.30"}}}, "/held_out_cases"},
+    };
+    for (const auto& [options, field] : bad) {
+        SCOPED_TRACE(options.dump());
+        auto res = diagnose(options);
+        ASSERT_TRUE(res);
+        EXPECT_EQ(res->status, 400) << res->body;
+        EXPECT_EQ(body_json(res)["error"]["field"], field) << res->body;
+    }
+    EXPECT_EQ(count("SELECT COUNT(*) FROM diagnoses"), 0);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id IS NOT NULL"), 0);
+}
+
+TEST_F(DiagnosisApiTest, ADiagnosisRunsItsCasesThroughTheQueueAndStoresItsReport) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    auto res = server_.writer().Post("/api/studies/1/diagnose", {{"Idempotency-Key", "d-1"}},
+                                     testing::quick_diagnosis_options().dump(), "application/json");
+    ASSERT_EQ(res->status, 202) << res->body;
+    json queued = body_json(res);
+    EXPECT_EQ(queued["id"], 1);
+    EXPECT_EQ(queued["status"], "queued");
+    EXPECT_TRUE(queued["report"].is_null());
+    auto again = server_.writer().Post("/api/studies/1/diagnose", {{"Idempotency-Key", "d-1"}},
+                                       testing::quick_diagnosis_options().dump(), "application/json");
+    EXPECT_EQ(again->status, 200);   // the same request again: the same diagnosis
+    EXPECT_EQ(server_.reader().Get("/api/diagnoses/1/report.txt")->status, 409);
+
+    start_orchestrator();
+    start_worker();
+    ASSERT_TRUE(wait_for_status(1, "done", 60)) << diagnosis(1).dump(2);
+    json d = diagnosis(1);
+    EXPECT_EQ(d["progress"]["stage"], "done");
+    EXPECT_EQ(d["progress"]["fraction"], 1.0);
+    // Every run was a job of the queue, run once, with its result stored (8 baseline runs, then
+    // the candidate's probes; held-out runs only when a probe beats the baseline).
+    const int runs = d["report"]["runs"].get<int>();
+    EXPECT_GE(runs, 10);
+    EXPECT_EQ(d["progress"]["runs_done"], runs);
+    EXPECT_TRUE(d["verdict"].is_string());
+    EXPECT_EQ(d["report"]["verdict"], d["verdict"]);
+    EXPECT_EQ(d["report"]["baseline"]["cases"].size(), 4u);
+    EXPECT_EQ(d["jobs"]["done"], runs);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1 AND state = 'done'"), runs);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM attempts a JOIN jobs j ON j.id = a.job_id WHERE j.diagnosis_id = 1"), runs);
+    // The study's own jobs and views are untouched.
+    json study = body_json(server_.reader().Get("/api/studies/1"));
+    EXPECT_EQ(study["jobs_total"], 8);
+    EXPECT_EQ(study["counts"]["queued"], 8 - study["counts"]["done"].get<int>() - study["counts"]["running"].get<int>());
+    auto text = server_.reader().Get("/api/diagnoses/1/report.txt");
+    ASSERT_EQ(text->status, 200);
+    EXPECT_EQ(text->body.rfind("DIAGNOSIS", 0), 0u) << text->body;
+    json list = body_json(server_.reader().Get("/api/studies/1/diagnoses"));
+    ASSERT_EQ(list["diagnoses"].size(), 1u);
+    EXPECT_EQ(list["diagnoses"][0]["status"], "done");
+    EXPECT_FALSE(list["diagnoses"][0].contains("report"));
+}
+
+TEST_F(DiagnosisApiTest, CancellingADiagnosisCancelsItsRuns) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    ASSERT_EQ(diagnose(testing::quick_diagnosis_options())->status, 202);
+    start_orchestrator();   // no worker: the baseline runs wait in the queue
+    ASSERT_TRUE(testing::wait_until([&] { return count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1") == 8; }, 20));
+    auto res = server_.writer().Post("/api/diagnoses/1/cancel", "", "application/json");
+    ASSERT_EQ(res->status, 200) << res->body;
+    EXPECT_EQ(body_json(res)["status"], "cancelled");
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1 AND state = 'cancelled'"), 8);
+    ASSERT_TRUE(testing::wait_until([&] { return count("SELECT COUNT(*) FROM diagnoses WHERE owner IS NULL") == 1; }, 10));
+    EXPECT_EQ(diagnosis(1)["status"], "cancelled");
+    auto twice = server_.writer().Post("/api/diagnoses/1/cancel", "", "application/json");
+    EXPECT_EQ(twice->status, 200);
+}
+
+TEST_F(DiagnosisApiTest, AFailedRunComesBackAsAFailedResultAndTheDiagnosisStillEnds) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    ASSERT_EQ(diagnose(testing::quick_diagnosis_options())->status, 202);
+    // Cancelling the study cancels its own jobs only, so the claim below takes a diagnosis run.
+    EXPECT_EQ(body_json(server_.writer().Post("/api/studies/1/cancel", "", "application/json"))["changed"], 8);
+    start_orchestrator();
+    ASSERT_TRUE(testing::wait_until([&] { return count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1") == 8; }, 20));
+    {
+        Store store(db_);   // one baseline run fails for good before a worker gets to it
+        JobQueue queue(store, InProcessServer::default_config().queue);
+        auto claim = queue.claim({"x", "h", "v"});
+        ASSERT_TRUE(claim);
+        queue.fail(claim->lease_token, "fake: out of memory", true);
+    }
+    start_worker();
+    ASSERT_TRUE(testing::wait_until([&] { return diagnosis(1)["status"] != "running" && diagnosis(1)["status"] != "queued"; }, 60));
+    json d = diagnosis(1);
+    EXPECT_EQ(d["status"], "done") << d.dump(2);
+    EXPECT_EQ(d["jobs"]["failed"], 1);
+    // The failed run is a failed result of the engine's contract: noted, that replicate unscored.
+    EXPECT_NE(d["report"]["baseline"].dump().find("run failed: fake: out of memory"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace granary::server
