@@ -32,6 +32,16 @@ public:
     virtual nlohmann::json retry_job(std::int64_t id) = 0;
     virtual nlohmann::json cancel_study(std::int64_t id) = 0;
     virtual nlohmann::json retry_study(std::int64_t id) = 0;
+    // Measured data and diagnoses (format: "csv" or "json").
+    virtual nlohmann::json upload_measured(std::int64_t study_id, const std::string& text, const std::string& format,
+                                           const std::string& file_name) = 0;
+    virtual nlohmann::json measured(std::int64_t study_id) = 0;
+    virtual nlohmann::json diagnose(std::int64_t study_id, const nlohmann::json& options,
+                                    const std::optional<std::string>& idempotency_key) = 0;
+    virtual nlohmann::json diagnosis(std::int64_t id) = 0;
+    virtual std::string diagnosis_report_text(std::int64_t id) = 0;
+    virtual nlohmann::json diagnoses(std::int64_t study_id) = 0;
+    virtual nlohmann::json cancel_diagnosis(std::int64_t id) = 0;
 };
 
 // Errors come back as server::ServiceError (refused) or Unreachable.

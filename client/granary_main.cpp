@@ -7,6 +7,7 @@
 
 #include "backend.hpp"
 #include "cli_args.hpp"
+#include "diagnose_command.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
 #include "exit_codes.hpp"
@@ -33,13 +34,21 @@ const char* const kUsage =
     "  cancel ID [--study]                cancel a job (or with --study, every unfinished job of study ID)\n"
     "  retry ID [--study]                 re-queue a failed or cancelled job (or all of study ID's)\n"
     "  worker [options]                   run a worker (see granary worker --help)\n"
+    "  measured upload ID FILE            upload measured data (.csv or .json) for study ID\n"
+    "  measured show ID                   the study's current measured data\n"
+    "  diagnose ID [--candidates a,b] [--held-out c,d] [--options FILE] [--wait]\n"
+    "                                     diagnose study ID against its measured data; --wait prints\n"
+    "                                     progress, then the report (with --db: runs it here, always waits)\n"
+    "  diagnosis ID [--cancel]            one diagnosis: status, progress, verdict (the report once done)\n"
+    "  diagnoses ID                       the diagnoses of study ID\n"
     "common options:\n"
     "  --server URL   granary-server to talk to (default $GRANARY_SERVER, else http://127.0.0.1:8080)\n"
     "  --token TOKEN  bearer token for writes (default $GRANARY_TOKEN)\n"
     "  --db PATH      use this database file directly instead of a server\n"
     "  --json         print the API's JSON instead of a table\n"
     "exit codes: 0 ok, 1 error, 2 usage, 3 refused (bad input, wrong state, bad token), 4 not found,\n"
-    "            5 server unreachable, 6 some jobs failed (run), 130 interrupted\n";
+    "            5 server unreachable, 6 some jobs failed (run) or the diagnosis failed or was cancelled,\n"
+    "            130 interrupted\n";
 
 long long parse_id(const std::string& text, const char* what) {
     try {
@@ -69,14 +78,13 @@ int print(const CliArgs& cli, const json& j, const std::string& table) {
 }
 
 int dispatch(const std::string& command, const std::vector<std::string>& args) {
-    if (command == "run") {
-        return run_command(args, [](const silo::SiloCase& c, const silo::RunHooks& h) { return silo::run_silo_case(c, h); });
-    }
-    if (command == "worker") {
-        return server::run_worker_cli("granary worker", args,
-                                      [](const silo::SiloCase& c, const silo::RunHooks& h) { return silo::run_silo_case(c, h); });
-    }
-    CliArgs cli(args, {"server", "token", "db", "key"}, {"json", "csv", "segregation", "study"});
+    const server::CaseRunner engine = [](const silo::SiloCase& c, const silo::RunHooks& h) {
+        return silo::run_silo_case(c, h);
+    };
+    if (command == "run") return run_command(args, engine);
+    if (command == "worker") return server::run_worker_cli("granary worker", args, engine);
+    CliArgs cli(args, {"server", "token", "db", "key", "candidates", "held-out", "options"},
+                {"json", "csv", "segregation", "study", "wait", "cancel"});
     const auto& pos = cli.positionals();
     auto one_id = [&](const char* what) {
         if (pos.size() != 1) throw UsageError("granary " + command + " needs one " + what);
@@ -130,6 +138,65 @@ int dispatch(const std::string& command, const std::vector<std::string>& args) {
         }
         json out = cancel ? backend->cancel_job(id) : backend->retry_job(id);
         return print(cli, out, "job " + std::to_string(id) + " is now " + out["state"].get<std::string>() + "\n");
+    }
+    if (command == "measured") {
+        if (pos.size() == 3 && pos[0] == "upload") {
+            const std::string ext = std::filesystem::path(pos[2]).extension().string();
+            if (ext != ".csv" && ext != ".json") throw UsageError("measured data FILE must end in .csv or .json");
+            auto id = parse_id(pos[1], "study ID");
+            json out = connect(cli)->upload_measured(id, read_file(pos[2]), ext.substr(1),
+                                                     std::filesystem::path(pos[2]).filename().string());
+            return print(cli, out, "uploaded " + format_measured(out));
+        }
+        if (pos.size() == 2 && pos[0] == "show") {
+            json out = connect(cli)->measured(parse_id(pos[1], "study ID"));
+            return print(cli, out, format_measured(out));
+        }
+        throw UsageError("granary measured upload STUDY_ID FILE.csv|FILE.json, or granary measured show STUDY_ID");
+    }
+    if (command == "diagnose") {
+        auto study_id = one_id("study ID");
+        json options = cli.value("options") ? json::parse(read_file(*cli.value("options")), nullptr, false) : json::object();
+        if (!options.is_object()) throw UsageError("--options FILE must hold a JSON object");
+        auto list = [](const std::string& text) {
+            json out = json::array();
+            std::stringstream in(text);
+            for (std::string item; std::getline(in, item, ',');)
+                if (!item.empty()) out.push_back(item);
+            return out;
+        };
+        if (auto v = cli.value("candidates")) options["candidates"] = list(*v);
+        if (auto v = cli.value("held-out")) options["held_out_cases"] = list(*v);
+        auto backend = connect(cli);
+        const auto db = cli.value("db");
+        // Here (--db) the same request again is the same diagnosis, so re-running resumes it.
+        std::string key = cli.value("key").value_or(
+            db ? "granary-diagnose:" + server::sha256_hex(std::to_string(study_id) + options.dump())
+               : "diagnose-" + server::random_hex(12));
+        json d = backend->diagnose(study_id, options, key);
+        std::fprintf(stderr, "granary: diagnosis %lld of study %lld %s\n", d["id"].get<long long>(),
+                     static_cast<long long>(study_id), d["created"].get<bool>() ? "queued" : "(already submitted)");
+        if (db && !run_diagnosis_here(*db, study_id, d["id"].get<std::int64_t>(), engine, server::QueueConfig{}))
+            return exit_code::interrupted;
+        if (!db && !cli.flag("wait")) return print(cli, d, format_diagnosis(d));
+        return finish_diagnosis(*backend, wait_for_diagnosis(*backend, d["id"].get<std::int64_t>()), cli.flag("json"));
+    }
+    if (command == "diagnosis") {
+        auto id = one_id("diagnosis ID");
+        auto backend = connect(cli);
+        if (cli.flag("cancel")) {
+            json out = backend->cancel_diagnosis(id);
+            return print(cli, out, format_diagnosis(out));
+        }
+        json d = backend->diagnosis(id);
+        if (cli.flag("json")) return print(cli, d, "");
+        std::printf("%s", format_diagnosis(d).c_str());
+        if (d["status"] == "done") std::printf("\n%s", backend->diagnosis_report_text(id).c_str());
+        return exit_code::ok;
+    }
+    if (command == "diagnoses") {
+        json out = connect(cli)->diagnoses(one_id("study ID"));
+        return print(cli, out, format_diagnoses(out));
     }
     throw UsageError("unknown command '" + command + "'");
 }

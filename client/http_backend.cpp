@@ -38,16 +38,9 @@ public:
 
     json submit(const std::string& text, const std::string& file_name,
                 const std::optional<std::string>& key) override {
-        httplib::Headers headers;
-        if (key) headers.emplace("Idempotency-Key", *key);
         std::string path = "/api/studies";
         if (!file_name.empty()) path += "?file=" + httplib::detail::encode_query_param(file_name);
-        // The key makes a retry after a lost reply safe: the server creates the study once.
-        for (int attempt = 1;; ++attempt) {
-            auto res = client_.Post(path.c_str(), headers, text, "application/json");
-            if (res || attempt == 3 || !key) return as_json(checked(res, path));
-            std::this_thread::sleep_for(std::chrono::milliseconds(500 * attempt));
-        }
+        return post_keyed(path, key, text);
     }
     json studies() override { return get_json("/api/studies"); }
     json study(std::int64_t id) override { return get_json("/api/studies/" + std::to_string(id)); }
@@ -68,8 +61,38 @@ public:
         return post_json("/api/studies/" + std::to_string(id) + "/cancel");
     }
     json retry_study(std::int64_t id) override { return post_json("/api/studies/" + std::to_string(id) + "/retry"); }
+    json upload_measured(std::int64_t study_id, const std::string& text, const std::string& format,
+                         const std::string& file_name) override {
+        std::string path = "/api/studies/" + std::to_string(study_id) + "/measured";
+        if (!file_name.empty()) path += "?file=" + httplib::detail::encode_query_param(file_name);
+        return as_json(checked(client_.Post(path.c_str(), text, format == "csv" ? "text/csv" : "application/json"), path));
+    }
+    json measured(std::int64_t study_id) override {
+        return get_json("/api/studies/" + std::to_string(study_id) + "/measured");
+    }
+    json diagnose(std::int64_t study_id, const json& options, const std::optional<std::string>& key) override {
+        return post_keyed("/api/studies/" + std::to_string(study_id) + "/diagnose", key, options.dump());
+    }
+    json diagnosis(std::int64_t id) override { return get_json("/api/diagnoses/" + std::to_string(id)); }
+    std::string diagnosis_report_text(std::int64_t id) override {
+        return get("/api/diagnoses/" + std::to_string(id) + "/report.txt");
+    }
+    json diagnoses(std::int64_t study_id) override {
+        return get_json("/api/studies/" + std::to_string(study_id) + "/diagnoses");
+    }
+    json cancel_diagnosis(std::int64_t id) override { return post_json("/api/diagnoses/" + std::to_string(id) + "/cancel"); }
 
 private:
+    // The key makes a retry after a lost reply safe: the server acts on the request once.
+    json post_keyed(const std::string& path, const std::optional<std::string>& key, const std::string& body) {
+        httplib::Headers headers;
+        if (key) headers.emplace("Idempotency-Key", *key);
+        for (int attempt = 1;; ++attempt) {
+            auto res = client_.Post(path.c_str(), headers, body, "application/json");
+            if (res || attempt == 3 || !key) return as_json(checked(res, path));
+            std::this_thread::sleep_for(std::chrono::milliseconds(500 * attempt));
+        }
+    }
     std::string checked(const httplib::Result& res, const std::string& path) {
         if (!res) throw Unreachable("cannot reach " + url_ + " (" + httplib::to_string(res.error()) + ")");
         if (res->status < 400) return res->body;

@@ -1,4 +1,6 @@
 #include "backend.hpp"
+#include "diagnosis_service.hpp"
+#include "measured_catalog.hpp"
 #include "queue.hpp"
 #include "results_report.hpp"
 #include "store.hpp"
@@ -47,6 +49,18 @@ public:
         int changed = JobQueue(store_).retry_study(id);
         return {{"changed", changed}, {"study", study(id)}};
     }
+    json upload_measured(std::int64_t study_id, const std::string& text, const std::string& format,
+                         const std::string& file_name) override {
+        return MeasuredCatalog(store_).upload({study_id, text, format, file_name});
+    }
+    json measured(std::int64_t study_id) override { return MeasuredCatalog(store_).measured(study_id); }
+    json diagnose(std::int64_t study_id, const json& options, const std::optional<std::string>& key) override {
+        return DiagnosisCatalog(store_).submit(study_id, options, key);
+    }
+    json diagnosis(std::int64_t id) override { return DiagnosisCatalog(store_).diagnosis(id); }
+    std::string diagnosis_report_text(std::int64_t id) override { return DiagnosisCatalog(store_).report_text(id); }
+    json diagnoses(std::int64_t study_id) override { return DiagnosisCatalog(store_).list(study_id); }
+    json cancel_diagnosis(std::int64_t id) override { return DiagnosisCatalog(store_).cancel(id); }
 
 private:
     Store store_;

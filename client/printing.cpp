@@ -172,4 +172,54 @@ std::string format_results(const json& results) {
     return out.str();
 }
 
+std::string format_measured(const json& m) {
+    std::ostringstream out;
+    out << "measured data of study " << m["study_id"].get<long long>() << ": version " << m["version"].get<int>()
+        << " of " << m["versions"].get<int>() << " (" << text(m["format"]) << ", uploaded " << text(m["uploaded_at"])
+        << ")\n";
+    Table t({"MIXTURE", "DR", "FINES", "CASE", "ROWS"});
+    for (const auto& x : m["mixtures"]) {
+        std::string rows;
+        for (const auto& [q, n] : x["quantities"].items()) rows += (rows.empty() ? "" : ", ") + q + " " + n.dump();
+        t.add({text(x["mixture"]), general(x["dr"]), general(x["fines_fraction"]), text(x["case"]), rows});
+    }
+    out << t.str();
+    return out.str();
+}
+
+std::string format_diagnosis_progress(const json& d) {
+    const json& p = d["progress"];
+    std::ostringstream out;
+    out << "diagnosis " << d["id"].get<long long>() << ": " << text(d["status"]);
+    if (p["stage"].is_string()) out << ", " << text(p["stage"]);
+    out << ", " << p["runs_done"].get<int>() << "/" << p["runs_planned"].get<int>() << " runs ("
+        << percent(p["fraction"]) << ")";
+    if (p["message"].is_string()) out << ": " << text(p["message"]);
+    out << "\n";
+    return out.str();
+}
+
+std::string format_diagnosis(const json& d) {
+    std::ostringstream out;
+    out << format_diagnosis_progress(d) << "study " << d["study_id"].get<long long>() << ", measured version "
+        << d["measured_version"].get<int>() << ", runs " << counts_line(d["jobs"]) << ", created "
+        << text(d["created_at"]) << "\n";
+    if (d["error"].is_string()) out << "error: " << text(d["error"]) << "\n";
+    if (d["verdict"].is_string()) out << "verdict: " << text(d["verdict"]) << "\n";
+    if (d["summary"].is_string()) out << text(d["summary"]) << "\n";
+    return out.str();
+}
+
+std::string format_diagnoses(const json& list) {
+    const json& all = list["diagnoses"];
+    if (all.empty()) return "no diagnoses\n";
+    Table t({"ID", "STATUS", "STAGE", "RUNS", "PROGRESS", "VERDICT", "CREATED"});
+    for (const auto& d : all)
+        t.add({std::to_string(d["id"].get<long long>()), text(d["status"]), text(d["progress"]["stage"]),
+               std::to_string(d["progress"]["runs_done"].get<int>()) + "/" +
+                   std::to_string(d["progress"]["runs_planned"].get<int>()),
+               percent(d["progress"]["fraction"]), text(d["verdict"]), text(d["created_at"])});
+    return t.str();
+}
+
 }  // namespace granary::client
