@@ -24,7 +24,7 @@ execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_
 if(NOT GRANARY_GIT_HASH)
   set(GRANARY_GIT_HASH "unknown")
 endif()
-add_compile_definitions(GRANARY_GIT_HASH="${GRANARY_GIT_HASH}")
+# Only server/worker.cpp sees it (server/CMakeLists.txt): a new commit recompiles one file.
 
 enable_testing()
 add_subdirectory(engine)

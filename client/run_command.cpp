@@ -30,7 +30,8 @@ const char* const kRunUsage =
     "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
     "  --db PATH              database file (default granary.db)\n"
     "  --out DIR              where results go (default results): results.json, results.csv,\n"
-    "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/\n"
+    "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/,\n"
+    "                         vtk/CASE_rN/run.pvd (cases with run.vtk_interval_s > 0; open in ParaView)\n"
     "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
     "  --lease S              lease of the in-process worker (default 30)\n";
 
@@ -115,6 +116,7 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
 
     server::LocalJobSource source(db, queue, study_id);
     options.checkpoint_dir = server::checkpoint_dir_for(db);
+    options.snapshot_dir = (fs::path(out_dir) / "vtk").string();
     options.progress_log_every_s = 15;
     options.idle_poll_s = 0.5;
     options.exit_when_drained = true;   // the source only serves this study

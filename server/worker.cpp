@@ -263,6 +263,8 @@ void Worker::execute(const Claim& claim) {
     hooks.checkpoint_path = checkpoint;
     hooks.checkpoint_every_s = options_.checkpoint_every_s;
     hooks.stop_requested = run.stop_flag();
+    if (!options_.snapshot_dir.empty())
+        hooks.snapshot_dir = (fs::path(options_.snapshot_dir) / (c.name + "_r" + std::to_string(c.replicate))).string();
 
     try {
         silo::SiloResult result = runner_(c, hooks);

@@ -18,6 +18,8 @@ using CaseRunner = std::function<silo::SiloResult(const silo::SiloCase&, const s
 struct WorkerOptions {
     std::string checkpoint_dir;           // a job checkpoints to <dir>/<Claim::checkpoint_name>
     double checkpoint_every_s = 60.0;
+    std::string snapshot_dir;             // VTK snapshots of cases that ask (run.vtk_interval_s) go to
+                                          // <dir>/<case>_r<replicate>/; empty: none
     double heartbeat_every_s = 0.0;       // 0: a quarter of the lease, or progress_every_s if sooner
     double progress_every_s = 2.0;
     double progress_log_every_s = 0.0;    // 0: no progress lines in the log

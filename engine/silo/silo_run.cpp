@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 
 #include "analysis/correlations.hpp"
 #include "analysis/fit.hpp"
@@ -14,6 +15,7 @@
 #include "silo/bed_porosity.hpp"
 #include "silo/outlet_counter.hpp"
 #include "silo/silo_model.hpp"
+#include "silo/snapshot_series.hpp"
 
 namespace granary::silo {
 
@@ -49,6 +51,8 @@ struct RunState {
     std::vector<double> fill_mass_kg;    // per species, after settling
     std::vector<long long> fill_count;
     double fill_time_s = 0.0, settle_time_s = 0.0;
+    std::vector<double> snapshot_times;  // simulated times of the VTK snapshots written so far
+    double next_snapshot_s = 0.0;
 };
 
 void save_state(const RunState& s, dem::BinaryWriter& w) {
@@ -65,6 +69,7 @@ void save_state(const RunState& s, dem::BinaryWriter& w) {
     }
     w.vector(s.fill_mass_kg); w.vector(s.fill_count);
     w.value(s.fill_time_s); w.value(s.settle_time_s);
+    w.vector(s.snapshot_times); w.value(s.next_snapshot_s);
 }
 
 void load_state(RunState& s, dem::BinaryReader& r) {
@@ -82,6 +87,7 @@ void load_state(RunState& s, dem::BinaryReader& r) {
     }
     r.vector(s.fill_mass_kg); r.vector(s.fill_count);
     r.value(s.fill_time_s); r.value(s.settle_time_s);
+    r.vector(s.snapshot_times); r.value(s.next_snapshot_s);
 }
 
 class SiloRun {
@@ -138,6 +144,8 @@ private:
     void advance_settle();
     void advance_discharge();
     void record_sample();
+    void start_snapshots();
+    void maybe_snapshot(bool force);
     bool at_rest() const {
         const auto n = sys_.particles.size();
         return n > 0 && sys_.kinetic_energy() / static_cast<double>(n) < case_.run.settle_kinetic_energy_per_particle_j;
@@ -152,7 +160,22 @@ private:
     dem::System& sys_;
     OutletCounter counter_;
     RunState state_;
+    std::optional<SnapshotSeries> snapshots_;
 };
+
+void SiloRun::start_snapshots() {
+    if (hooks_.snapshot_dir.empty() || !(case_.run.vtk_interval_s > 0)) return;
+    snapshots_.emplace(hooks_.snapshot_dir, case_, state_.snapshot_times);
+}
+
+// At the end of a chunk (fill 2 ms, settle 10 ms, discharge one sample interval): snapshots land
+// on the first chunk boundary at or after each multiple of run.vtk_interval_s.
+void SiloRun::maybe_snapshot(bool force) {
+    if (!snapshots_ || (!force && sys_.time() < state_.next_snapshot_s)) return;
+    snapshots_->write(sys_.time(), sys_.particles);
+    state_.snapshot_times = snapshots_->times();
+    while (state_.next_snapshot_s <= sys_.time()) state_.next_snapshot_s += case_.run.vtk_interval_s;
+}
 
 void SiloRun::advance_fill() {
     const FillingSpec& f = case_.filling;
@@ -358,6 +381,7 @@ SiloResult SiloRun::collect_results(double wall_seconds) const {
 SiloResult SiloRun::run() {
     const auto start = Clock::now();
     if (!try_resume()) start_fresh();
+    start_snapshots();
     auto last_progress = Clock::now(), last_checkpoint = Clock::now();
     while (state_.phase != Phase::done) {
         switch (state_.phase) {
@@ -366,6 +390,7 @@ SiloResult SiloRun::run() {
             case Phase::discharge: advance_discharge(); break;
             case Phase::done: break;
         }
+        maybe_snapshot(state_.phase == Phase::done);
         const auto now = Clock::now();
         if (std::chrono::duration<double>(now - last_progress).count() >= hooks_.progress_every_s) {
             report_progress(start);

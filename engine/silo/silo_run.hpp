@@ -23,6 +23,9 @@ struct RunHooks {
     std::string checkpoint_path;    // empty: no checkpoints; else written here and resumed from
     double checkpoint_every_s = 60.0;  // wall seconds between checkpoints
     const std::atomic<bool>* stop_requested = nullptr;  // set: checkpoint and throw RunInterrupted
+    // With run.vtk_interval_s > 0: ParaView snapshots go here (silo/snapshot_series.hpp); empty:
+    // none, whatever the case says (the caller decides where files may go).
+    std::string snapshot_dir;
 };
 
 struct RunInterrupted : std::runtime_error {

@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 
 #include "silo/silo_run.hpp"
 
@@ -104,14 +107,13 @@ TEST(SiloRun, BlockedOutletIsReportedAsJammedNotAsZeroFlow) {
     EXPECT_GT(r.mass_left_kg, 0.5 * c.fill_mass_kg);
 }
 
-TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
-    const SiloCase c = tiny_silo(0.3);
-    const SiloResult reference = run_silo_case(c);
+namespace {
 
-    const std::string path = (std::filesystem::temp_directory_path() / "granary_test_resume.ckpt").string();
+// Runs `c` with `hooks` plus a checkpoint file, stops it mid-discharge, and resumes it to the end.
+SiloResult interrupt_mid_discharge_and_resume(const SiloCase& c, RunHooks hooks, const std::string& checkpoint_name) {
+    const std::string path = (std::filesystem::temp_directory_path() / checkpoint_name).string();
     std::filesystem::remove(path);
     std::atomic<bool> stop{false};
-    RunHooks hooks;
     hooks.checkpoint_path = path;
     hooks.stop_requested = &stop;
     hooks.progress_every_s = 0.0;
@@ -120,12 +122,34 @@ TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
         if (p.phase == "discharge" && ++calls == 20) stop = true;  // interrupt mid-discharge
     };
     EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
-    ASSERT_TRUE(std::filesystem::exists(path));
+    EXPECT_TRUE(std::filesystem::exists(path));
 
     stop = false;
     hooks.on_progress = nullptr;
     const SiloResult resumed = run_silo_case(c, hooks);
     std::filesystem::remove(path);
+    return resumed;
+}
+
+std::string read_text(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+}
+
+}  // namespace
+
+TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
+    const SiloCase c = tiny_silo(0.3);
+    const SiloResult reference = run_silo_case(c);
+    const SiloResult resumed = interrupt_mid_discharge_and_resume(c, {}, "granary_test_resume.ckpt");
 
     ASSERT_EQ(resumed.series.size(), reference.series.size());
     for (std::size_t k = 0; k < reference.series.size(); ++k)
@@ -133,4 +157,29 @@ TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
     EXPECT_EQ(resumed.flow.rate_kg_s, reference.flow.rate_kg_s);
     EXPECT_TRUE(resumed.porosity == reference.porosity || (std::isnan(resumed.porosity) && std::isnan(reference.porosity)));
     EXPECT_EQ(resumed.steps, reference.steps);
+}
+
+TEST(SiloRun, VtkSnapshotsFormOneParaViewSeriesAcrossAResume) {
+    SiloCase c = tiny_silo(0.3);
+    c.run.vtk_interval_s = 0.1;
+    const auto root = std::filesystem::temp_directory_path() / "granary_test_vtk";
+    std::filesystem::remove_all(root);
+    RunHooks straight, resumed;
+    straight.snapshot_dir = (root / "straight").string();
+    resumed.snapshot_dir = (root / "resumed").string();
+    const SiloResult r = run_silo_case(c, straight);
+    interrupt_mid_discharge_and_resume(c, resumed, "granary_test_vtk.ckpt");
+
+    const std::string pvd = read_text(root / "straight" / "run.pvd");
+    const double run_time = r.fill_time_s + r.settle_time_s + r.discharge_time_s;
+    const std::size_t snapshots = count_of(pvd, "particles_");
+    EXPECT_GE(snapshots, static_cast<std::size_t>(run_time / c.run.vtk_interval_s)) << pvd;
+    EXPECT_EQ(count_of(pvd, "walls.vtp"), snapshots) << "the walls are part 1 of every time step";
+    EXPECT_EQ(read_text(root / "resumed" / "run.pvd"), pvd) << "a resumed run continues the same series";
+
+    const std::string first = read_text(root / "straight" / "particles_00000.vtp");
+    for (const char* field : {"\"id\"", "\"type\"", "\"radius\"", "\"velocity\"", "\"angular_velocity\"", "\"force\""})
+        EXPECT_NE(first.find(field), std::string::npos) << field;
+    EXPECT_TRUE(std::filesystem::exists(root / "straight" / "walls.vtp"));
+    std::filesystem::remove_all(root);
 }
