@@ -18,10 +18,9 @@ class Backend;
 // stderr whenever it changes; returns its last state.
 nlohmann::json wait_for_diagnosis(Backend& backend, std::int64_t diagnosis_id, double poll_s = 1.0);
 
-// Drives diagnosis_id here with `runner` for its runs. Returns false when interrupted
-// (SIGINT/SIGTERM: the running job is checkpointed, the diagnosis stays resumable).
-bool run_diagnosis_here(const std::string& db, std::int64_t study_id, std::int64_t diagnosis_id,
-                        const server::CaseRunner& runner, const server::QueueConfig& queue);
+// server::run_diagnosis_here with SIGINT/SIGTERM as the stop request. False when interrupted.
+bool run_diagnosis_with_signals(const std::string& db, std::int64_t study_id, std::int64_t diagnosis_id,
+                                const server::CaseRunner& runner);
 
 // The exit code and the report (to stdout) of an ended diagnosis.
 int finish_diagnosis(Backend& backend, const nlohmann::json& diagnosis, bool as_json);

@@ -176,7 +176,7 @@ int dispatch(const std::string& command, const std::vector<std::string>& args) {
         json d = backend->diagnose(study_id, options, key);
         std::fprintf(stderr, "granary: diagnosis %lld of study %lld %s\n", d["id"].get<long long>(),
                      static_cast<long long>(study_id), d["created"].get<bool>() ? "queued" : "(already submitted)");
-        if (db && !run_diagnosis_here(*db, study_id, d["id"].get<std::int64_t>(), engine, server::QueueConfig{}))
+        if (db && !run_diagnosis_with_signals(*db, study_id, d["id"].get<std::int64_t>(), engine))
             return exit_code::interrupted;
         if (!db && !cli.flag("wait")) return print(cli, d, format_diagnosis(d));
         return finish_diagnosis(*backend, wait_for_diagnosis(*backend, d["id"].get<std::int64_t>()), cli.flag("json"));

@@ -11,6 +11,7 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "json_fields.hpp"
+#include "local_job_source.hpp"
 #include "measured_catalog.hpp"
 #include "result_store.hpp"
 #include "silo/study.hpp"
@@ -469,6 +470,38 @@ void DiagnosisOrchestrator::run(const std::atomic<bool>& stop) {
              !stop.load() && std::chrono::steady_clock::now() < until;)
             std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
+}
+
+bool run_diagnosis_here(const std::string& db, std::int64_t study_id, std::int64_t diagnosis_id,
+                        const CaseRunner& runner, const QueueConfig& queue, const std::atomic<bool>& stop,
+                        const std::function<void(const std::string&)>& log, const WorkerOptions& worker_options) {
+    std::atomic<bool> worker_stop{false};
+    std::thread orchestrator([&] {
+        try {
+            if (!DiagnosisOrchestrator(db, {queue, 0.1, log}).run_one(stop, diagnosis_id))
+                log("diagnosis " + std::to_string(diagnosis_id) + " is not open here (ended, or driven by a server)");
+        } catch (const std::exception& e) {
+            log(std::string("diagnosis: ") + e.what());
+        }
+        worker_stop = true;
+    });
+    // The worker stops with the diagnosis, or at once on a stop request (checkpointing its job).
+    std::thread relay([&] {
+        while (!worker_stop.load()) {
+            if (stop.load()) worker_stop = true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    });
+    LocalJobSource source(db, queue, study_id, diagnosis_id);
+    WorkerOptions options = worker_options;
+    if (options.checkpoint_dir.empty()) options.checkpoint_dir = checkpoint_dir_for(db);
+    options.idle_poll_s = std::min(options.idle_poll_s, 0.1);
+    options.log = log;
+    WorkerIdentity who{make_worker_id(), host_name(), engine_version()};
+    Worker(source, runner, who, options, worker_stop).run();
+    orchestrator.join();
+    relay.join();
+    return !stop.load();
 }
 
 }  // namespace granary::server

@@ -25,6 +25,7 @@
 #include "queue.hpp"
 #include "silo/diagnosis.hpp"
 #include "store.hpp"
+#include "worker.hpp"
 
 namespace granary::server {
 
@@ -82,5 +83,13 @@ private:
     OrchestratorOptions options_;
     std::string owner_;
 };
+
+// The embedded mode (granary diagnose --db): an orchestrator drives diagnosis_id while a worker
+// in this process runs that diagnosis's jobs from the database file with `runner`, until the
+// diagnosis ends or `stop` is set (the running job is checkpointed and released, the diagnosis
+// stays resumable). Returns false when stopped. `log` gets one line per event.
+bool run_diagnosis_here(const std::string& db, std::int64_t study_id, std::int64_t diagnosis_id,
+                        const CaseRunner& runner, const QueueConfig& queue, const std::atomic<bool>& stop,
+                        const std::function<void(const std::string&)>& log, const WorkerOptions& worker_options = {});
 
 }  // namespace granary::server

@@ -2,8 +2,9 @@
 
 namespace granary::server {
 
-LocalJobSource::LocalJobSource(const std::string& db_path, QueueConfig config, std::optional<std::int64_t> study_id)
-    : store_(db_path), queue_(store_, config), study_id_(study_id) {}
+LocalJobSource::LocalJobSource(const std::string& db_path, QueueConfig config, std::optional<std::int64_t> study_id,
+                               std::optional<std::int64_t> diagnosis_id)
+    : store_(db_path), queue_(store_, config), study_id_(study_id), diagnosis_id_(diagnosis_id) {}
 
 // A busy database (another process holding the write lock past the busy timeout) is a
 // transient condition, like a server that does not answer.
@@ -21,7 +22,7 @@ auto LocalJobSource::locked(Fn&& fn) {
 
 ClaimOutcome LocalJobSource::claim(const WorkerIdentity& who) {
     return locked([&] {
-        ClaimOutcome out{queue_.claim(who, study_id_), 0};
+        ClaimOutcome out{queue_.claim(who, study_id_, diagnosis_id_), 0};
         if (!out.claim) out.unfinished = queue_.unfinished(study_id_);
         return out;
     });

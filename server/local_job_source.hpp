@@ -11,8 +11,10 @@ namespace granary::server {
 
 class LocalJobSource : public JobSource {
 public:
-    // study_id: claim only that study's jobs (granary run).
-    LocalJobSource(const std::string& db_path, QueueConfig config, std::optional<std::int64_t> study_id = std::nullopt);
+    // study_id: claim only that study's jobs (granary run); diagnosis_id: only that diagnosis's
+    // runs (granary diagnose --db).
+    LocalJobSource(const std::string& db_path, QueueConfig config, std::optional<std::int64_t> study_id = std::nullopt,
+                   std::optional<std::int64_t> diagnosis_id = std::nullopt);
 
     ClaimOutcome claim(const WorkerIdentity& who) override;
     LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) override;
@@ -28,7 +30,7 @@ private:
     std::mutex mutex_;   // the worker's heartbeat thread shares this connection
     Store store_;
     JobQueue queue_;
-    std::optional<std::int64_t> study_id_;
+    std::optional<std::int64_t> study_id_, diagnosis_id_;
 };
 
 }  // namespace granary::server

@@ -39,7 +39,8 @@ double JobQueue::backoff_after(int failures) const {
     return std::min(delay, config_.retry_backoff_max_s);
 }
 
-std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id) {
+std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id,
+                                     std::optional<std::int64_t> diagnosis_id) {
     const std::string& instance = instance_id();
     return store_.write([&]() -> std::optional<Claim> {
         double now = now_unix();
@@ -53,9 +54,10 @@ std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<st
             Statement take = store_.prepare(
                 "UPDATE jobs SET state = 'running', lease_token = ?1, lease_expires_at = ?2, updated_at = ?3"
                 " WHERE id = (SELECT id FROM jobs WHERE state = 'queued' AND not_before <= ?3"
-                "             AND (?4 IS NULL OR study_id = ?4) ORDER BY id LIMIT 1)"
+                "             AND (?4 IS NULL OR study_id = ?4) AND (?5 IS NULL OR diagnosis_id = ?5)"
+                "             ORDER BY id LIMIT 1)"
                 " RETURNING id, study_id, case_json");
-            take.bind(c.lease_token, now + config_.lease_s, now, study_id);
+            take.bind(c.lease_token, now + config_.lease_s, now, study_id, diagnosis_id);
             if (!take.step()) return std::nullopt;
             c.job_id = take.integer(0);
             c.study_id = take.integer(1);

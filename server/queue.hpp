@@ -59,8 +59,9 @@ class JobQueue {
 public:
     explicit JobQueue(Store& store, QueueConfig config = {}) : store_(store), config_(config) {}
 
-    // Takes the oldest claimable job (optionally of one study) under a new lease.
-    std::optional<Claim> claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id = std::nullopt);
+    // Takes the oldest claimable job (optionally of one study, or one diagnosis's runs) under a new lease.
+    std::optional<Claim> claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id = std::nullopt,
+                               std::optional<std::int64_t> diagnosis_id = std::nullopt);
     // Jobs queued or running (optionally of one study): 0 means the queue is drained.
     int unfinished(std::optional<std::int64_t> study_id = std::nullopt);
     // Renews the lease and records progress.

@@ -262,5 +262,36 @@ TEST_F(DiagnosisApiTest, AFailedRunComesBackAsAFailedResultAndTheDiagnosisStillE
     EXPECT_NE(d["report"]["baseline"].dump().find("run failed: fake: out of memory"), std::string::npos);
 }
 
+TEST_F(DiagnosisApiTest, TheEmbeddedModeRunsOnlyTheDiagnosisAndResumesAfterAStop) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    ASSERT_EQ(diagnose(testing::quick_diagnosis_options())->status, 202);
+    const testing::FakeRunner runner({10, 0.01, ""});
+    const QueueConfig queue = InProcessServer::default_config().queue;
+    auto quiet = [](const std::string&) {};
+    std::atomic<bool> stop{false};
+    std::thread stopper([&] {
+        testing::wait_until([&] { return diagnosis(1)["progress"]["runs_done"].get<int>() >= 3; }, 30, 0.02);
+        stop = true;
+    });
+    EXPECT_FALSE(run_diagnosis_here(db_, 1, 1, runner, queue, stop, quiet));
+    stopper.join();
+    json stopped = diagnosis(1);
+    EXPECT_EQ(stopped["status"], "running");
+    EXPECT_EQ(count("SELECT COUNT(*) FROM diagnoses WHERE owner IS NULL"), 1);   // given back, not lost
+
+    std::atomic<bool> never{false};
+    EXPECT_TRUE(run_diagnosis_here(db_, 1, 1, runner, queue, never, quiet));
+    json d = diagnosis(1);
+    ASSERT_EQ(d["status"], "done") << d.dump(2);
+    EXPECT_EQ(d["resumes"], 1);
+    const long long runs = d["report"]["runs"].get<long long>();
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1"), runs);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM attempts a JOIN jobs j ON j.id = a.job_id"
+                    " WHERE j.diagnosis_id = 1 AND a.state = 'succeeded'"),
+              runs);
+    // The study's own jobs were not this worker's business.
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id IS NULL AND state = 'queued'"), 8);
+}
+
 }  // namespace
 }  // namespace granary::server
