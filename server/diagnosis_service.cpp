@@ -62,15 +62,18 @@ double number_in(FieldReader& r, const std::string& key, double lo, double hi, d
 // before it runs anything has passed.
 struct DryRunReachedTheRunner {};
 
+// The request's fields (diagnosis_options_from_json reads exactly these).
+const std::set<std::string> kOptionFields = {
+    "candidates",    "held_out_cases", "baseline_replicates", "fit_replicates",         "probes_per_parameter",
+    "refine_steps",  "seed",           "improvement_z",       "distinguish_z",          "min_explained_fraction",
+    "discrepancy_z", "max_runs_per_batch"};
+
 // diagnose() names the option first ("fit_replicates: at most ..."); anything else is about
 // the data the request would diagnose against.
-ServiceError option_error(const std::string& message, const json& options) {
+ServiceError option_error(const std::string& message) {
     const auto colon = message.find(": ");
-    if (colon != std::string::npos) {
-        const std::string key = message.substr(0, colon);
-        if (options.contains(key) || key == "baseline_replicates" || key == "fit_replicates")
-            return bad_request("/" + key, message.substr(colon + 2));
-    }
+    if (colon != std::string::npos && kOptionFields.count(message.substr(0, colon)))
+        return bad_request("/" + message.substr(0, colon), message.substr(colon + 2));
     return bad_request("measured", message);
 }
 
@@ -149,7 +152,7 @@ json DiagnosisCatalog::submit(std::int64_t study_id, const json& options, const 
                        });
     } catch (const DryRunReachedTheRunner&) {
     } catch (const std::invalid_argument& e) {
-        throw option_error(e.what(), options);
+        throw option_error(e.what());
     }
 
     auto [id, created] = store_.write([&]() -> std::pair<std::int64_t, bool> {
