@@ -190,8 +190,10 @@ int dispatch(const std::string& command, const std::vector<std::string>& args) {
         }
         json d = backend->diagnosis(id);
         if (cli.flag("json")) return print(cli, d, "");
-        std::printf("%s", format_diagnosis(d).c_str());
-        if (d["status"] == "done") std::printf("\n%s", backend->diagnosis_report_text(id).c_str());
+        if (d["status"] == "done")   // the report opens with the verdict and summary
+            std::printf("%s\n%s", format_diagnosis_progress(d).c_str(), backend->diagnosis_report_text(id).c_str());
+        else
+            std::printf("%s", format_diagnosis(d).c_str());
         return exit_code::ok;
     }
     if (command == "diagnoses") {

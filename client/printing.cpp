@@ -191,7 +191,7 @@ std::string format_diagnosis_progress(const json& d) {
     const json& p = d["progress"];
     std::ostringstream out;
     out << "diagnosis " << d["id"].get<long long>() << ": " << text(d["status"]);
-    if (p["stage"].is_string()) out << ", " << text(p["stage"]);
+    if (p["stage"].is_string() && p["stage"] != d["status"]) out << ", " << text(p["stage"]);
     out << ", " << p["runs_done"].get<int>() << "/" << p["runs_planned"].get<int>() << " runs ("
         << percent(p["fraction"]) << ")";
     if (p["message"].is_string()) out << ": " << text(p["message"]);
