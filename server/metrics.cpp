@@ -14,19 +14,23 @@ std::string prometheus_metrics(Store& store) {
             return s.integer(0);
         };
 
-        std::map<std::string, long long> jobs{{"queued", 0}, {"running", 0}, {"done", 0}, {"failed", 0}, {"cancelled", 0}};
-        Statement by_state = store.prepare("SELECT state, COUNT(*) FROM jobs GROUP BY state");
-        while (by_state.step()) jobs[by_state.text(0)] = by_state.integer(1);
-        out << "# HELP granary_jobs Jobs in the queue by state.\n# TYPE granary_jobs gauge\n";
-        for (const auto& [state, n] : jobs) out << "granary_jobs{state=\"" << state << "\"} " << n << "\n";
-
-        std::map<std::string, long long> attempts{{"running", 0},     {"succeeded", 0},     {"failed", 0},
-                                                  {"interrupted", 0}, {"lease_expired", 0}, {"cancelled", 0}};
-        Statement by_outcome = store.prepare("SELECT state, COUNT(*) FROM attempts GROUP BY state");
-        while (by_outcome.step()) attempts[by_outcome.text(0)] = by_outcome.integer(1);
-        out << "# HELP granary_attempts_total Attempts by how they ended.\n# TYPE granary_attempts_total counter\n";
-        for (const auto& [state, n] : attempts)
-            out << "granary_attempts_total{state=\"" << state << "\"} " << n << "\n";
+        // One sample per state (0 when none), from "SELECT state, COUNT(*) ... GROUP BY state".
+        auto by_state = [&](const char* name, const char* help, const char* type, const char* sql,
+                            std::initializer_list<const char*> states) {
+            std::map<std::string, long long> n;
+            for (const char* state : states) n[state] = 0;
+            Statement s = store.prepare(sql);
+            while (s.step()) n[s.text(0)] = s.integer(1);
+            out << "# HELP " << name << " " << help << "\n# TYPE " << name << " " << type << "\n";
+            for (const auto& [state, count] : n) out << name << "{state=\"" << state << "\"} " << count << "\n";
+        };
+        by_state("granary_jobs", "Jobs in the queue by state.", "gauge", "SELECT state, COUNT(*) FROM jobs GROUP BY state",
+                 {"queued", "running", "done", "failed", "cancelled"});
+        by_state("granary_attempts_total", "Attempts by how they ended.", "counter",
+                 "SELECT state, COUNT(*) FROM attempts GROUP BY state",
+                 {"running", "succeeded", "failed", "interrupted", "lease_expired", "cancelled"});
+        by_state("granary_diagnoses", "Diagnoses by status.", "gauge", "SELECT status, COUNT(*) FROM diagnoses GROUP BY status",
+                 {"queued", "running", "done", "failed", "cancelled"});
 
         out << "# HELP granary_jobs_done_total Jobs finished with a result.\n"
                "# TYPE granary_jobs_done_total counter\n"

@@ -218,6 +218,8 @@ TEST_F(DiagnosisApiTest, ADiagnosisRunsItsCasesThroughTheQueueAndStoresItsReport
     auto text = server_.reader().Get("/api/diagnoses/1/report.txt");
     ASSERT_EQ(text->status, 200);
     EXPECT_EQ(text->body.rfind("DIAGNOSIS", 0), 0u) << text->body;
+    auto metrics = server_.reader().Get("/metrics");
+    EXPECT_NE(metrics->body.find("granary_diagnoses{state=\"done\"} 1"), std::string::npos) << metrics->body;
     json list = body_json(server_.reader().Get("/api/studies/1/diagnoses"));
     ASSERT_EQ(list["diagnoses"].size(), 1u);
     EXPECT_EQ(list["diagnoses"][0]["status"], "done");
