@@ -324,6 +324,8 @@ public:
     void on_progress(const silo::DiagnosisProgress& p) {
         last_ = p;
         write_progress(0, 0);
+        o_.log("diagnosis " + std::to_string(id_) + ": " + p.stage + ", " + std::to_string(p.runs_done) + "/" +
+               std::to_string(std::max(p.runs_planned, p.runs_done)) + " runs: " + p.message);
     }
 
     // Ends the diagnosis (status done, failed or cancelled) if this orchestrator still holds it.
