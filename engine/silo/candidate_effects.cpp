@@ -50,13 +50,13 @@ SiloCase size_spread_apply(const SiloCase& base, const std::vector<double>& p) {
     return c;
 }
 
-// ---- batch_filling ----
-std::optional<std::vector<double>> batch_filling_baseline(const SiloCase& c) {
+// ---- lab_filling ----
+std::optional<std::vector<double>> lab_filling_baseline(const SiloCase& c) {
     if (c.filling.protocol != FillingProtocol::batches) return std::nullopt;
     return std::vector<double>{c.filling.region_radius_m / (0.5 * c.geometry.bin_diameter_m)};
 }
 
-SiloCase batch_filling_apply(const SiloCase& base, const std::vector<double>& p) {
+SiloCase lab_filling_apply(const SiloCase& base, const std::vector<double>& p) {
     SiloCase c = base;
     c.filling.protocol = FillingProtocol::batches;
     // The pour region must hold a coarse particle with room to spare.
@@ -118,13 +118,14 @@ std::vector<CandidateEffect> make_registry() {
     }
     {
         CandidateEffect e;
-        e.name = "batch_filling";
-        e.title = "lab filling in batches";
-        e.description = "The fill poured in filling.batch_count batches one after another, each let come to rest, "
-                        "through a narrow pour region on the axis (the lab lowered 100 g batches by hand).";
+        e.name = "lab_filling";
+        e.title = "lab filling through a narrow pour";
+        e.description = "The fill poured through a narrow region on the axis, in filling.batch_count batches one after "
+                        "another, each let come to rest (the lab lowered 100 g batches by hand); the heap it builds "
+                        "sorts the grains before the discharge starts.";
         e.parameters = {{"pour_radius_fraction", "", "pour-region radius / bin radius", 0.1, 0.9}};
-        e.baseline_values_fn = batch_filling_baseline;
-        e.apply_fn = batch_filling_apply;
+        e.baseline_values_fn = lab_filling_baseline;
+        e.apply_fn = lab_filling_apply;
         r.push_back(std::move(e));
     }
     {

@@ -7,10 +7,11 @@
 //   particle_shape        slot only: clump particles are being built separately (available = false)
 //   size_spread           each species drawn uniformly in diameter from its sieve cut
 //                         [d (1 - w), d (1 + w)] instead of one size; w in [0, 0.2]
-//   batch_filling         lab filling: the fill poured in FillingSpec::batch_count batches one after
-//                         another (each let come to rest) through a narrow pour region; parameter:
-//                         pour-region radius / bin radius in [0.1, 0.9]. Not nested: the stream
-//                         fill of the baseline is no value of this family.
+//   lab_filling           lab filling: the fill poured through a narrow region on the axis in
+//                         FillingSpec::batch_count batches one after another (each let come to
+//                         rest; the case's count, 1 = one pour); parameter: pour-region radius /
+//                         bin radius in [0.1, 0.9]. Not nested: the stream fill of the baseline
+//                         (a wide region, all at once) is no value of this family.
 //   hopper_roughness      hopper wall friction separate from the bin's: sliding friction of both
 //                         species on the hopper in [0.2, 1.0], and a factor in [0.5, 2.5] on the
 //                         case's own hopper rolling-friction coefficients
@@ -40,7 +41,7 @@ struct CandidateEffect {
     bool available = true;     // false: a slot (listed in reports, never evaluated)
     std::string unavailable_reason;
     // The parameter values at which apply(base, values) reproduces base, or nullopt when the
-    // base case is no member of the family (e.g. a stream fill for batch_filling).
+    // base case is no member of the family (e.g. a stream fill for lab_filling).
     std::function<std::optional<std::vector<double>>(const SiloCase&)> baseline_values_fn;
     std::function<SiloCase(const SiloCase&, const std::vector<double>&)> apply_fn;
 

@@ -52,7 +52,7 @@ TEST(CandidateEffects, RegistryHasTheFiveCandidatesWithShapeAsASlot) {
     const auto& r = default_candidates();
     std::vector<std::string> names;
     for (const CandidateEffect& e : r) names.push_back(e.name);
-    EXPECT_EQ(names, (std::vector<std::string>{"particle_shape", "size_spread", "batch_filling", "hopper_roughness", "pair_rolling"}));
+    EXPECT_EQ(names, (std::vector<std::string>{"particle_shape", "size_spread", "lab_filling", "hopper_roughness", "pair_rolling"}));
     const CandidateEffect* shape = find_candidate("particle_shape");
     ASSERT_NE(shape, nullptr);
     EXPECT_FALSE(shape->available);
@@ -73,7 +73,7 @@ TEST(CandidateEffects, BaselineValuesReproduceTheBaseCase) {
         ASSERT_TRUE(values) << name;
         EXPECT_EQ(case_to_json(e.apply(base, *values)), case_to_json(base)) << name;
     }
-    EXPECT_FALSE(find_candidate("batch_filling")->baseline_values(base)) << "a stream fill is not in the batch family";
+    EXPECT_FALSE(find_candidate("lab_filling")->baseline_values(base)) << "a stream fill is not in the batch family";
 }
 
 TEST(CandidateEffects, EachSetsItsOwnFields) {
@@ -84,11 +84,11 @@ TEST(CandidateEffects, EachSetsItsOwnFields) {
         EXPECT_NEAR(sp.diameter_min_m, 0.85 * sp.diameter_m, 1e-15);
         EXPECT_NEAR(sp.diameter_max_m, 1.15 * sp.diameter_m, 1e-15);
     }
-    const SiloCase f = find_candidate("batch_filling")->apply(base, {0.3});
+    const SiloCase f = find_candidate("lab_filling")->apply(base, {0.3});
     EXPECT_EQ(f.filling.protocol, FillingProtocol::batches);
     EXPECT_NEAR(f.filling.region_radius_m, 0.3 * 0.0225, 1e-15);
     EXPECT_EQ(f.filling.batch_count, base.filling.batch_count);
-    const SiloCase narrow = find_candidate("batch_filling")->apply(base, {0.1});
+    const SiloCase narrow = find_candidate("lab_filling")->apply(base, {0.1});
     EXPECT_GE(narrow.filling.region_radius_m, 0.75 * 0.0025) << "the pour region still holds a coarse grain";
     const SiloCase h = find_candidate("hopper_roughness")->apply(base, {0.8, 2.0});
     EXPECT_DOUBLE_EQ(h.contact.coarse_hopper.sliding_friction, 0.8);
@@ -256,11 +256,11 @@ TEST(DiagnosisLogic, NamesAHiddenRoughHopper) {
 
 TEST(DiagnosisLogic, NamesHiddenBatchFilling) {
     std::vector<SiloCase> truth;
-    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("batch_filling")->apply(c, {0.25}));
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("lab_filling")->apply(c, {0.25}));
     const DiagnosisReport r = diagnose_synthetic(truth);
     EXPECT_EQ(r.verdict, Verdict::cause_named) << to_text(r);
     ASSERT_FALSE(r.causes.empty());
-    EXPECT_EQ(r.causes.front(), "batch_filling") << to_text(r);
+    EXPECT_EQ(r.causes.front(), "lab_filling") << to_text(r);
 }
 
 TEST(DiagnosisLogic, NamesHiddenSizeSpread) {
@@ -377,7 +377,7 @@ TEST(DiagnosisLogic, FailedRunsMakeACandidateUnscorableNotTheDiagnosisFail) {
         return out;
     };
     std::vector<SiloCase> truth;
-    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("batch_filling")->apply(c, {0.25}));
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("lab_filling")->apply(c, {0.25}));
     const DiagnosisReport r = diagnose(two_cases(), synthetic_measured(truth, engine), {}, runner);
     const CandidateResult& h = candidate(r, "hopper_roughness");
     EXPECT_FALSE(h.significant);
@@ -386,5 +386,5 @@ TEST(DiagnosisLogic, FailedRunsMakeACandidateUnscorableNotTheDiagnosisFail) {
             EXPECT_TRUE(std::isinf(p.training_chi_square));
         }
     ASSERT_FALSE(r.causes.empty()) << to_text(r);
-    EXPECT_EQ(r.causes.front(), "batch_filling");
+    EXPECT_EQ(r.causes.front(), "lab_filling");
 }

@@ -17,11 +17,12 @@
 
 namespace granary::silo::test {
 
-// A silo shrunk to a few seconds of CPU per run: 45 mm bin, 35° hopper, 14 mm outlet (5.6 coarse
-// diameters), 3 g of 2.5 mm coarse and 1 mm fines (DR 2.5), about 1100-1900 particles. Softer
-// grains (E = 5 MPa, the engine's lower bound) allow a 2e-5 s step (45 % of the fines' Rayleigh
-// time). The fill is one stream from a cylinder covering most of the bin; batch_count is what the
-// batch_filling candidate (and the hidden filling effect) use.
+// A silo shrunk to a few seconds of CPU per run: 45 mm bin, 35° hopper, 16 mm outlet (6.4 coarse
+// diameters: at 5.6 temporary arches made the flow rate heavy-tailed), 3 g of 2.5 mm coarse and
+// 1 mm fines (DR 2.5), about 700-1100 particles at 10-20 % fines; the bed sits in the hopper.
+// Softer grains (E = 5 MPa, the engine's lower bound) allow a 2e-5 s step (45 % of the fines'
+// Rayleigh time). The fill is one stream from a cylinder covering most of the bin; batch_count = 1
+// is what the lab_filling candidate (and the hidden filling effect) use: one pour.
 inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     SiloCase c;
     c.name = name;
@@ -31,7 +32,7 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     c.geometry.bin_diameter_m = 0.045;
     c.geometry.bin_height_m = 0.08;
     c.geometry.hopper_angle_deg = 35.0;
-    c.geometry.outlet_diameter_m = 0.014;
+    c.geometry.outlet_diameter_m = 0.016;
     MaterialSpec soft;
     soft.youngs_modulus_pa = 5e6;
     c.contact.wall_material = soft;
@@ -47,7 +48,7 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     c.filling.region_radius_m = 0.018;
     c.filling.region_z_min_m = 0.024;
     c.filling.region_z_max_m = 0.08;
-    c.filling.batch_count = 3;
+    c.filling.batch_count = 1;
     c.run.time_step_s = 2e-5;
     c.run.max_fill_time_s = 1.0;
     c.run.max_settle_time_s = 0.3;
@@ -158,9 +159,9 @@ inline double seconds_since(std::chrono::steady_clock::time_point t) {
 
 // ---- twin experiments on the real engine ----
 
-// The two mixtures the twin tests use: f0.20 trains, f0.30 is held out (low fines fractions
-// segregate most; about 1100 and 1500 particles).
-inline std::vector<SiloCase> twin_cases() { return {tiny_case("f0.20", 0.2), tiny_case("f0.30", 0.3)}; }
+// The two mixtures the twin tests use: f0.10 trains, f0.20 is held out (low fines fractions
+// segregate most; about 700 and 1100 particles).
+inline std::vector<SiloCase> twin_cases() { return {tiny_case("f0.10", 0.1), tiny_case("f0.20", 0.2)}; }
 
 struct TwinOutcome {
     DiagnosisReport report;

@@ -1,7 +1,7 @@
 // Twin experiment: "measured" data from the engine filled the lab way, in three batches poured one
 // after another through a narrow region on the axis (radius 0.2 x the bin radius), which the
 // analysis is not told; the diagnosis of the baseline model (one stream from a wide region) must
-// name batch_filling first and show a positive held-out gain.
+// name lab_filling first and show a positive held-out gain.
 //
 // Why this effect is detectable at the tiny scale: pouring on the axis builds a heap that sorts
 // the fill (fines into its core, coarse rolling to the wall), so the discharge carries more fines
@@ -12,8 +12,8 @@
 // cuts (or a stiffer fines-coarse rolling resistance), which also flatten the final rise. With
 // ~1100-1500 particles a trolley sample scatters by ~0.2 in phi_F/phi_F0 from seed to seed, and
 // the two best candidates end up 1.5-3 noise units apart depending on the seeds. So the test
-// accepts either "cause: batch_filling" or "cannot tell apart: batch_filling or X" with X a
-// curve-shape candidate, and requires batch_filling to be ranked first.
+// accepts either "cause: lab_filling" or "cannot tell apart: lab_filling or X" with X a
+// curve-shape candidate, and requires lab_filling to be ranked first.
 #include <algorithm>
 
 #include <gtest/gtest.h>
@@ -33,14 +33,14 @@ TEST(DiagnosisTwin, NamesHiddenBatchFilling) {
     EXPECT_TRUE(r.baseline.discrepancy_significant);
     ASSERT_TRUE(r.verdict == Verdict::cause_named || r.verdict == Verdict::cannot_tell_apart) << verdict_name(r.verdict);
     ASSERT_FALSE(r.causes.empty());
-    EXPECT_EQ(r.causes.front(), "batch_filling");
+    EXPECT_EQ(r.causes.front(), "lab_filling");
     if (r.verdict == Verdict::cannot_tell_apart) {
         ASSERT_EQ(r.causes.size(), 2u);
         EXPECT_TRUE(r.causes[1] == "size_spread" || r.causes[1] == "pair_rolling") << r.causes[1];
     }
     EXPECT_EQ(std::count(r.causes.begin(), r.causes.end(), "hopper_roughness"), 0);
 
-    const CandidateResult& f = find_result(r, "batch_filling");
+    const CandidateResult& f = find_result(r, "lab_filling");
     EXPECT_EQ(f.rank, 1);
     EXPECT_TRUE(f.explains);
     EXPECT_GT(f.improvement, 0.0);
