@@ -327,6 +327,11 @@ SiloResult SiloRun::collect_results(double wall_seconds) const {
     r.steps = sys_.step_count();
     r.wall_seconds = wall_seconds;
     r.warnings = model_.warnings;
+    if (!state_.porosity.valid)
+        r.warnings.push_back("porosity: not measured, the settled bed is too shallow for an interior region (" +
+                             std::to_string(2.0 * model_.max_diameter_m) +
+                             " m from the walls and the free surface); bulk density and Beverloo's prediction "
+                             "are therefore not given either");
 
     // Flow rate: straight-line fit of discharged mass vs time over the steady window.
     std::vector<double> t, m;

@@ -30,12 +30,15 @@ std::string format_number(double v);                // shortest readable form, e
 
 // Study files are checked strictly; payloads (case, result) only for structure and type, and
 // may carry NaN/inf (written as null / "inf" / "-inf") because results can contain them.
+// Results must carry every field: a result missing one is not a result (it would read as zeros).
 struct ReadMode {
     bool check_ranges = true;
     bool allow_nonfinite = false;
+    bool require_all = false;
 };
 inline constexpr ReadMode kStudyMode{true, false};
 inline constexpr ReadMode kPayloadMode{false, true};
+inline constexpr ReadMode kResultMode{false, true, true};
 
 // ---- values <-> JSON ----
 template <class E>
@@ -163,7 +166,12 @@ public:
     // skip (top level only) are the caller's business.
     void read(const json& obj, const std::string& where, T& target, const ReadMode& m,
               Origins* origins = nullptr, const std::set<std::string>& skip = {}) const {
-        walk(obj, "", where, target, m, origins, skip);
+        Origins seen_here;
+        Origins* seen = origins ? origins : (m.require_all ? &seen_here : nullptr);
+        walk(obj, "", where, target, m, seen, skip);
+        if (!m.require_all) return;
+        for (const Field<T>& f : fields_)
+            if (!seen->contains(f.path)) fail(where + f.path, "missing");
     }
 
     bool has_leaf(const std::string& path) const { return leaves_.contains(path); }

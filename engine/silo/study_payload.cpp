@@ -187,7 +187,7 @@ nlohmann::json result_to_json(const SiloResult& r) { return detail::result_codec
 
 SiloResult result_from_json(const nlohmann::json& j) {
     SiloResult r;
-    detail::result_codec().read(j, "", r, detail::kPayloadMode);
+    detail::result_codec().read(j, "", r, detail::kResultMode);
     return r;
 }
 

@@ -2,6 +2,7 @@
 // checkpoint-resume bit-exactness.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -96,6 +97,19 @@ TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
     }
     EXPECT_NEAR(weighted / mass, 1.0, 1e-9);
     EXPECT_NEAR(r.arteaga_tuzun_limit, 4.0 / (4.0 + c.diameter_ratio), 1e-12);
+
+    // Porosity is measured, or the result says why not (and gives no Beverloo figure).
+    const bool says_why = std::any_of(r.warnings.begin(), r.warnings.end(),
+                                      [](const std::string& w) { return w.rfind("porosity: not measured", 0) == 0; });
+    if (std::isnan(r.porosity)) {
+        EXPECT_TRUE(says_why);
+        EXPECT_EQ(r.beverloo_kg_s, 0.0);
+    } else {
+        EXPECT_FALSE(says_why);
+        EXPECT_GT(r.porosity, 0.3);
+        EXPECT_LT(r.porosity, 0.5);
+        EXPECT_GT(r.beverloo_kg_s, 0.0);
+    }
 }
 
 TEST(SiloRun, BlockedOutletIsReportedAsJammedNotAsZeroFlow) {

@@ -258,3 +258,27 @@ TEST(StudyPayload, ParsedStudyCasesRoundTrip) {
     ASSERT_EQ(s.cases.size(), 4u);
     for (const SiloCase& c : s.cases) expect_same(case_from_json(case_to_json(c)), c);
 }
+
+// A stored or posted result missing a field would read as zeros: it is refused, by name.
+TEST(StudyPayload, AResultMissingAFieldIsRefusedByName) {
+    SiloResult r;
+    r.fill.push_back({"coarse", 0.1, 0.1, 3});
+    r.series.push_back({0.0, {0.0}, {0.1}, 3});
+    const json full = json::parse(result_to_json(r).dump());
+    EXPECT_NO_THROW(result_from_json(full));
+    auto refused_at = [](const json& j) {
+        try {
+            result_from_json(j);
+        } catch (const StudyError& e) {
+            return e.field;
+        }
+        return std::string("accepted");
+    };
+    EXPECT_EQ(refused_at(json::object()), "/case_name");
+    for (const char* pointer : {"/flow/r_squared", "/porosity", "/fill/0/count", "/series/0/inside_kg"}) {
+        json j = full;
+        const json::json_pointer p(pointer);
+        j[p.parent_pointer()].erase(p.back());
+        EXPECT_EQ(refused_at(j), pointer);
+    }
+}
