@@ -204,11 +204,13 @@ json StudyCatalog::job(std::int64_t job_id) {
     return store_.read([&] {
         Statement s = store_.prepare(
             "SELECT study_id, case_name, replicate, diameter_ratio, fines_fraction, state, failures, max_failures,"
-            " last_error, error_kind, lease_expires_at, case_json, created_at, finished_at FROM jobs WHERE id = ?");
+            " last_error, error_kind, lease_expires_at, case_json, created_at, finished_at, diagnosis_id"
+            " FROM jobs WHERE id = ?");
         s.bind(job_id);
         if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
         json out = {{"id", job_id},
                     {"study_id", s.integer(0)},
+                    {"diagnosis_id", s.is_null(14) ? json(nullptr) : json(s.integer(14))},   // a diagnosis's run
                     {"case", s.text(1)},
                     {"replicate", s.integer(2)},
                     {"diameter_ratio", s.real(3)},

@@ -211,6 +211,9 @@ TEST_F(DiagnosisApiTest, ADiagnosisRunsItsCasesThroughTheQueueAndStoresItsReport
     EXPECT_EQ(d["jobs"]["done"], runs);
     EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1 AND state = 'done'"), runs);
     EXPECT_EQ(count("SELECT COUNT(*) FROM attempts a JOIN jobs j ON j.id = a.job_id WHERE j.diagnosis_id = 1"), runs);
+    json run = body_json(server_.reader().Get("/api/jobs/9"));   // jobs 1-8 are the study's own
+    EXPECT_EQ(run["diagnosis_id"], 1);
+    EXPECT_EQ(run["state"], "done");
     // The study's own jobs and views are untouched.
     json study = body_json(server_.reader().Get("/api/studies/1"));
     EXPECT_EQ(study["jobs_total"], 8);
