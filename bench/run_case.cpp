@@ -33,6 +33,7 @@
 
 #include "silo/silo_run.hpp"
 #include "silo/study.hpp"
+#include "study_loading.hpp"
 
 using namespace granary::silo;
 using Clock = std::chrono::steady_clock;
@@ -45,14 +46,6 @@ namespace {
                  "                [--set /json/pointer=value ...] [--print-case] [--checkpoint PATH]\n"
                  "                [--stop-at-discharge] [--out FILE] [--no-series]\n";
     std::exit(2);
-}
-
-nlohmann::json parse_value(const std::string& text) {
-    try {
-        return nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception&) {
-        return text;
-    }
 }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -90,41 +83,13 @@ int main(int argc, char** argv) {
 
     SiloCase c;
     try {
-        std::ifstream in(study_path);
-        if (!in) usage("cannot read " + study_path);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        nlohmann::json j;
-        try {
-            j = nlohmann::json::parse(ss.str());
-        } catch (const nlohmann::json::exception& e) {
-            throw StudyError("/", std::string("malformed JSON: ") + e.what());
-        }
-        for (const std::string& s : sets) {
-            const auto eq = s.find('=');
-            if (eq == std::string::npos || s.empty() || s[0] != '/') usage("--set wants /pointer=value, got " + s);
-            j[nlohmann::json::json_pointer(s.substr(0, eq))] = parse_value(s.substr(eq + 1));
-        }
-        const Study st = parse_study(j);
-        const SiloCase* pick = nullptr;
-        if (!case_name.empty()) {
-            for (const SiloCase& k : st.cases)
-                if (k.name == case_name && (replicate < 0 || k.replicate == replicate)) { pick = &k; break; }
-            if (!pick) {
-                std::string names;
-                for (const SiloCase& k : st.cases) names += " " + k.name + "#" + std::to_string(k.replicate);
-                usage("no case " + case_name + " in the study; cases:" + names);
-            }
-        } else {
-            const int k = index < 0 ? 0 : index;
-            if (k >= static_cast<int>(st.cases.size()))
-                usage("--index " + std::to_string(k) + " out of range (" + std::to_string(st.cases.size()) + " cases)");
-            pick = &st.cases[k];
-        }
-        c = *pick;
+        const Study st = granary::bench::load_study(study_path, sets);
+        c = granary::bench::pick_case(st, case_name, replicate, index);
     } catch (const StudyError& e) {
         std::cerr << "run_case: study: " << e.what() << "\n";
         return 1;
+    } catch (const std::invalid_argument& e) {
+        usage(e.what());
     }
     if (threads > 0) c.run.threads = threads;
 

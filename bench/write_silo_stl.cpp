@@ -22,6 +22,7 @@
 #include "dem/mesh_wall.hpp"
 #include "dem/stl_reader.hpp"
 #include "silo/study.hpp"
+#include "study_loading.hpp"
 
 using granary::dem::Triangle;
 using granary::dem::Vec3;
@@ -33,14 +34,6 @@ namespace {
               << "usage: write_silo_stl OUTDIR [STUDY.json [--case NAME | --index K]] [--facets N]"
                  " [--set /json/pointer=value ...]\n";
     std::exit(2);
-}
-
-nlohmann::json parse_value(const std::string& text) {
-    try {
-        return nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception&) {
-        return text;  // a bare word is a string
-    }
 }
 
 }  // namespace
@@ -72,27 +65,8 @@ int main(int argc, char** argv) {
     std::string name = "thesis";
     try {
         if (!study_path.empty()) {
-            std::ifstream in(study_path);
-            if (!in) usage("cannot read " + study_path);
-            std::stringstream ss;
-            ss << in.rdbuf();
-            nlohmann::json j = nlohmann::json::parse(ss.str());
-            for (const std::string& s : sets) {
-                const auto eq = s.find('=');
-                if (eq == std::string::npos) usage("--set wants /pointer=value, got " + s);
-                j[nlohmann::json::json_pointer(s.substr(0, eq))] = parse_value(s.substr(eq + 1));
-            }
-            const granary::silo::Study st = granary::silo::parse_study(j);
-            const granary::silo::SiloCase* c = nullptr;
-            if (!case_name.empty()) {
-                for (const auto& k : st.cases)
-                    if (k.name == case_name) { c = &k; break; }
-                if (!c) usage("no case named " + case_name);
-            } else {
-                const int k = index < 0 ? 0 : index;
-                if (k >= static_cast<int>(st.cases.size())) usage("--index out of range");
-                c = &st.cases[k];
-            }
+            const granary::silo::Study st = granary::bench::load_study(study_path, sets);
+            const granary::silo::SiloCase* c = &granary::bench::pick_case(st, case_name, -1, index);
             g = c->geometry;
             name = c->name;
         }

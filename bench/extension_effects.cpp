@@ -1,0 +1,187 @@
+// Which way each candidate model extension moves the baseline's flow rate and segregation curve:
+// runs cases of a study with the baseline model (several seeds, for the noise) and with each
+// available candidate of silo/candidate_effects.hpp switched on at a stated value (one seed, the
+// baseline's first), and prints per run the flow rate and the shape of phi_F/phi_F0 vs M/M0:
+//   start  the first sample's ratio (the lab's curves start further from 1 than the thesis DEM's)
+//   min    the lowest ratio and the M/M0 where it lies (middle retention)
+//   rise   the M/M0 of the first sample after the minimum with a ratio >= 1 (the final rise)
+//   end    the last sample's ratio (how high the final rise goes)
+// The README's comparison with the thesis quotes this program's output.
+//
+// usage: extension_effects STUDY.json --cases A,C [--seeds N] [--jobs J] [--set /pointer=value ...]
+//                          [--value candidate=v1[,v2]] [--out FILE.json]
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "silo/candidate_effects.hpp"
+#include "silo/diagnosis.hpp"
+#include "silo/study.hpp"
+#include "silo/study_fields.hpp"
+#include "study_loading.hpp"
+
+using namespace granary::silo;
+
+namespace {
+
+[[noreturn]] void usage(const std::string& why) {
+    std::cerr << "extension_effects: " << why << "\n"
+              << "usage: extension_effects STUDY.json --cases A,C [--seeds N] [--jobs J] [--set /pointer=value ...]\n"
+                 "                         [--value candidate=v1[,v2]] [--out FILE.json]\n";
+    std::exit(2);
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    for (std::string item; std::getline(in, item, sep);)
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+// Values inside each candidate's physical range, clearly away from the baseline: what a lab with
+// the effect would plausibly have (override with --value).
+std::map<std::string, std::vector<double>> default_values() {
+    return {{"size_spread", {0.15}},          // +-15 % of the diameter within each sieve cut
+            {"lab_filling", {0.2}},           // pour region 0.2 x the bin radius
+            {"hopper_roughness", {0.8, 2.0}}, // hopper sliding friction 0.8, rolling friction x 2
+            {"pair_rolling", {1.5}}};         // fines-coarse rolling friction coefficient 1.5
+}
+
+struct CurveShape {
+    double flow_kg_s = std::nan("");
+    double start = std::nan(""), min = std::nan(""), min_at = std::nan(""), rise_at = std::nan(""),
+           end = std::nan("");
+};
+
+CurveShape shape_of(const SiloResult& r) {
+    CurveShape s;
+    if (r.flow.valid) s.flow_kg_s = r.flow.rate_kg_s;
+    const auto& g = r.segregation;
+    if (g.empty()) return s;
+    s.start = g.front().fines_ratio;
+    s.end = g.back().fines_ratio;
+    std::size_t k_min = 0;
+    for (std::size_t k = 0; k < g.size(); ++k)
+        if (g[k].fines_ratio < g[k_min].fines_ratio) k_min = k;
+    s.min = g[k_min].fines_ratio;
+    s.min_at = g[k_min].cumulative_mass_ratio;
+    for (std::size_t k = k_min; k < g.size(); ++k)
+        if (g[k].fines_ratio >= 1.0) {
+            s.rise_at = g[k].cumulative_mass_ratio;
+            break;
+        }
+    return s;
+}
+
+nlohmann::json to_json(const CurveShape& s) {
+    auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    return {{"flow_kg_s", num(s.flow_kg_s)}, {"start", num(s.start)}, {"min", num(s.min)},
+            {"min_at", num(s.min_at)},       {"rise_at", num(s.rise_at)}, {"end", num(s.end)}};
+}
+
+struct Run {
+    std::string case_name, model, values;
+    SiloCase c;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string study_path, out_path;
+    std::vector<std::string> case_names, sets;
+    int seeds = 2, jobs = 2;
+    std::map<std::string, std::vector<double>> values = default_values();
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) usage(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "--cases") case_names = split(next(), ',');
+        else if (a == "--seeds") seeds = std::stoi(next());
+        else if (a == "--jobs") jobs = std::stoi(next());
+        else if (a == "--set") sets.push_back(next());
+        else if (a == "--out") out_path = next();
+        else if (a == "--value") {
+            const std::string v = next();
+            const auto eq = v.find('=');
+            if (eq == std::string::npos) usage("--value wants candidate=v1[,v2], got " + v);
+            std::vector<double> parsed;
+            for (const std::string& x : split(v.substr(eq + 1), ',')) parsed.push_back(std::stod(x));
+            values[v.substr(0, eq)] = parsed;
+        } else if (a == "-h" || a == "--help") usage("help");
+        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
+        else if (study_path.empty()) study_path = a;
+        else usage("too many arguments");
+    }
+    if (study_path.empty() || case_names.empty()) usage("STUDY.json and --cases are needed");
+    if (seeds < 1 || jobs < 1) usage("--seeds and --jobs must be >= 1");
+
+    std::vector<Run> runs;
+    try {
+        const Study st = granary::bench::load_study(study_path, sets);
+        for (const std::string& name : case_names) {
+            const SiloCase* base = &granary::bench::pick_case(st, name, 0);
+            for (int r = 0; r < seeds; ++r) {
+                SiloCase c = *base;
+                c.run.seed = base->run.seed + static_cast<std::uint64_t>(r);
+                c.replicate = r;
+                runs.push_back({name, "baseline", "seed +" + std::to_string(r), c});
+            }
+            for (const CandidateEffect& e : default_candidates()) {
+                if (!e.available) continue;
+                const auto v = values.find(e.name);
+                if (v == values.end()) continue;
+                std::string text;
+                for (std::size_t k = 0; k < v->second.size(); ++k)
+                    text += (k ? ", " : "") + e.parameters.at(k).name + " = " + granary::silo::detail::format_number(v->second[k]);
+                runs.push_back({name, e.name, text, e.apply(*base, v->second)});
+            }
+        }
+    } catch (const std::exception& e) {
+        std::cerr << "extension_effects: " << e.what() << "\n";
+        return 1;
+    }
+
+    std::vector<SiloCase> cases;
+    for (const Run& r : runs) cases.push_back(r.c);
+    std::fprintf(stderr, "extension_effects: %zu runs, %d at a time\n", cases.size(), jobs);
+    const std::vector<SiloResult> results = make_local_runner(jobs, 1)(cases);
+
+    nlohmann::json out = nlohmann::json::array();
+    std::printf("%-6s %-18s %-52s %9s %6s %6s %6s %6s %6s %8s\n", "case", "model", "values", "W_kg_s", "start",
+                "min", "min_at", "rise", "end", "particles");
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+        const CurveShape s = shape_of(results[k]);
+        std::printf("%-6s %-18s %-52s %9.4f %6.2f %6.2f %6.2f %6.2f %6.2f %8lld\n", runs[k].case_name.c_str(),
+                    runs[k].model.c_str(), runs[k].values.c_str(), s.flow_kg_s, s.start, s.min, s.min_at, s.rise_at,
+                    s.end, results[k].particle_count);
+        for (const std::string& w : results[k].warnings) std::printf("       warning: %s\n", w.c_str());
+        nlohmann::json row = to_json(s);
+        row["case"] = runs[k].case_name;
+        row["model"] = runs[k].model;
+        row["values"] = runs[k].values;
+        row["particles"] = results[k].particle_count;
+        row["curve"] = nlohmann::json::array();
+        for (const SegregationSample& g : results[k].segregation)
+            row["curve"].push_back({g.cumulative_mass_ratio, g.fines_ratio});
+        out.push_back(row);
+    }
+    if (!out_path.empty()) {
+        std::ofstream f(out_path);
+        f << out.dump(1) << "\n";
+        if (!f) {
+            std::cerr << "extension_effects: cannot write " << out_path << "\n";
+            return 1;
+        }
+    }
+    return 0;
+}
