@@ -244,6 +244,19 @@ TEST_F(DiagnosisApiTest, CancellingADiagnosisCancelsItsRuns) {
     EXPECT_EQ(twice->status, 200);
 }
 
+TEST_F(DiagnosisApiTest, ARunningDiagnosisIsDrivenByOneOrchestratorOnly) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    ASSERT_EQ(diagnose(testing::quick_diagnosis_options())->status, 202);
+    start_orchestrator();   // no worker: it holds the diagnosis while its runs wait
+    ASSERT_TRUE(wait_for_status(1, "running", 20));
+    std::atomic<bool> stop{false};
+    OrchestratorOptions o{InProcessServer::default_config().queue, 0.02, [](const std::string&) {}};
+    EXPECT_FALSE(DiagnosisOrchestrator(db_, o).run_one(stop));      // nothing free to take
+    EXPECT_FALSE(DiagnosisOrchestrator(db_, o).run_one(stop, 1));
+    EXPECT_EQ(diagnosis(1)["resumes"], 0);
+    EXPECT_EQ(server_.writer().Post("/api/diagnoses/1/cancel", "", "application/json")->status, 200);
+}
+
 TEST_F(DiagnosisApiTest, AFailedRunComesBackAsAFailedResultAndTheDiagnosisStillEnds) {
     ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
     ASSERT_EQ(diagnose(testing::quick_diagnosis_options())->status, 202);
