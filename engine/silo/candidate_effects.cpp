@@ -102,7 +102,7 @@ std::vector<CandidateEffect> make_registry() {
                         "(the cause the thesis names, §7).";
         e.parameters = {{"clump_aspect_ratio", "", "length / width of the clump", 1.0, 2.0}};
         e.available = false;
-        e.unavailable_reason = "clump particles are being built separately; not evaluated";
+        e.unavailable_reason = "not implemented: the engine has no rigid clumps of spheres yet";
         r.push_back(std::move(e));
     }
     {

@@ -4,7 +4,7 @@
 // parameters to measured data and ranks them by held-out improvement.
 //
 // Registry (default_candidates(), in this order):
-//   particle_shape        slot only: clump particles are being built separately (available = false)
+//   particle_shape        slot only (available = false): the engine has no rigid clumps of spheres yet
 //   size_spread           each species drawn uniformly in diameter from its sieve cut
 //                         [d (1 - w), d (1 + w)] instead of one size; w in [0, 0.2]
 //   lab_filling           lab filling: the fill poured through a narrow region on the axis in
