@@ -86,7 +86,9 @@ int main(int argc, char** argv) {
         // Diagnoses are driven here, one at a time; their runs go through the queue to the workers.
         // One left running by an earlier server (stopped or crashed) is taken up again.
         std::atomic<bool> stop_diagnoses{false};
-        DiagnosisOrchestrator orchestrator(config.db_path, {config.api.queue});
+        OrchestratorOptions orchestrator_options;
+        orchestrator_options.queue = config.api.queue;
+        DiagnosisOrchestrator orchestrator(config.db_path, orchestrator_options);
         std::thread diagnoses([&] { orchestrator.run(stop_diagnoses); });
         bool ok = http.listen_after_bind();
         {

@@ -40,7 +40,7 @@ TEST(RealEngine, GranaryRunEndToEndAndAKilledWorkerResumesToTheSameResult) {
     // 1. The embedded mode: local database, in-process worker, results table and files.
     const std::string run_db = dir.file("run.db"), out = dir.file("out");
     auto first = run_command({client_binary(), "run", dir.file("tiny.json"), "--db", run_db, "--out", out},
-                             dir.file("run1.log"), 300);
+                             dir.file("run1.log"), 1000);   // hang guards, not timings: a loaded machine is slow
     ASSERT_EQ(first.code, 0) << first.output;
     EXPECT_NE(first.output.find("FLOW RATE"), std::string::npos) << first.output;
     EXPECT_NE(first.output.find("mono"), std::string::npos) << first.output;
@@ -77,7 +77,7 @@ TEST(RealEngine, GranaryRunEndToEndAndAKilledWorkerResumesToTheSameResult) {
             return db_count(db, "SELECT COUNT(*) FROM progress WHERE fraction_done >= 0.2 AND phase <> 'done'") > 0 &&
                    fs::exists(checkpoints) && !fs::is_empty(checkpoints);
         },
-        240, 0.05);
+        1000, 0.05);
     ASSERT_TRUE(interruptible) << "the job finished (or never checkpointed) before it could be killed:\n"
                                << victim.log();
     victim.signal(SIGKILL);
@@ -85,7 +85,7 @@ TEST(RealEngine, GranaryRunEndToEndAndAKilledWorkerResumesToTheSameResult) {
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM results"), 0);
 
     argv.push_back("--once");
-    auto rescue = run_command(argv, dir.file("rescuer.log"), 300);
+    auto rescue = run_command(argv, dir.file("rescuer.log"), 1000);
     ASSERT_EQ(rescue.code, 0) << rescue.output;
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"), 1);
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM attempts WHERE number = 1 AND state = 'lease_expired'"), 1);
