@@ -1,6 +1,7 @@
 // Engine throughput on a settled bed of the thesis material: 3.68 mm + 1.7 mm spheres,
 // 30 % fines by mass, Test 15 coefficients, dt = 1e-5 s, in a box. Prints particle-steps per
-// second for 1 and 2 threads, measured in the same run on the same settled state.
+// second for 1 and 2 threads (and 2 with the thread governor on, as silo runs use it), measured
+// in the same run on the same settled state.
 //
 //   bench_settled_bed [--particles N] [--steps S] [--fines-diameter D]
 #include <chrono>
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
     s.time_step_s = 1e-5;
     s.skin_m = 0.4 * o.fines_diameter;
     s.threads = 2;
+    s.adapt_threads = false;   // fixed thread counts: this program measures them
     System sys(s);
     build_bed(sys, o);
     std::printf("settled bed: %zu particles, %d contacts, %.3f s simulated, KE %.3e J\n", sys.particles.size(),
@@ -101,16 +103,26 @@ int main(int argc, char** argv) {
     std::stringstream snapshot;  // both thread counts start from the same state
     sys.save(snapshot);
     const std::string state = snapshot.str();
+    struct Config {
+        int threads;
+        bool adapt;
+        const char* label;
+    };
     double rate[3] = {0, 0, 0};
-    for (int threads : {1, 2}) {
+    // Fixed counts first (the engine's speed), then 2 threads as runs use them: System::run drops
+    // to one thread while that is faster (on a loaded machine).
+    for (const Config& config : {Config{1, false, "threads 1"}, Config{2, false, "threads 2"},
+                                 Config{2, true, "threads 2, adaptive"}}) {
         std::stringstream in(state);
         sys.load(in);
-        sys.set_threads(threads);
+        sys.set_threads(config.threads);
+        sys.set_adapt_threads(config.adapt);
         const long long rebuilds0 = sys.rebuild_count();
         const double wall = time_steps(sys, o.steps);
-        rate[threads] = static_cast<double>(sys.particles.size()) * static_cast<double>(o.steps) / wall;
-        std::printf("threads %d: %lld steps in %.3f s -> %.3e particle-steps/s (%lld rebuilds)\n", threads, o.steps,
-                    wall, rate[threads], sys.rebuild_count() - rebuilds0);
+        const double r = static_cast<double>(sys.particles.size()) * static_cast<double>(o.steps) / wall;
+        if (!config.adapt) rate[config.threads] = r;
+        std::printf("%s: %lld steps in %.3f s -> %.3e particle-steps/s (%lld rebuilds)\n", config.label, o.steps,
+                    wall, r, sys.rebuild_count() - rebuilds0);
     }
     std::printf("speed-up 2 threads / 1 thread: %.2f\n", rate[2] / rate[1]);
 }

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -20,7 +21,13 @@ System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
 
 void System::set_threads(int t) {
     settings_.threads = std::max(1, t);
-    omp_set_num_threads(settings_.threads);  // also used by the neighbour build
+    governor_ = ThreadGovernor(settings_.threads);
+    use_threads(settings_.threads);
+}
+
+void System::use_threads(int t) {
+    active_threads_ = t;
+    omp_set_num_threads(t);  // also used by the neighbour build
 }
 
 std::int64_t System::add_particle(const Vec3& x, const Vec3& v, double radius_m, int type) {
@@ -148,7 +155,7 @@ void System::wall_forces_gravity_and_kick(bool kick) {
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel num_threads(settings_.threads)
+#pragma omp parallel num_threads(active_threads_)
     {
         std::vector<WallTouch> touches;
         std::vector<char> used;
@@ -215,7 +222,7 @@ void System::compute_forces_with(bool kick) {
     for (auto& t : lane_torque_) t.assign(n, Vec3::Zero());
     std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
     std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
-#pragma omp parallel for schedule(static, 1) num_threads(std::min(settings_.threads, lanes))
+#pragma omp parallel for schedule(static, 1) num_threads(std::min(active_threads_, lanes))
     for (int lane = 0; lane < lanes; ++lane) {
         Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
         Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
@@ -240,7 +247,7 @@ bool System::kick_drift() {
     const std::int64_t n = static_cast<std::int64_t>(p.size());
     const bool resized = neighbors_.position_at_build.size() != p.size();
     bool moved = false;
-#pragma omp parallel for schedule(static) reduction(|| : moved) num_threads(settings_.threads)
+#pragma omp parallel for schedule(static) reduction(|| : moved) num_threads(active_threads_)
     for (std::int64_t i = 0; i < n; ++i) {
         p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
         p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
@@ -273,7 +280,16 @@ void System::step() {
 }
 
 void System::run(long long steps) {
-    for (long long s = 0; s < steps; ++s) step();
+    for (long long s = 0; s < steps; ++s) {
+        if (!settings_.adapt_threads || settings_.threads == 1) {
+            step();
+            continue;
+        }
+        if (governor_.threads() != active_threads_) use_threads(governor_.threads());
+        const auto start = std::chrono::steady_clock::now();
+        step();
+        governor_.step_took(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
 }
 
 int System::contact_count() const {

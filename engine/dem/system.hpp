@@ -16,6 +16,7 @@
 #include "dem/neighbor_list.hpp"
 #include "dem/particles.hpp"
 #include "dem/rng.hpp"
+#include "dem/thread_governor.hpp"
 #include "dem/wall.hpp"
 #include "dem/wall_contacts.hpp"
 
@@ -27,7 +28,8 @@ struct SystemSettings {
     double skin_m = 5e-4;
     RollingModel rolling = RollingModel::epsd2;
     RollingParameters rolling_parameters{};
-    int threads = 1;
+    int threads = 1;           // at most this many OpenMP threads
+    bool adapt_threads = true; // System::run drops to one thread while that is faster (ThreadGovernor)
     int force_lanes = 2;
 };
 
@@ -62,7 +64,9 @@ public:
     double time() const { return time_s_; }
     long long step_count() const { return step_; }
     const SystemSettings& settings() const { return settings_; }
-    void set_threads(int t);
+    void set_threads(int t);                          // the requested (maximum) count
+    void set_adapt_threads(bool on) { settings_.adapt_threads = on; }
+    int active_threads() const { return active_threads_; }
     const NeighborList& neighbors() const { return neighbors_; }
     long long rebuild_count() const { return neighbors_.builds(); }
     Rng& rng() { return rng_; }
@@ -75,6 +79,7 @@ public:
     void load(std::istream& in);
 
 private:
+    void use_threads(int t);
     void rebuild();
     void refresh_pair_table();
     void compute_forces(bool kick);  // kick: finish with the second half kick
@@ -97,6 +102,8 @@ private:
     bool rebuild_pending_ = true;
     bool forces_current_ = false;
     bool advance_histories_ = true;  // false while stale forces are recomputed (see step())
+    ThreadGovernor governor_{1};
+    int active_threads_ = 1;         // what the parallel loops use now (<= settings_.threads)
 };
 
 }  // namespace granary::dem

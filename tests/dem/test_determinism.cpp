@@ -18,13 +18,14 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
 }
 
-std::unique_ptr<System> pour(int threads, int lanes, long long steps) {
+std::unique_ptr<System> pour(int threads, int lanes, long long steps, bool adapt_threads = false) {
     test::BoxSpec box;
     box.count = 400;
     box.side = 0.04;
     SystemSettings s = test::box_settings();
     s.threads = threads;
     s.force_lanes = lanes;
+    s.adapt_threads = adapt_threads;
     auto sys = std::make_unique<System>(s);
     test::add_box_materials_and_walls(*sys, box);
     test::add_box_particles(*sys, box);
@@ -65,6 +66,7 @@ TEST(Determinism, ChangingThreadsMidRunKeepsResultsBitIdentical) {
     SystemSettings s = test::box_settings();
     s.threads = 2;
     s.force_lanes = 2;
+    s.adapt_threads = false;
     System switched(s);
     test::add_box_materials_and_walls(switched, box);
     test::add_box_particles(switched, box);
@@ -72,6 +74,14 @@ TEST(Determinism, ChangingThreadsMidRunKeepsResultsBitIdentical) {
     switched.set_threads(1);
     switched.run(1000);
     expect_bit_identical(*steady, switched);
+}
+
+// The thread governor (on by default) switches between 1 and 2 threads as it probes and chooses:
+// whatever it chooses, the results stay those of one thread.
+TEST(Determinism, AdaptiveThreadCountKeepsResultsBitIdentical) {
+    const auto steady = pour(1, 2, 2000);
+    const auto adaptive = pour(2, 2, 2000, true);
+    expect_bit_identical(*steady, *adaptive);
 }
 
 }  // namespace
