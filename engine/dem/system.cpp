@@ -218,14 +218,14 @@ void System::compute_forces_with(bool kick) {
     ParticleStore& p = particles;
     const std::size_t n = p.size();
     const int lanes = settings_.force_lanes;
-    for (auto& f : lane_force_) f.assign(n, Vec3::Zero());
-    for (auto& t : lane_torque_) t.assign(n, Vec3::Zero());
-    std::fill(p.force.begin(), p.force.end(), Vec3::Zero());
-    std::fill(p.torque.begin(), p.torque.end(), Vec3::Zero());
+    for (auto& f : lane_force_) f.resize(n);
+    for (auto& t : lane_torque_) t.resize(n);
 #pragma omp parallel for schedule(static, 1) num_threads(std::min(active_threads_, lanes))
     for (int lane = 0; lane < lanes; ++lane) {
         Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
         Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
+        std::fill(f, f + n, Vec3::Zero());  // each lane zeroes its own arrays, in parallel
+        std::fill(t, t + n, Vec3::Zero());
         pair_forces_lane<Rolling>(lane, f, t);
     }
     wall_forces_gravity_and_kick<Rolling>(kick);
