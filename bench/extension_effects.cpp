@@ -9,7 +9,8 @@
 // The README's comparison with the thesis quotes this program's output.
 //
 // usage: extension_effects STUDY.json --cases A,C [--seeds N] [--jobs J] [--set /pointer=value ...]
-//                          [--value candidate=v1[,v2]] [--out FILE.json]
+//                          [--value candidate=v1[,v2]] [--models baseline,size_spread,...] [--out FILE.json]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -34,7 +35,7 @@ namespace {
 [[noreturn]] void usage(const std::string& why) {
     std::cerr << "extension_effects: " << why << "\n"
               << "usage: extension_effects STUDY.json --cases A,C [--seeds N] [--jobs J] [--set /pointer=value ...]\n"
-                 "                         [--value candidate=v1[,v2]] [--out FILE.json]\n";
+                 "                         [--value candidate=v1[,v2]] [--models baseline,NAME,...] [--out FILE.json]\n";
     std::exit(2);
 }
 
@@ -96,7 +97,7 @@ struct Run {
 
 int main(int argc, char** argv) {
     std::string study_path, out_path;
-    std::vector<std::string> case_names, sets;
+    std::vector<std::string> case_names, sets, models;   // models: empty = the baseline and every candidate
     int seeds = 2, jobs = 2;
     std::map<std::string, std::vector<double>> values = default_values();
     for (int i = 1; i < argc; ++i) {
@@ -110,6 +111,7 @@ int main(int argc, char** argv) {
         else if (a == "--jobs") jobs = std::stoi(next());
         else if (a == "--set") sets.push_back(next());
         else if (a == "--out") out_path = next();
+        else if (a == "--models") models = split(next(), ',');
         else if (a == "--value") {
             const std::string v = next();
             const auto eq = v.find('=');
@@ -130,14 +132,17 @@ int main(int argc, char** argv) {
         const Study st = granary::bench::load_study(study_path, sets);
         for (const std::string& name : case_names) {
             const SiloCase* base = &granary::bench::pick_case(st, name, 0);
-            for (int r = 0; r < seeds; ++r) {
+            const auto wanted = [&](const std::string& model) {
+                return models.empty() || std::find(models.begin(), models.end(), model) != models.end();
+            };
+            for (int r = 0; r < seeds && wanted("baseline"); ++r) {
                 SiloCase c = *base;
                 c.run.seed = base->run.seed + static_cast<std::uint64_t>(r);
                 c.replicate = r;
                 runs.push_back({name, "baseline", "seed +" + std::to_string(r), c});
             }
             for (const CandidateEffect& e : default_candidates()) {
-                if (!e.available) continue;
+                if (!e.available || !wanted(e.name)) continue;
                 const auto v = values.find(e.name);
                 if (v == values.end()) continue;
                 std::string text;
