@@ -62,6 +62,10 @@ SiloCase lab_filling_apply(const SiloCase& base, const std::vector<double>& p) {
     // The pour region must hold a coarse particle with room to spare.
     c.filling.region_radius_m = std::max(p[0] * 0.5 * c.geometry.bin_diameter_m, 0.75 * largest_diameter(c));
     if (c.filling.batch_count < 1) c.filling.batch_count = 1;
+    // Each batch may take up to run.max_settle_time_s to come to rest: a fill time limit sized
+    // for one stream would fail the run (thesis rig, 10 batches: 3 s is too short).
+    c.run.max_fill_time_s = std::max(c.run.max_fill_time_s,
+                                     base.run.max_fill_time_s + c.filling.batch_count * c.run.max_settle_time_s);
     return c;
 }
 

@@ -88,6 +88,8 @@ TEST(CandidateEffects, EachSetsItsOwnFields) {
     EXPECT_EQ(f.filling.protocol, FillingProtocol::batches);
     EXPECT_NEAR(f.filling.region_radius_m, 0.3 * 0.0225, 1e-15);
     EXPECT_EQ(f.filling.batch_count, base.filling.batch_count);
+    EXPECT_DOUBLE_EQ(f.run.max_fill_time_s, base.run.max_fill_time_s + base.filling.batch_count * base.run.max_settle_time_s)
+        << "each batch may settle for run.max_settle_time_s";
     const SiloCase narrow = find_candidate("lab_filling")->apply(base, {0.1});
     EXPECT_GE(narrow.filling.region_radius_m, 0.75 * 0.0025) << "the pour region still holds a coarse grain";
     const SiloCase h = find_candidate("hopper_roughness")->apply(base, {0.8, 2.0});
