@@ -131,10 +131,15 @@ InsertionEvent RegionInserter::insert(System& system, std::deque<PlannedParticle
     if (count <= 0) return ev;
     std::vector<PlannedParticle> batch(plan.begin(), plan.begin() + count);
     plan.erase(plan.begin(), plan.begin() + count);
+    // The radius a grain needs: its own, or its clump's bounding sphere.
+    auto reach_of = [&](const PlannedParticle& pp) {
+        const int shape = species[pp.species].clump_shape;
+        return shape < 0 ? pp.radius_m : 2.0 * pp.radius_m * system.clumps.shapes.at(shape).bounding_radius;
+    };
     std::stable_sort(batch.begin(), batch.end(),
-                     [](const PlannedParticle& a, const PlannedParticle& b) { return a.radius_m > b.radius_m; });
+                     [&](const PlannedParticle& a, const PlannedParticle& b) { return reach_of(a) > reach_of(b); });
 
-    double r_max = batch.front().radius_m;
+    double r_max = reach_of(batch.front());
     const ParticleStore& p = system.particles;
     for (double r : p.radius) r_max = std::max(r_max, r);
     OverlapGrid grid(2.0 * r_max);
@@ -148,11 +153,17 @@ InsertionEvent RegionInserter::insert(System& system, std::deque<PlannedParticle
     std::vector<PlannedParticle> failed;
     for (const PlannedParticle& pp : batch) {
         bool placed = false;
+        const InsertionSpecies& sp = species[pp.species];
+        const double reach = reach_of(pp);
         for (int t = 0; t < max_tries_ && !placed; ++t) {
-            const Vec3 x = region_.sample_centre(system.rng(), pp.radius_m);
-            if (grid.overlaps(x, pp.radius_m)) continue;
-            system.add_particle(x, velocity_, pp.radius_m, species[pp.species].type);
-            grid.add(x, pp.radius_m);
+            const Vec3 x = region_.sample_centre(system.rng(), reach);
+            if (grid.overlaps(x, reach)) continue;
+            if (sp.clump_shape < 0)
+                system.add_particle(x, velocity_, pp.radius_m, sp.type);
+            else
+                system.add_clump(sp.clump_shape, 2.0 * pp.radius_m, x, velocity_, random_orientation(system.rng()),
+                                 sp.type);
+            grid.add(x, reach);
             placed = true;
         }
         if (placed) ++ev.placed;

@@ -27,6 +27,9 @@ struct InsertionSpecies {
     DiameterDistribution distribution = DiameterDistribution::single;
     double diameter_min_m = 0.0, diameter_max_m = 0.0;
     double target_mass_kg = 0.0;
+    // -1: spheres. Otherwise an index into System::clumps.shapes: each grain is a clump with the
+    // sampled diameter as its volume-equivalent diameter, in a random orientation.
+    int clump_shape = -1;
 
     double sample_diameter(Rng& rng) const;
     double mean_particle_mass() const;  // of the distribution
@@ -34,7 +37,7 @@ struct InsertionSpecies {
 
 struct PlannedParticle {
     int species;
-    double radius_m;
+    double radius_m;  // of the sphere, or of the clump's volume-equivalent sphere
 };
 
 // Draws particles per species until each target mass is met to within one particle (the
@@ -64,7 +67,8 @@ public:
         : region_(region), velocity_(velocity), max_tries_(max_tries) {}
 
     // Takes up to `count` particles from the plan, largest first, and places each at a random
-    // non-overlapping position (tested against particles, not walls).
+    // non-overlapping position (tested against particles, not walls). A clump is placed by
+    // its bounding sphere, which must clear the existing particles and the region's side.
     InsertionEvent insert(System& system, std::deque<PlannedParticle>& plan, int count,
                           const std::vector<InsertionSpecies>& species) const;
 

@@ -134,6 +134,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         for (std::size_t i = 0; i < n; ++i) {
             const Vec3& xi = p.position[i];
             const double ri = p.radius[i];
+            const std::int32_t clump_i = p.clump[i];  // members of one clump never touch
             const std::int64_t reach = static_cast<std::int64_t>(std::ceil((2.0 * ri + skin_) / grid.cell));
             const std::int64_t cx = grid.coord(xi.x(), grid.origin.x(), grid.nx);
             const std::int64_t cy = grid.coord(xi.y(), grid.origin.y(), grid.ny);
@@ -146,7 +147,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
                     const std::int64_t x0 = std::max<std::int64_t>(0, cx - reach);
                     const std::int64_t x1 = std::min(grid.nx - 1, cx + reach);
                     for (std::int32_t j = grid.cell_start[row + x0]; j < grid.cell_start[row + x1 + 1]; ++j) {
-                        if (!owns(p, static_cast<std::int32_t>(i), j)) continue;
+                        if (!owns(p, static_cast<std::int32_t>(i), j) || (clump_i >= 0 && p.clump[j] == clump_i)) continue;
                         const double cut = ri + p.radius[j] + skin_;
                         if ((p.position[j] - xi).squaredNorm() < cut * cut) out.push_back(j);
                     }

@@ -18,7 +18,20 @@ std::int64_t ParticleStore::add(const Vec3& x, const Vec3& v, double radius_m, i
     inv_inertia.push_back(1.0 / (0.4 * m * radius_m * radius_m));
     type.push_back(type_index);
     id.push_back(next_id);
+    clump.push_back(-1);
+    member.push_back(0);
     return next_id++;
+}
+
+std::int64_t ParticleStore::add_member(const Vec3& x, const Vec3& v, double radius_m, int type_index,
+                                       double mass_kg, std::int32_t clump_index, std::int32_t member_index) {
+    const std::int64_t new_id = add(x, v, radius_m, type_index, 1.0);
+    mass.back() = mass_kg;
+    inv_mass.back() = 0.0;     // moved by its clump
+    inv_inertia.back() = 0.0;
+    clump.back() = clump_index;
+    member.back() = member_index;
+    return new_id;
 }
 
 namespace {
@@ -39,6 +52,7 @@ template <class F>
 void for_each_array(ParticleStore& p, F&& f) {
     f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque);
     f(p.radius); f(p.mass); f(p.inv_mass); f(p.inv_inertia); f(p.type); f(p.id);
+    f(p.clump); f(p.member);
 }
 }  // namespace
 
@@ -53,8 +67,9 @@ void ParticleStore::remove_flagged(const std::vector<char>& flag) {
 double ParticleStore::kinetic_energy() const {
     double e = 0.0;
     for (std::size_t i = 0; i < size(); ++i)
-        e += 0.5 * mass[i] * velocity[i].squaredNorm() +
-             0.5 / inv_inertia[i] * angular_velocity[i].squaredNorm();
+        if (!is_member(i))
+            e += 0.5 * mass[i] * velocity[i].squaredNorm() +
+                 0.5 / inv_inertia[i] * angular_velocity[i].squaredNorm();
     return e;
 }
 

@@ -37,6 +37,15 @@ std::int64_t System::add_particle(const Vec3& x, const Vec3& v, double radius_m,
     return particles.add(x, v, radius_m, type, materials.material(type).density_kg_m3);
 }
 
+std::int32_t System::add_clump(int shape, double scale_m, const Vec3& x, const Vec3& v, const Eigen::Quaterniond& q,
+                               int type) {
+    if (scale_m <= 0) throw std::invalid_argument("clump diameter must be > 0");
+    if (shape < 0 || shape >= static_cast<int>(clumps.shapes.size())) throw std::invalid_argument("unknown clump shape");
+    rebuild_pending_ = true;
+    forces_current_ = false;
+    return clumps.add(particles, shape, scale_m, x, v, q, type, materials.material(type).density_kg_m3);
+}
+
 int System::add_wall(std::unique_ptr<Wall> w) {
     walls_.push_back(std::move(w));
     rebuild_pending_ = true;
@@ -60,7 +69,16 @@ void System::refresh_pair_table() {
 void System::rebuild() {
     std::vector<char> remove(particles.size(), 0);
     for (StepHook* h : hooks_) h->select_removals(*this, remove);
-    if (std::find(remove.begin(), remove.end(), 1) != remove.end()) particles.remove_flagged(remove);
+    if (std::find(remove.begin(), remove.end(), 1) != remove.end()) {
+        // A clump goes as a whole: one flagged member takes the others with it.
+        std::vector<char> clump_gone(clumps.size(), 0);
+        for (std::size_t i = 0; i < remove.size(); ++i)
+            if (remove[i] && particles.is_member(i)) clump_gone[particles.clump[i]] = 1;
+        for (std::size_t i = 0; i < remove.size(); ++i)
+            if (particles.is_member(i) && clump_gone[particles.clump[i]]) remove[i] = 1;
+        particles.remove_flagged(remove);
+        if (!clumps.empty()) clumps.remove_flagged(clump_gone, particles);
+    }
     neighbors_.build(particles);
     wall_contacts_.build(particles, walls_, settings_.skin_m);
     refresh_pair_table();
@@ -229,6 +247,10 @@ void System::compute_forces_with(bool kick) {
         pair_forces_lane<Rolling>(lane, f, t);
     }
     wall_forces_gravity_and_kick<Rolling>(kick);
+    if (!clumps.empty()) {
+        clumps.collect_forces(p);
+        if (kick) clumps.kick(p, 0.5 * settings_.time_step_s);
+    }
 }
 
 void System::compute_forces(bool kick) {
@@ -253,6 +275,11 @@ bool System::kick_drift() {
         p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
         p.position[i] += dt * p.velocity[i];
         moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
+    }
+    if (!clumps.empty()) {  // members (drifted straight above, unkicked) are placed by their clumps
+        clumps.kick_drift(p, dt);
+        for (std::int64_t i = 0; i < n && !moved && !resized; ++i)
+            moved = p.is_member(i) && neighbors_.moved_too_far(i, p.position[i]);
     }
     return moved || resized;
 }
@@ -297,12 +324,38 @@ int System::contact_count() const {
     const ParticleStore& p = particles;
     for (std::size_t i = 0; i + 1 < neighbors_.first.size(); ++i)
         for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) {
-            const std::int32_t j = neighbors_.partner[k];
+            const std::int32_t j = neighbors_.partner[k];  // never two members of one clump
             const double r = p.radius[i] + p.radius[j];
             if ((p.position[i] - p.position[j]).squaredNorm() < r * r) ++c;
         }
     return c;
 }
+
+namespace {
+void save_clumps(BinaryWriter& w, const RigidClumps& c) {
+    w.value(static_cast<std::uint64_t>(c.shapes.size()));
+    for (const ClumpShape& s : c.shapes) {
+        w.vector(s.member_x);
+        w.value(s.member_radius); w.value(s.aspect_ratio); w.value(s.inertia_per_mass); w.value(s.bounding_radius);
+    }
+    w.vector(c.position); w.vector(c.velocity); w.vector(c.angular_momentum); w.vector(c.angular_velocity);
+    w.vector(c.force); w.vector(c.torque); w.vector(c.orientation); w.vector(c.inertia);
+    w.vector(c.mass); w.vector(c.scale); w.vector(c.shape);
+}
+
+void load_clumps(BinaryReader& r, RigidClumps& c) {
+    const auto shapes = r.value<std::uint64_t>();
+    if (shapes > 1000000) throw std::runtime_error("checkpoint: corrupt clump shape count");
+    c.shapes.assign(shapes, ClumpShape{});
+    for (ClumpShape& s : c.shapes) {
+        r.vector(s.member_x);
+        r.value(s.member_radius); r.value(s.aspect_ratio); r.value(s.inertia_per_mass); r.value(s.bounding_radius);
+    }
+    r.vector(c.position); r.vector(c.velocity); r.vector(c.angular_momentum); r.vector(c.angular_velocity);
+    r.vector(c.force); r.vector(c.torque); r.vector(c.orientation); r.vector(c.inertia);
+    r.vector(c.mass); r.vector(c.scale); r.vector(c.shape);
+}
+}  // namespace
 
 void System::save(std::ostream& out) const {
     BinaryWriter w(out);
@@ -318,6 +371,9 @@ void System::save(std::ostream& out) const {
     w.vector(p.position); w.vector(p.velocity); w.vector(p.angular_velocity);
     w.vector(p.force); w.vector(p.torque); w.vector(p.radius); w.vector(p.mass);
     w.vector(p.inv_mass); w.vector(p.inv_inertia); w.vector(p.type); w.vector(p.id);
+    w.vector(p.clump); w.vector(p.member);
+    w.tag("CLMP");
+    save_clumps(w, clumps);
     w.tag("NEIG");
     w.value(neighbors_.builds());
     w.vector(neighbors_.first); w.vector(neighbors_.partner); w.vector(neighbors_.history);
@@ -346,6 +402,9 @@ void System::load(std::istream& in) {
     r.vector(p.position); r.vector(p.velocity); r.vector(p.angular_velocity);
     r.vector(p.force); r.vector(p.torque); r.vector(p.radius); r.vector(p.mass);
     r.vector(p.inv_mass); r.vector(p.inv_inertia); r.vector(p.type); r.vector(p.id);
+    r.vector(p.clump); r.vector(p.member);
+    r.tag("CLMP");
+    load_clumps(r, clumps);
     r.tag("NEIG");
     neighbors_.set_builds(r.value<long long>());
     r.vector(neighbors_.first); r.vector(neighbors_.partner); r.vector(neighbors_.history);

@@ -1,7 +1,8 @@
 #pragma once
 // A DEM system and its ordered step (velocity Verlet, fix nve/sphere order):
 //   half kick -> drift -> hooks (outlet counting, insertion) -> rebuild if needed
-//   -> pair forces -> wall forces + gravity -> half kick.
+//   -> pair forces -> wall forces + gravity -> half kick. Rigid clumps (rigid_clumps.hpp) take
+//   their members' forces after the wall forces and move them in both kicks and the drift.
 //
 // Determinism: pair forces are accumulated in a fixed number of "force lanes" (contiguous
 // blocks of owners, each summed by one thread in a fixed order, then added lane by lane),
@@ -15,6 +16,7 @@
 #include "dem/material.hpp"
 #include "dem/neighbor_list.hpp"
 #include "dem/particles.hpp"
+#include "dem/rigid_clumps.hpp"
 #include "dem/rng.hpp"
 #include "dem/thread_governor.hpp"
 #include "dem/wall.hpp"
@@ -49,9 +51,14 @@ public:
     explicit System(const SystemSettings& s);
 
     ParticleStore particles;
+    RigidClumps clumps;  // their member spheres are in `particles`
     MaterialTable materials;
 
     std::int64_t add_particle(const Vec3& x, const Vec3& v, double radius_m, int type);
+    int add_clump_shape(ClumpShape s) { return clumps.add_shape(std::move(s)); }
+    // A clump of clumps.shapes[shape] with volume-equivalent diameter `scale_m`, orientation q.
+    std::int32_t add_clump(int shape, double scale_m, const Vec3& x, const Vec3& v, const Eigen::Quaterniond& q,
+                           int type);
     int add_wall(std::unique_ptr<Wall> w);            // returns the wall index (stable)
     void set_wall_active(int wall, bool active);      // e.g. remove the stopper
     const Wall& wall(int i) const { return *walls_[i]; }
@@ -70,8 +77,8 @@ public:
     const NeighborList& neighbors() const { return neighbors_; }
     long long rebuild_count() const { return neighbors_.builds(); }
     Rng& rng() { return rng_; }
-    double kinetic_energy() const { return particles.kinetic_energy(); }
-    int contact_count() const;                        // pairs currently overlapping
+    double kinetic_energy() const { return particles.kinetic_energy() + clumps.kinetic_energy(); }
+    int contact_count() const;                        // pairs currently overlapping (members of one clump excepted)
 
     // Whole dynamic state: particles, forces, histories, neighbour list, wall flags, RNG,
     // clock. Materials and wall geometry are set up again by the caller before load().
