@@ -24,10 +24,12 @@ double gauss5(double a, double b, F&& f) {
     return half * s;
 }
 
-Eigen::Quaterniond rotated(const Eigen::Quaterniond& q, const Vec3& omega, double t) {
-    const double w = omega.norm();
-    if (w == 0.0) return q;
-    return Eigen::Quaterniond(Eigen::AngleAxisd(w * t, omega / w)) * q;
+// e turned about the rotation vector phi by the Cayley map: exactly orthogonal, so lengths and
+// angles to the axis are kept, through an angle 2 atan(|phi| / 2) = |phi| to third order.
+Vec3 turned(const Vec3& e, const Vec3& phi) {
+    const Vec3 a = 0.5 * phi;
+    const Vec3 ae = a.cross(e);
+    return e + (2.0 / (1.0 + a.squaredNorm())) * (ae + a.cross(ae));
 }
 
 }  // namespace
@@ -89,21 +91,21 @@ std::int32_t RigidClumps::add(ParticleStore& p, int shape_index, double scale_m,
     angular_velocity.push_back(Vec3::Zero());
     force.push_back(Vec3::Zero());
     torque.push_back(Vec3::Zero());
-    orientation.push_back(q.normalized());
+    axis.push_back(q.normalized() * Vec3::UnitX());
     inertia.push_back(m * scale_m * scale_m * s.inertia_per_mass);
     mass.push_back(m);
     scale.push_back(scale_m);
     shape.push_back(shape_index);
-    const Eigen::Matrix3d r = orientation.back().toRotationMatrix();
     for (int k = 0; k < s.size(); ++k)
-        p.add_member(x + r * Vec3(s.member_x[k] * scale_m, 0, 0), v, s.member_radius * scale_m, type, m / s.size(),
-                     c, k);
+        p.add_member(x + (s.member_x[k] * scale_m) * axis.back(), v, s.member_radius * scale_m, type, m / s.size(), c,
+                     k);
     return c;
 }
 
-Vec3 RigidClumps::omega_from(const Eigen::Quaterniond& q, const Vec3& principal, const Vec3& l) const {
-    const Eigen::Matrix3d r = q.toRotationMatrix();
-    return r * (r.transpose() * l).cwiseQuotient(principal);
+Vec3 RigidClumps::omega_from(std::size_t c, const Vec3& e) const {
+    const double along = 1.0 / inertia[c].x(), across = 1.0 / inertia[c].y();
+    const Vec3& l = angular_momentum[c];
+    return across * l + ((along - across) * l.dot(e)) * e;
 }
 
 void RigidClumps::collect_forces(const ParticleStore& p) {
@@ -121,9 +123,9 @@ void RigidClumps::kick(ParticleStore& p, double half_dt) {
     for (std::size_t c = 0; c < size(); ++c) {
         velocity[c] += (half_dt / mass[c]) * force[c];
         angular_momentum[c] += half_dt * torque[c];
-        angular_velocity[c] = omega_from(orientation[c], inertia[c], angular_momentum[c]);
+        angular_velocity[c] = omega_from(c, axis[c]);
     }
-    place_members(p);
+    place_members(p, false);
 }
 
 void RigidClumps::kick_drift(ParticleStore& p, double dt) {
@@ -132,25 +134,23 @@ void RigidClumps::kick_drift(ParticleStore& p, double dt) {
         velocity[c] += (h / mass[c]) * force[c];
         angular_momentum[c] += h * torque[c];
         position[c] += dt * velocity[c];
-        // Implicit midpoint rotation: the angular velocity at the half-turned orientation
-        // turns q over the whole step (second order; L is exact between kicks).
-        const Eigen::Quaterniond& q = orientation[c];
-        const Vec3 w_start = omega_from(q, inertia[c], angular_momentum[c]);
-        const Vec3 w_mid = omega_from(rotated(q, w_start, h), inertia[c], angular_momentum[c]);
-        orientation[c] = rotated(q, w_mid, dt).normalized();
-        angular_velocity[c] = omega_from(orientation[c], inertia[c], angular_momentum[c]);
+        // Between kicks L is constant and the axis of a symmetric top precesses about it:
+        // de/dt = w x e = (L x e) / I_t (the part of w along e does not move e). Turning e about
+        // L by dt |L| / I_t is that motion, keeping e.L and so the energy.
+        axis[c] = turned(axis[c], (dt / inertia[c].y()) * angular_momentum[c]);
+        angular_velocity[c] = omega_from(c, axis[c]);
     }
-    place_members(p);
+    place_members(p, true);
 }
 
-void RigidClumps::place_members(ParticleStore& p) const {
+void RigidClumps::place_members(ParticleStore& p, bool positions) const {
     const std::int64_t n = static_cast<std::int64_t>(p.size());
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
         const std::int32_t c = p.clump[i];
         if (c < 0) continue;
-        const Vec3 arm = orientation[c] * Vec3(shapes[shape[c]].member_x[p.member[i]] * scale[c], 0, 0);
-        p.position[i] = position[c] + arm;
+        const Vec3 arm = (shapes[shape[c]].member_x[p.member[i]] * scale[c]) * axis[c];
+        if (positions) p.position[i] = position[c] + arm;
         p.velocity[i] = velocity[c] + angular_velocity[c].cross(arm);
         p.angular_velocity[i] = angular_velocity[c];
     }
@@ -178,7 +178,7 @@ void RigidClumps::remove_flagged(const std::vector<char>& flag, ParticleStore& p
         }
     auto each = [&](auto&& f) {
         f(position); f(velocity); f(angular_momentum); f(angular_velocity); f(force); f(torque);
-        f(orientation); f(inertia); f(mass); f(scale); f(shape);
+        f(axis); f(inertia); f(mass); f(scale); f(shape);
     };
     each([&](auto& a) { compact(a, flag); });
 }

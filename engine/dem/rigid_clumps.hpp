@@ -6,8 +6,11 @@
 // one rigid body. Per step (System::step):
 //   collect: member forces -> F and the torque T about the clump's centre of mass
 //   kick:    V += dt/2 F / M,  L += dt/2 T              (angular momentum L, world frame)
-//   drift:   X += dt V;  q rotated by the implicit-midpoint angular velocity (below)
-//   place:   x_m = X + q r_m,  v_m = V + w x (x_m - X),  w_m = w
+//   drift:   X += dt V;  the axis e precesses about L (below)
+//   place:   x_m = X + s_m e,  v_m = V + w x (x_m - X),  w_m = w
+// The shapes are rows of spheres along an axis e, so a clump is a symmetric top and its axis is
+// all the orientation it needs: w = L / I_t + (1/I_a - 1/I_t) (L.e) e exactly (I_a about the
+// axis, I_t across it), and the members sit on e (a turn about e moves none of them).
 // Members carry inv_mass = inv_inertia = 0, so the sphere integrator leaves them alone. A
 // member's mass is its share of the clump's (equal shares: with the symmetric rows built here
 // gravity then exerts no torque about the centre of mass). Outlet counting, fill masses and the
@@ -47,8 +50,8 @@ struct ClumpShape {
 class RigidClumps {
 public:
     std::vector<Vec3> position, velocity, angular_momentum, angular_velocity, force, torque;
-    std::vector<Eigen::Quaterniond> orientation;  // body -> world
-    std::vector<Vec3> inertia;                    // principal moments, body frame [kg m^2]
+    std::vector<Vec3> axis;                       // e: unit, the row's direction
+    std::vector<Vec3> inertia;                    // principal moments (I_a, I_t, I_t) [kg m^2]
     std::vector<double> mass, scale;              // [kg], volume-equivalent diameter [m]
     std::vector<std::int32_t> shape;              // index into shapes
     std::vector<ClumpShape> shapes;
@@ -58,7 +61,7 @@ public:
     int add_shape(ClumpShape s);
 
     // Adds a clump of shapes[shape_index] with volume-equivalent diameter `scale_m` and its
-    // members to `p` (ids taken from p). Returns the clump index.
+    // members to `p` (ids taken from p), its axis q e_x. Returns the clump index.
     std::int32_t add(ParticleStore& p, int shape_index, double scale_m, const Vec3& x, const Vec3& v,
                      const Eigen::Quaterniond& q, int type, double density_kg_m3);
 
@@ -77,8 +80,8 @@ public:
     double kinetic_energy() const;  // translational + rotational [J]
 
 private:
-    Vec3 omega_from(const Eigen::Quaterniond& q, const Vec3& inertia, const Vec3& angular_momentum) const;
-    void place_members(ParticleStore& p) const;
+    Vec3 omega_from(std::size_t c, const Vec3& axis) const;   // of clump c were its axis `axis`
+    void place_members(ParticleStore& p, bool positions) const;
 };
 
 // A rotation drawn uniformly over SO(3) (Shoemake's method).

@@ -11,12 +11,16 @@ void OutletCounter::after_drift(dem::System& s) {
         counted_.resize(p.next_id, 0);
     }
     for (std::size_t i = 0; i < p.size(); ++i) {
+        // A clump is followed through its first member's id, at its centre of mass.
+        if (p.is_member(i) && p.member[i] != 0) continue;
+        const bool clump = p.is_member(i);
+        const double z = clump ? s.clumps.position[p.clump[i]].z() : p.position[i].z();
         const std::int64_t id = p.id[i];
-        if (p.position[i].z() >= outlet_z_) {
+        if (z >= outlet_z_) {
             seen_above_[id] = 1;
         } else if (counting_ && seen_above_[id] && !counted_[id]) {
             counted_[id] = 1;
-            events_.push_back({s.time(), species_of_type_.at(p.type[i]), p.mass[i]});
+            events_.push_back({s.time(), species_of_type_.at(p.type[i]), clump ? s.clumps.mass[p.clump[i]] : p.mass[i]});
         }
     }
 }

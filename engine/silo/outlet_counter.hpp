@@ -1,7 +1,7 @@
 #pragma once
-// Counts each particle once, the first time its centre is seen below the outlet plane after
-// having been seen above it (LIGGGHTS fix massflow/mesh ... count once), and removes
-// particles that have fallen well clear of the silo.
+// Counts each grain once, the first time its centre (of mass, for a clump) is seen below the
+// outlet plane after having been seen above it (LIGGGHTS fix massflow/mesh ... count once), and
+// removes particles that have fallen well clear of the silo (a clump goes whole: System).
 #include <cstdint>
 #include <vector>
 
@@ -12,7 +12,7 @@ namespace granary::silo {
 struct OutletEvent {
     double time_s;      // system time of the crossing
     int species;
-    double mass_kg;
+    double mass_kg;     // of the grain (a sphere, or a whole clump)
 };
 
 class OutletCounter : public dem::StepHook {

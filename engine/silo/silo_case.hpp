@@ -57,6 +57,11 @@ struct SpeciesSpec {
     double diameter_max_m = 0.0;
     double mass_fraction = 1.0;             // of the fill
     MaterialSpec material{};
+    // Grain shape: 1 = spheres; above 1, each grain is a rigid row of clump_spheres overlapping
+    // spheres with this length / width (at most clump_spheres), of the same volume as the sphere
+    // of its diameter (diameters are volume-equivalent).
+    double aspect_ratio = 1.0;
+    int clump_spheres = 2;
 };
 
 enum class FillingProtocol { stream, batches };

@@ -7,7 +7,7 @@
 
 #include "dem/mesh_wall.hpp"
 #include "dem/stl_reader.hpp"
-
+#include "silo/grain_shape.hpp"
 
 namespace granary::silo {
 
@@ -53,9 +53,6 @@ dem::DiameterDistribution to_dem(SizeDistribution d) {
     return dem::DiameterDistribution::single;
 }
 
-double smallest_diameter(const SpeciesSpec& s) {
-    return s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_min_m;
-}
 double largest_diameter(const SpeciesSpec& s) {
     return s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_max_m;
 }
@@ -79,7 +76,7 @@ SiloModel build_silo_model(const SiloCase& c) {
     m.layout = SiloLayout::from(c.geometry);
     m.min_diameter_m = 1e300;
     for (const SpeciesSpec& s : c.species) {
-        m.min_diameter_m = std::min(m.min_diameter_m, smallest_diameter(s));
+        m.min_diameter_m = std::min(m.min_diameter_m, smallest_sphere_diameter(s));
         m.max_diameter_m = std::max(m.max_diameter_m, largest_diameter(s));
     }
 
@@ -112,7 +109,7 @@ SiloModel build_silo_model(const SiloCase& c) {
     // The fastest contact is the smallest particle's: refuse a step that does not resolve it.
     double min_rayleigh = 1e300;
     for (const SpeciesSpec& s : c.species)
-        min_rayleigh = std::min(min_rayleigh, dem::rayleigh_time(0.5 * smallest_diameter(s), to_dem(s.material)));
+        min_rayleigh = std::min(min_rayleigh, dem::rayleigh_time(0.5 * smallest_sphere_diameter(s), to_dem(s.material)));
     if (c.run.time_step_s > min_rayleigh)
         throw std::invalid_argument("run.time_step_s: " + std::to_string(c.run.time_step_s) +
                                     " s exceeds the Rayleigh time of the smallest particle (" +
@@ -140,6 +137,7 @@ SiloModel build_silo_model(const SiloCase& c) {
         is.diameter_min_m = s.diameter_min_m;
         is.diameter_max_m = s.diameter_max_m;
         is.target_mass_kg = c.fill_mass_kg * s.mass_fraction;
+        if (const std::optional<dem::ClumpShape> clump = grain_clump(s)) is.clump_shape = sys.add_clump_shape(*clump);
         m.species.push_back(is);
     }
     return m;

@@ -25,7 +25,8 @@ struct SiloModel {
     std::vector<dem::InsertionSpecies> species;   // [0] coarse, [1] fines
     std::vector<int> species_type;                // material type of each species
     int stopper_wall = -1;
-    double min_diameter_m = 0.0, max_diameter_m = 0.0;
+    double min_diameter_m = 0.0;   // of the smallest sphere (clump members included): sets the skin
+    double max_diameter_m = 0.0;   // of the largest grain (volume-equivalent for clumps)
     std::vector<std::string> warnings;
 };
 

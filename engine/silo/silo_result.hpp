@@ -9,7 +9,7 @@ struct SpeciesMass {
     std::string name;
     double target_kg = 0.0;
     double achieved_kg = 0.0;
-    long long count = 0;
+    long long count = 0;       // grains (a clump counts once)
 };
 
 struct TimeSample {            // every sample_interval_s of simulated time after the outlet opens

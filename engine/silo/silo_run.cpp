@@ -222,8 +222,8 @@ void SiloRun::advance_settle() {
     state_.fill_count.assign(model_.species.size(), 0);
     const std::vector<int> sp = species_of_type();
     for (std::size_t i = 0; i < p.size(); ++i) {
-        state_.fill_mass_kg[sp[p.type[i]]] += p.mass[i];
-        ++state_.fill_count[sp[p.type[i]]];
+        state_.fill_mass_kg[sp[p.type[i]]] += p.mass[i];           // a clump member: its share
+        if (!p.is_member(i) || p.member[i] == 0) ++state_.fill_count[sp[p.type[i]]];   // grains
     }
     state_.porosity = measure_bed_porosity(p, model_.layout, 2.0 * model_.max_diameter_m);
     // Remove the stopper: discharge starts.
@@ -239,7 +239,7 @@ std::vector<double> SiloRun::inside_mass(long long& count) const {
     for (std::size_t k = 0; k < inside.size(); ++k) inside[k] = state_.fill_mass_kg[k] - counter_.discharged_mass(static_cast<int>(k));
     count = 0;
     for (long long c : state_.fill_count) count += c;
-    count -= static_cast<long long>(counter_.events().size());
+    count -= static_cast<long long>(counter_.events().size());   // one event per grain
     return inside;
 }
 

@@ -11,6 +11,7 @@
 #include <numbers>
 #include <set>
 
+#include "silo/grain_shape.hpp"
 #include "silo/study_fields.hpp"
 
 #define AT(member) GRANARY_AT(member)
@@ -179,10 +180,6 @@ double mean_particle_mass(const SpeciesSpec& s) {
     return s.material.density_kg_m3 * std::numbers::pi / 6 * d3;
 }
 
-double smallest_diameter(const SpeciesSpec& s) {
-    return s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_min_m;
-}
-
 // Same formula as dem::rayleigh_time; kept here so parsing a study needs no engine core.
 double rayleigh_time(double radius_m, const MaterialSpec& m) {
     const double shear_modulus = m.youngs_modulus_pa / (2 * (1 + m.poisson_ratio));
@@ -225,6 +222,11 @@ SiloCase build_case(const Draft& d, const std::string& name, int replicate) {
 std::string mm(double m) { return format_number(m * 1e3) + " mm"; }
 
 void check_species(const Draft& d, const SpeciesSpec& s, const std::string& prefix) {
+    if (s.aspect_ratio > s.clump_spheres)
+        fail(d.at(prefix + "/aspect_ratio"), "a row of " + std::to_string(s.clump_spheres) +
+                                                 " spheres is at most " + std::to_string(s.clump_spheres) +
+                                                 " times as long as wide (got " + format_number(s.aspect_ratio) +
+                                                 "); raise clump_spheres");
     const std::string min_at = d.at(prefix + "/diameter_min_m");
     if (s.distribution == SizeDistribution::single) {
         if (s.diameter_min_m != 0 || s.diameter_max_m != 0)
@@ -261,12 +263,12 @@ void check_run(const Draft& d, const SiloCase& c) {
     if (c.run.sample_interval_s < c.run.time_step_s)
         fail(d.at("/run/sample_interval_s"), "is shorter than the time step");
     for (const SpeciesSpec& s : c.species) {
-        const double t_r = rayleigh_time(smallest_diameter(s) / 2, s.material);
+        const double t_r = rayleigh_time(smallest_sphere_diameter(s) / 2, s.material);
         if (c.run.time_step_s > t_r)
             fail(d.at("/run/time_step_s"),
                  "time step " + format_number(c.run.time_step_s) + " s exceeds the Rayleigh time " +
-                     format_number(t_r) + " s of the smallest " + s.name + " particle (d = " +
-                     mm(smallest_diameter(s)) + ")");
+                     format_number(t_r) + " s of the smallest " + s.name + " sphere (d = " +
+                     mm(smallest_sphere_diameter(s)) + (s.aspect_ratio > 1 ? ", a clump member" : "") + ")");
     }
 }
 
@@ -387,7 +389,7 @@ long long estimated_particle_count(const SiloCase& c) {
         if (s.mass_fraction <= 0) continue;
         const double m = mean_particle_mass(s);
         if (!(m > 0)) return LLONG_MAX;
-        n += c.fill_mass_kg * s.mass_fraction / m;
+        n += c.fill_mass_kg * s.mass_fraction / m * spheres_per_grain(s);   // spheres, clump members included
     }
     return n >= static_cast<double>(LLONG_MAX) ? LLONG_MAX : static_cast<long long>(std::floor(n));
 }

@@ -156,6 +156,13 @@ Check<int> at_least(int lo) {
     };
 }
 
+Check<int> between(int lo, int hi) {
+    return [lo, hi](const int& v) -> std::optional<std::string> {
+        if (v >= lo && v <= hi) return std::nullopt;
+        return "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got " + std::to_string(v) + ")";
+    };
+}
+
 Check<std::optional<std::string>> non_empty_path() {
     return [](const std::optional<std::string>& v) -> std::optional<std::string> {
         if (!v || !v->empty()) return std::nullopt;

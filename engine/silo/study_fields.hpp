@@ -109,6 +109,7 @@ Check<double> positive();
 Check<double> non_negative();
 Check<double> greater_than(double lo);
 Check<int> at_least(int lo);
+Check<int> between(int lo, int hi);  // [lo, hi]
 Check<std::optional<std::string>> non_empty_path();
 
 // ---- fields and tables ----

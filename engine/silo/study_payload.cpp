@@ -53,7 +53,9 @@ Table<SpeciesSpec> size_table(bool with_nominal_diameter) {
     using S = SpeciesSpec;
     Table<S> t{field<S>("/distribution", AT(distribution)),
                field<S>("/diameter_min_m", AT(diameter_min_m), non_negative()),
-               field<S>("/diameter_max_m", AT(diameter_max_m), non_negative())};
+               field<S>("/diameter_max_m", AT(diameter_max_m), non_negative()),
+               field<S>("/aspect_ratio", AT(aspect_ratio), interval(1, 8, false, false)),
+               field<S>("/clump_spheres", AT(clump_spheres), between(2, 8))};
     if (with_nominal_diameter) t.push_back(field<S>("/diameter_m", AT(diameter_m), positive()));
     return t;
 }

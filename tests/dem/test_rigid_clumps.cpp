@@ -103,8 +103,8 @@ TEST(RigidClumps, TorqueFreeTrimerKeepsItsAngularMomentumEnergyAndShape) {
         max_energy_error = std::max(max_energy_error, std::abs(sys.kinetic_energy() - e0) / e0);
     }
     EXPECT_LT((sys.clumps.angular_momentum[0] - l0).norm(), 1e-20);  // no torque: L is never touched
-    EXPECT_LT(max_energy_error, 1e-6);
-    EXPECT_NEAR(sys.clumps.orientation[0].norm(), 1.0, 1e-12);
+    EXPECT_LT(max_energy_error, 1e-9) << "the axis precesses about L: e.L and the energy are kept";
+    EXPECT_NEAR(sys.clumps.axis[0].norm(), 1.0, 1e-12);
     EXPECT_NEAR((sys.particles.position[0] - sys.particles.position[2]).norm(), span0, 1e-15);
     EXPECT_GT((sys.clumps.angular_velocity[0].normalized() - l0.normalized()).norm(), 1e-3)
         << "a tumbling body's spin is not parallel to L";
@@ -178,9 +178,8 @@ TEST(RigidClumps, AClumpIsRemovedWholeWhenOneMemberIsFlagged) {
     while (sys.clumps.size() == 2 && sys.step_count() < 10000) sys.step();
     ASSERT_EQ(sys.clumps.size(), 1u);
     EXPECT_EQ(sys.particles.size(), 3u) << "both members of the fallen dimer went, the other dimer and the sphere stay";
-    for (std::size_t i = 0; i < sys.particles.size(); ++i) {
-        if (sys.particles.is_member(i)) EXPECT_EQ(sys.particles.clump[i], 0);
-    }
+    for (std::size_t i = 0; i < sys.particles.size(); ++i)
+        EXPECT_EQ(sys.particles.clump[i], sys.particles.is_member(i) ? 0 : -1);
     sys.run(100);  // the renumbered clump still moves its members, rigidly
     std::vector<Vec3> members;
     for (std::size_t i = 0; i < sys.particles.size(); ++i)
@@ -260,7 +259,7 @@ TEST(RigidClumps, ResultsAreBitIdenticalForOneOrTwoThreadsAndAcrossARestart) {
     ASSERT_EQ(r.clumps.size(), s.clumps.size());
     for (std::size_t c = 0; c < s.clumps.size(); ++c) {
         ASSERT_EQ(r.clumps.position[c], s.clumps.position[c]);
-        ASSERT_EQ(r.clumps.orientation[c].coeffs(), s.clumps.orientation[c].coeffs());
+        ASSERT_EQ(r.clumps.axis[c], s.clumps.axis[c]);
     }
 }
 

@@ -48,16 +48,13 @@ const CandidateResult& candidate(const DiagnosisReport& r, const std::string& na
 
 // ---------------------------------------------------------------- candidate effects
 
-TEST(CandidateEffects, RegistryHasTheFiveCandidatesWithShapeAsASlot) {
+TEST(CandidateEffects, RegistryHasTheFiveCandidatesAllAvailable) {
     const auto& r = default_candidates();
     std::vector<std::string> names;
     for (const CandidateEffect& e : r) names.push_back(e.name);
     EXPECT_EQ(names, (std::vector<std::string>{"particle_shape", "size_spread", "lab_filling", "hopper_roughness", "pair_rolling"}));
-    const CandidateEffect* shape = find_candidate("particle_shape");
-    ASSERT_NE(shape, nullptr);
-    EXPECT_FALSE(shape->available);
-    EXPECT_THROW(shape->apply(tiny_case("a", 0.2), {1.5}), std::logic_error);
     for (const CandidateEffect& e : r) {
+        EXPECT_TRUE(e.available) << e.name;
         EXPECT_GE(e.parameters.size(), 1u);
         EXPECT_LE(e.parameters.size(), 2u);
         for (const ParameterSpec& p : e.parameters) EXPECT_LT(p.min, p.max) << e.name;
@@ -67,7 +64,7 @@ TEST(CandidateEffects, RegistryHasTheFiveCandidatesWithShapeAsASlot) {
 
 TEST(CandidateEffects, BaselineValuesReproduceTheBaseCase) {
     const SiloCase base = tiny_case("a", 0.3);
-    for (const char* name : {"size_spread", "hopper_roughness", "pair_rolling"}) {
+    for (const char* name : {"particle_shape", "size_spread", "hopper_roughness", "pair_rolling"}) {
         const CandidateEffect& e = *find_candidate(name);
         const auto values = e.baseline_values(base);
         ASSERT_TRUE(values) << name;
@@ -98,6 +95,17 @@ TEST(CandidateEffects, EachSetsItsOwnFields) {
     EXPECT_DOUBLE_EQ(h.contact.coarse_hopper.rolling_friction, 2.0 * base.contact.coarse_hopper.rolling_friction);
     EXPECT_DOUBLE_EQ(h.contact.fines_hopper.rolling_friction, 2.0 * base.contact.fines_hopper.rolling_friction);
     EXPECT_EQ(case_to_json(h)["contact"]["coarse_bin"], case_to_json(base)["contact"]["coarse_bin"]) << "the bin is untouched";
+    const SiloCase shape = find_candidate("particle_shape")->apply(base, {1.6, 1.0});
+    EXPECT_DOUBLE_EQ(shape.species[0].aspect_ratio, 1.6);
+    EXPECT_EQ(shape.species[0].clump_spheres, 2);
+    EXPECT_DOUBLE_EQ(shape.species[1].aspect_ratio, 1.0) << "fines stay spheres";
+    const SiloCase trimers = [&] {
+        SiloCase t = base;
+        t.species[1].aspect_ratio = 2.5;
+        t.species[1].clump_spheres = 3;
+        return t;
+    }();
+    EXPECT_FALSE(find_candidate("particle_shape")->baseline_values(trimers)) << "trimers are not in the dimer family";
     const SiloCase p = find_candidate("pair_rolling")->apply(base, {1.2});
     EXPECT_DOUBLE_EQ(p.contact.coarse_fines.rolling_friction, 1.2);
     EXPECT_DOUBLE_EQ(p.contact.fines_fines.rolling_friction, base.contact.fines_fines.rolling_friction);
@@ -109,6 +117,7 @@ TEST(CandidateEffects, ApplyRefusesValuesOutsideTheRange) {
     EXPECT_THROW(find_candidate("size_spread")->apply(base, {-0.01}), std::invalid_argument);
     EXPECT_THROW(find_candidate("hopper_roughness")->apply(base, {0.5}), std::invalid_argument) << "two parameters";
     EXPECT_THROW(find_candidate("pair_rolling")->apply(base, {std::nan("")}), std::invalid_argument);
+    EXPECT_THROW(find_candidate("particle_shape")->apply(base, {2.2, 1.0}), std::invalid_argument) << "dimers end at 2";
 }
 
 TEST(CandidateEffects, ProbeValues) {
@@ -273,6 +282,16 @@ TEST(DiagnosisLogic, NamesHiddenSizeSpread) {
     EXPECT_EQ(r.causes.front(), "size_spread") << to_text(r);
 }
 
+TEST(DiagnosisLogic, NamesHiddenParticleShape) {
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("particle_shape")->apply(c, {1.8, 1.5}));
+    const DiagnosisReport r = diagnose_synthetic(truth);
+    EXPECT_EQ(r.verdict, Verdict::cause_named) << to_text(r);
+    ASSERT_FALSE(r.causes.empty()) << to_text(r);
+    EXPECT_EQ(r.causes.front(), "particle_shape") << to_text(r);
+    EXPECT_GT(candidate(r, "particle_shape").fitted[0], 1.3) << "the fit elongates the coarse grains";
+}
+
 TEST(DiagnosisLogic, NoDiscrepancyForBaselineDataAcrossSeeds) {
     for (std::uint64_t seed : {900u, 901u, 902u, 903u, 904u}) {
         const DiagnosisReport r = diagnose_synthetic(two_cases(), {}, seed);
@@ -324,8 +343,7 @@ TEST(DiagnosisLogic, ReportJsonTextPlotsAndProgress) {
     EXPECT_EQ(j["verdict"], "cause_named");
     EXPECT_EQ(j["causes"][0], "hopper_roughness");
     EXPECT_EQ(j["candidates"].size(), 5u);
-    EXPECT_EQ(j["candidates"].back()["name"], "particle_shape");
-    EXPECT_FALSE(j["candidates"].back()["evaluated"].get<bool>());
+    for (const auto& c : j["candidates"]) EXPECT_TRUE(c["evaluated"].get<bool>()) << c["name"];
     EXPECT_TRUE(j["candidates"][0]["fitted"].contains("hopper_sliding_friction"));
     EXPECT_TRUE(j["baseline"]["cases"][0]["regions"].contains("final_rise"));
     EXPECT_EQ(nlohmann::json::parse(j.dump())["verdict"], "cause_named");

@@ -101,6 +101,7 @@ inline analysis::MeasuredDataset measured_from_runs(const std::vector<SiloCase>&
 //   batch filling, pour fraction p:      early + 1.2 (0.9 - p) (1 - x)^3, late - 0.8 (0.9 - p) x^6
 //   size spread w:                       middle - 3 w sin(pi x)
 //   pair rolling r:                      flow x (1 - 0.05 (r - 0.7)); early - 0.4 (r - 0.7) (1 - x)^4
+//   aspect ratios a_c, a_f (shape):      flow x (1 - 0.1 (a_c - 1)); middle + 0.6 (a_c - 1) sin(2 pi x) - 0.5 (a_f - 1) x^4
 //   bin height > 0.1 m (no candidate):   + 0.5 sin(6 pi x)
 struct SyntheticEngine {
     double flow_noise = 0.04;     // relative, one run
@@ -117,12 +118,13 @@ struct SyntheticEngine {
                              ? (coarse.diameter_max_m - coarse.diameter_min_m) / (coarse.diameter_max_m + coarse.diameter_min_m)
                              : 0.0;
         const double r = c.contact.coarse_fines.rolling_friction;
+        const double a_c = c.species[0].aspect_ratio, a_f = c.species.size() > 1 ? c.species[1].aspect_ratio : 1.0;
         SiloResult out;
         out.case_name = c.name;
         out.replicate = c.replicate;
         out.flow.valid = true;
         out.flow.rate_kg_s = 0.017 * (1 - 0.6 * (h - 0.4)) * (1 - 0.08 * (f - 1)) * (1 - 0.05 * (r - 0.7)) *
-                             (1 - c.fines_fraction * 0.2) * (1 + flow_noise * n01(rng));
+                             (1 - c.fines_fraction * 0.2) * (1 - 0.1 * (a_c - 1)) * (1 + flow_noise * n01(rng));
         out.porosity = std::nan("");
         const int n = 10;
         const double phase = 0.02 * n01(rng);
@@ -133,6 +135,7 @@ struct SyntheticEngine {
             if (batches) y += 1.2 * (0.9 - p) * std::pow(1 - x, 3) - 0.8 * (0.9 - p) * std::pow(x, 6);
             y -= 3 * w * std::sin(M_PI * x);
             y -= 0.4 * (r - 0.7) * std::pow(1 - x, 4);
+            y += 0.6 * (a_c - 1) * std::sin(2 * M_PI * x) - 0.5 * (a_f - 1) * std::pow(x, 4);
             if (c.geometry.bin_height_m > 0.1) y += 0.5 * std::sin(6 * M_PI * x);
             y *= 1 + (1 - c.fines_fraction);   // stronger segregation at low fines fractions
             y = y / 2 + 0.5;

@@ -112,6 +112,34 @@ TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
     }
 }
 
+TEST(SiloRun, DimerGrainsFillDischargeAndLeaveTheSiloWhole) {
+    SiloCase c = tiny_silo(0.3);
+    c.species[0].aspect_ratio = 1.6;   // coarse dimers
+    c.species[1].aspect_ratio = 1.4;   // fines dimers
+    const SiloResult r = run_silo_case(c);
+
+    // Fill by mass (diameters are volume-equivalent: a grain weighs what its sphere would).
+    ASSERT_EQ(r.fill.size(), 2u);
+    const double coarse_grain = 1348 * 3.14159265 / 6 * std::pow(0.00368, 3);
+    const double fines_grain = 1348 * 3.14159265 / 6 * std::pow(0.0017, 3);
+    EXPECT_NEAR(r.fill[0].achieved_kg, r.fill[0].target_kg, coarse_grain);
+    EXPECT_NEAR(r.fill[1].achieved_kg, r.fill[1].target_kg, fines_grain);
+    EXPECT_NEAR(static_cast<double>(r.fill[0].count), r.fill[0].achieved_kg / coarse_grain, 0.01)
+        << "counts are grains, not member spheres";
+    EXPECT_EQ(r.particle_count, r.fill[0].count + r.fill[1].count);
+
+    EXPECT_FALSE(r.jammed);
+    EXPECT_NEAR(r.mass_left_kg, 0.0, 1e-12);
+    ASSERT_TRUE(r.flow.valid);
+    EXPECT_GT(r.flow.rate_kg_s, 0.015);
+    EXPECT_LT(r.flow.rate_kg_s, 0.15);
+    EXPECT_NEAR(total_discharged(r.series.back()), r.fill[0].achieved_kg + r.fill[1].achieved_kg, 1e-12);
+    EXPECT_EQ(r.series.back().particles_inside, 0);
+    EXPECT_EQ(r.series.front().particles_inside, r.particle_count);
+    ASSERT_GE(r.segregation.size(), 5u);
+    EXPECT_NEAR(r.segregation.back().cumulative_mass_ratio, 1.0, 1e-9);
+}
+
 TEST(SiloRun, BlockedOutletIsReportedAsJammedNotAsZeroFlow) {
     SiloCase c = tiny_silo(0.0);
     c.geometry.outlet_diameter_m = 0.005;  // narrower than 1.5 coarse diameters: a stable arch

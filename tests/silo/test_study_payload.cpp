@@ -32,9 +32,9 @@ SiloCase every_field_changed() {
     c.contact.coarse_hopper = {0.56, 0.46, 0.36};
     c.contact.fines_hopper = {0.57, 0.47, 0.37};
     c.contact.wall_material = {7e8, 0.3, 7800};
-    c.species = {{"coarse", 0.00368, SizeDistribution::uniform_diameter, 0.00336, 0.004, 0.7, {3e7, 0.26, 1349}},
+    c.species = {{"coarse", 0.00368, SizeDistribution::uniform_diameter, 0.00336, 0.004, 0.7, {3e7, 0.26, 1349}, 1.7, 2},
                  {"fines", 0.0012266666666666667, SizeDistribution::uniform_volume, 0.001, 0.00141, 0.3,
-                  {4e7, 0.27, 1350}}};
+                  {4e7, 0.27, 1350}, 2.5, 3}};
     c.filling = {FillingProtocol::batches, 0.04, 0.06, 0.25, 250000.0, 100, -0.5, 17};
     c.run = {2e-6, 0.3, 2e-9, 5.0, 2.0, 20.0, 0.7, 2e-3, 15, 0.05, 0.1, 0.9, 0.01, 3, 4,
              std::numeric_limits<std::uint64_t>::max() - 1};
@@ -86,6 +86,8 @@ void expect_same(const SiloCase& a, const SiloCase& b) {
         EXPECT_EQ(x.diameter_min_m, y.diameter_min_m);
         EXPECT_EQ(x.diameter_max_m, y.diameter_max_m);
         EXPECT_EQ(x.mass_fraction, y.mass_fraction);
+        EXPECT_EQ(x.aspect_ratio, y.aspect_ratio);
+        EXPECT_EQ(x.clump_spheres, y.clump_spheres);
         expect_same(x.material, y.material);
     }
     const FillingSpec &f = a.filling, &g = b.filling;
@@ -150,7 +152,7 @@ TEST(StudyPayload, StructLayoutsAreTheOnesThisTestCovers) {
     EXPECT_EQ(sizeof(RunControl), 120u);   // x86-64 layouts
     EXPECT_EQ(sizeof(FillingSpec), 64u);
     EXPECT_EQ(sizeof(ContactSpec), 8 + 8 + 7 * sizeof(PairSpec) + sizeof(MaterialSpec));
-    EXPECT_EQ(sizeof(SpeciesSpec), sizeof(std::string) + 8 + 8 + 8 + 8 + 8 + sizeof(MaterialSpec));
+    EXPECT_EQ(sizeof(SpeciesSpec), sizeof(std::string) + 8 + 8 + 8 + 8 + 8 + sizeof(MaterialSpec) + 8 + 8);
 }
 
 TEST(StudyPayload, DefaultCaseRoundTrips) {
