@@ -121,6 +121,7 @@ void write_particles_vtp(const std::string& path, const ParticleStore& particles
         data_array(out, "id", particles.id);
         data_array(out, "type", particles.type);
         data_array(out, "radius", particles.radius);
+        data_array(out, "clump", particles.clump);   // -1: a free sphere; else the clump of a member
         data_array(out, "velocity", particles.velocity);
         data_array(out, "angular_velocity", particles.angular_velocity);
         data_array(out, "force", particles.force);

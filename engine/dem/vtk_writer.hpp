@@ -12,7 +12,7 @@
 namespace granary::dem {
 
 // One point (with a vertex cell, so ParaView draws it) per particle at its centre, with point
-// data id, type, radius, velocity, angular_velocity, force (SI units).
+// data id, type, radius, clump (-1 for a free sphere), velocity, angular_velocity, force (SI units).
 void write_particles_vtp(const std::string& path, const ParticleStore& particles);
 
 // One polygon per triangle, each with its own three points; cell data "face" = the index in

@@ -18,12 +18,15 @@ double largest_diameter(const SiloCase& c) {
 }
 
 // ---- particle_shape ----
-// Dimers: aspect ratio 1 is the sphere, so the spherical baseline is a member of the family.
+// Rows of three spheres: aspect ratio 1 is the sphere (the three coincide), so the spherical
+// baseline is a member of the family, and the grains lengthen smoothly up to three spheres in a row.
+constexpr int kShapeSpheres = 3;
+
 std::optional<std::vector<double>> particle_shape_baseline(const SiloCase& c) {
     std::vector<double> ar{1.0, 1.0};
     for (std::size_t k = 0; k < c.species.size() && k < 2; ++k) {
         const SpeciesSpec& s = c.species[k];
-        if (s.aspect_ratio > 1.0 && s.clump_spheres != 2) return std::nullopt;   // trimers: not this family
+        if (s.aspect_ratio > 1.0 && s.clump_spheres != kShapeSpheres) return std::nullopt;   // other rows
         ar[k] = s.aspect_ratio;
     }
     return ar;
@@ -33,7 +36,7 @@ SiloCase particle_shape_apply(const SiloCase& base, const std::vector<double>& p
     SiloCase c = base;
     for (std::size_t k = 0; k < c.species.size() && k < 2; ++k) {
         c.species[k].aspect_ratio = p[k];
-        c.species[k].clump_spheres = 2;
+        if (p[k] > 1.0) c.species[k].clump_spheres = kShapeSpheres;   // (unused by spheres)
     }
     return c;
 }
@@ -123,11 +126,11 @@ std::vector<CandidateEffect> make_registry() {
         CandidateEffect e;
         e.name = "particle_shape";
         e.title = "particle shape";
-        e.description = "Elongated grains as rigid dimers (two overlapping spheres, the volume of the sphere of the "
+        e.description = "Elongated grains as rigid rows of three overlapping spheres (the volume of the sphere of the "
                         "species' diameter) instead of spheres: the cause the thesis names (§7), as the voids between "
                         "coarse grains and the way fines pass them depend on shape.";
-        e.parameters = {{"coarse_aspect_ratio", "", "length / width of the coarse grains (1: spheres)", 1.0, 2.0},
-                        {"fines_aspect_ratio", "", "length / width of the fines (1: spheres)", 1.0, 2.0}};
+        e.parameters = {{"coarse_aspect_ratio", "", "length / width of the coarse grains (1: spheres)", 1.0, 3.0},
+                        {"fines_aspect_ratio", "", "length / width of the fines (1: spheres)", 1.0, 3.0}};
         e.baseline_values_fn = particle_shape_baseline;
         e.apply_fn = particle_shape_apply;
         r.push_back(std::move(e));

@@ -4,9 +4,9 @@
 // parameters to measured data and ranks them by held-out improvement.
 //
 // Registry (default_candidates(), in this order):
-//   particle_shape        grains as rigid dimers of overlapping spheres (dem/rigid_clumps.hpp), the
+//   particle_shape        grains as rigid rows of three overlapping spheres (dem/rigid_clumps.hpp), the
 //                         volume of the sphere of their diameter: length / width of the coarse grains
-//                         and of the fines, each in [1, 2] (1 = spheres: the baseline)
+//                         and of the fines, each in [1, 3] (1 = spheres: the baseline)
 //   size_spread           each species drawn uniformly in diameter from its sieve cut
 //                         [d (1 - w), d (1 + w)] instead of one size; w in [0, 0.2]
 //   lab_filling           lab filling: the fill poured through a narrow region on the axis in

@@ -97,15 +97,15 @@ TEST(CandidateEffects, EachSetsItsOwnFields) {
     EXPECT_EQ(case_to_json(h)["contact"]["coarse_bin"], case_to_json(base)["contact"]["coarse_bin"]) << "the bin is untouched";
     const SiloCase shape = find_candidate("particle_shape")->apply(base, {1.6, 1.0});
     EXPECT_DOUBLE_EQ(shape.species[0].aspect_ratio, 1.6);
-    EXPECT_EQ(shape.species[0].clump_spheres, 2);
+    EXPECT_EQ(shape.species[0].clump_spheres, 3);
     EXPECT_DOUBLE_EQ(shape.species[1].aspect_ratio, 1.0) << "fines stay spheres";
-    const SiloCase trimers = [&] {
+    const SiloCase dimers = [&] {
         SiloCase t = base;
-        t.species[1].aspect_ratio = 2.5;
-        t.species[1].clump_spheres = 3;
+        t.species[1].aspect_ratio = 1.5;
+        t.species[1].clump_spheres = 2;
         return t;
     }();
-    EXPECT_FALSE(find_candidate("particle_shape")->baseline_values(trimers)) << "trimers are not in the dimer family";
+    EXPECT_FALSE(find_candidate("particle_shape")->baseline_values(dimers)) << "dimers are not in the family of rows of three";
     const SiloCase p = find_candidate("pair_rolling")->apply(base, {1.2});
     EXPECT_DOUBLE_EQ(p.contact.coarse_fines.rolling_friction, 1.2);
     EXPECT_DOUBLE_EQ(p.contact.fines_fines.rolling_friction, base.contact.fines_fines.rolling_friction);
@@ -117,7 +117,7 @@ TEST(CandidateEffects, ApplyRefusesValuesOutsideTheRange) {
     EXPECT_THROW(find_candidate("size_spread")->apply(base, {-0.01}), std::invalid_argument);
     EXPECT_THROW(find_candidate("hopper_roughness")->apply(base, {0.5}), std::invalid_argument) << "two parameters";
     EXPECT_THROW(find_candidate("pair_rolling")->apply(base, {std::nan("")}), std::invalid_argument);
-    EXPECT_THROW(find_candidate("particle_shape")->apply(base, {2.2, 1.0}), std::invalid_argument) << "dimers end at 2";
+    EXPECT_THROW(find_candidate("particle_shape")->apply(base, {3.2, 1.0}), std::invalid_argument) << "rows of three end at 3";
 }
 
 TEST(CandidateEffects, ProbeValues) {
@@ -284,7 +284,7 @@ TEST(DiagnosisLogic, NamesHiddenSizeSpread) {
 
 TEST(DiagnosisLogic, NamesHiddenParticleShape) {
     std::vector<SiloCase> truth;
-    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("particle_shape")->apply(c, {1.8, 1.5}));
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("particle_shape")->apply(c, {2.4, 1.8}));
     const DiagnosisReport r = diagnose_synthetic(truth);
     EXPECT_EQ(r.verdict, Verdict::cause_named) << to_text(r);
     ASSERT_FALSE(r.causes.empty()) << to_text(r);

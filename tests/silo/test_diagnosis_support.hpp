@@ -176,9 +176,9 @@ struct TwinOutcome {
 // the seed-to-seed scatter of a run is the sampling noise, as in a lab experiment repeated three
 // times. Then the diagnosis of the baseline model with the default options, two runs at a time,
 // one thread each. Progress and the text report go to stdout.
-inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hidden, int measured_runs = 3) {
+inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hidden, int measured_runs = 3,
+                                       const std::vector<SiloCase>& base = twin_cases()) {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<SiloCase> base = twin_cases();
     std::vector<SiloCase> truth;
     for (const SiloCase& b : base)
         for (int k = 0; k < measured_runs; ++k) {

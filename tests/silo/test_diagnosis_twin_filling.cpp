@@ -36,7 +36,8 @@ TEST(DiagnosisTwin, NamesHiddenBatchFilling) {
     EXPECT_EQ(r.causes.front(), "lab_filling");
     if (r.verdict == Verdict::cannot_tell_apart) {
         ASSERT_EQ(r.causes.size(), 2u);
-        EXPECT_TRUE(r.causes[1] == "size_spread" || r.causes[1] == "pair_rolling") << r.causes[1];
+        EXPECT_TRUE(r.causes[1] == "size_spread" || r.causes[1] == "pair_rolling" || r.causes[1] == "particle_shape")
+            << r.causes[1];
     }
     EXPECT_EQ(std::count(r.causes.begin(), r.causes.end(), "hopper_roughness"), 0);
 
