@@ -53,7 +53,8 @@ std::map<std::string, std::vector<double>> default_values() {
     return {{"size_spread", {0.15}},          // +-15 % of the diameter within each sieve cut
             {"lab_filling", {0.2}},           // pour region 0.2 x the bin radius
             {"hopper_roughness", {0.8, 2.0}}, // hopper sliding friction 0.8, rolling friction x 2
-            {"pair_rolling", {1.5}}};         // fines-coarse rolling friction coefficient 1.5
+            {"pair_rolling", {1.5}},          // fines-coarse rolling friction coefficient 1.5
+            {"particle_shape", {2.0, 1.5}}};  // rows of three: coarse twice as long as wide, fines 1.5
 }
 
 struct CurveShape {
