@@ -2,6 +2,8 @@
 
 #include <numbers>
 
+#include "dem/soa_arrays.hpp"
+
 namespace granary::dem {
 
 std::int64_t ParticleStore::add(const Vec3& x, const Vec3& v, double radius_m, int type_index,
@@ -35,19 +37,6 @@ std::int64_t ParticleStore::add_member(const Vec3& x, const Vec3& v, double radi
 }
 
 namespace {
-template <class T>
-void apply_order(std::vector<T>& a, const std::vector<std::int32_t>& order) {
-    std::vector<T> out(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) out[k] = a[order[k]];
-    a.swap(out);
-}
-template <class T>
-void drop_flagged(std::vector<T>& a, const std::vector<char>& flag) {
-    std::size_t w = 0;
-    for (std::size_t r = 0; r < a.size(); ++r)
-        if (!flag[r]) a[w++] = a[r];
-    a.resize(w);
-}
 template <class F>
 void for_each_array(ParticleStore& p, F&& f) {
     f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque);

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "dem/soa_arrays.hpp"
+
 namespace granary::dem {
 
 namespace {
@@ -156,16 +158,6 @@ void RigidClumps::place_members(ParticleStore& p, bool positions) const {
     }
 }
 
-namespace {
-template <class T>
-void compact(std::vector<T>& a, const std::vector<char>& flag) {
-    std::size_t w = 0;
-    for (std::size_t r = 0; r < a.size(); ++r)
-        if (!flag[r]) a[w++] = a[r];
-    a.resize(w);
-}
-}  // namespace
-
 void RigidClumps::remove_flagged(const std::vector<char>& flag, ParticleStore& p) {
     std::vector<std::int32_t> renumbered(size(), -1);
     std::int32_t next = 0;
@@ -180,7 +172,7 @@ void RigidClumps::remove_flagged(const std::vector<char>& flag, ParticleStore& p
         f(position); f(velocity); f(angular_momentum); f(angular_velocity); f(force); f(torque);
         f(axis); f(inertia); f(mass); f(scale); f(shape);
     };
-    each([&](auto& a) { compact(a, flag); });
+    each([&](auto& a) { drop_flagged(a, flag); });
 }
 
 double RigidClumps::kinetic_energy() const {
