@@ -1,6 +1,8 @@
 // Every kind of bad study input is refused with a StudyError naming the offending field.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "silo/study.hpp"
 
 using namespace granary::silo;
@@ -151,6 +153,26 @@ TEST(StudyValidation, TheBaseStudyOfTheBadInputsIsValid) {
     // Otherwise every refusal above could be for the wrong reason.
     EXPECT_EQ(parse_study(valid_study()).cases.size(), 1u);
     EXPECT_NO_THROW(parse_study(with(valid_study(), "/run/time_step_s", 2e-5)));   // just under t_R
+}
+
+TEST(StudyValidation, GrainShapeReachesTheCasesAndTheParticleEstimate) {
+    const json rods = with(with(valid_study(), "/particles/coarse", json::parse(R"({"aspect_ratio": 2.5,
+                                                                                   "clump_spheres": 3})")),
+                           "/particles/fines/aspect_ratio", 1.5);
+    const Study s = parse_study(rods);
+    ASSERT_EQ(s.cases.size(), 1u);
+    const SiloCase& c = s.cases[0];
+    EXPECT_EQ(c.species[0].aspect_ratio, 2.5);
+    EXPECT_EQ(c.species[0].clump_spheres, 3);
+    EXPECT_EQ(c.species[1].aspect_ratio, 1.5);
+    EXPECT_EQ(c.species[1].clump_spheres, 2);
+    // Grains weigh the same, so the grain counts are unchanged, but the spheres the engine
+    // holds (and the memory limit counts) are their members.
+    const SiloCase spheres = parse_study(valid_study()).cases[0];
+    const double coarse = spheres.fill_mass_kg * 0.7 / (1348 * 3.14159265358979 / 6 * std::pow(0.00368, 3));
+    const double fines = spheres.fill_mass_kg * 0.3 / (1348 * 3.14159265358979 / 6 * std::pow(0.00368 / 3, 3));
+    EXPECT_NEAR(static_cast<double>(estimated_particle_count(c)), 3 * coarse + 2 * fines, 2.0);
+    EXPECT_NEAR(static_cast<double>(estimated_particle_count(spheres)), coarse + fines, 2.0);
 }
 
 TEST(StudyValidation, MalformedJsonIsRefusedAtTheRoot) {
