@@ -38,6 +38,7 @@ const char* phase_name(Phase p) {
 // Everything the run decides with, beyond the DEM system itself: checkpointed with it.
 struct RunState {
     Phase phase = Phase::fill;
+    std::vector<std::string> warnings;   // raised while running (the model's own are rebuilt on resume)
     std::deque<dem::PlannedParticle> plan;
     long long planned_total = 0;
     double phase_start_s = 0.0;
@@ -70,6 +71,8 @@ void save_state(const RunState& s, dem::BinaryWriter& w) {
     w.vector(s.fill_mass_kg); w.vector(s.fill_count);
     w.value(s.fill_time_s); w.value(s.settle_time_s);
     w.vector(s.snapshot_times); w.value(s.next_snapshot_s);
+    w.value<std::uint64_t>(s.warnings.size());
+    for (const std::string& text : s.warnings) w.string(text);
 }
 
 void load_state(RunState& s, dem::BinaryReader& r) {
@@ -88,6 +91,10 @@ void load_state(RunState& s, dem::BinaryReader& r) {
     r.vector(s.fill_mass_kg); r.vector(s.fill_count);
     r.value(s.fill_time_s); r.value(s.settle_time_s);
     r.vector(s.snapshot_times); r.value(s.next_snapshot_s);
+    const auto warnings = r.value<std::uint64_t>();
+    if (warnings > 10000) throw std::runtime_error("checkpoint: corrupt warning count");
+    s.warnings.resize(warnings);
+    for (std::string& text : s.warnings) text = r.string();
 }
 
 class SiloRun {
@@ -215,7 +222,7 @@ void SiloRun::advance_settle() {
     sys_.run(1000);
     const bool timed_out = sys_.time() - state_.phase_start_s > case_.run.max_settle_time_s;
     if (!at_rest() && !timed_out) return;
-    if (timed_out) model_.warnings.push_back("settle: kinetic energy still above the threshold at run.max_settle_time_s");
+    if (timed_out) state_.warnings.push_back("settle: kinetic energy still above the threshold at run.max_settle_time_s");
     state_.settle_time_s = sys_.time() - state_.phase_start_s;
     const auto& p = sys_.particles;
     state_.fill_mass_kg.assign(model_.species.size(), 0.0);
@@ -327,6 +334,7 @@ SiloResult SiloRun::collect_results(double wall_seconds) const {
     r.steps = sys_.step_count();
     r.wall_seconds = wall_seconds;
     r.warnings = model_.warnings;
+    r.warnings.insert(r.warnings.end(), state_.warnings.begin(), state_.warnings.end());
     if (!state_.porosity.valid)
         r.warnings.push_back("porosity: not measured, the settled bed is too shallow for an interior region (" +
                              std::to_string(2.0 * model_.max_diameter_m) +
