@@ -7,6 +7,7 @@
 #include <fstream>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 
 #include "analysis/correlations.hpp"
 #include "analysis/fit.hpp"
