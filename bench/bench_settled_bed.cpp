@@ -97,8 +97,8 @@ int main(int argc, char** argv) {
     s.adapt_threads = false;   // fixed thread counts: this program measures them
     System sys(s);
     build_bed(sys, o);
-    std::printf("settled bed: %zu particles, %d contacts, %.3f s simulated, KE %.3e J\n", sys.particles.size(),
-                sys.contact_count(), sys.time(), sys.kinetic_energy());
+    std::printf("settled bed: %zu particles, %d contacts, %zu neighbour pairs, %.3f s simulated, KE %.3e J\n",
+                sys.particles.size(), sys.contact_count(), sys.neighbors().pair_count(), sys.time(), sys.kinetic_energy());
 
     std::stringstream snapshot;  // both thread counts start from the same state
     sys.save(snapshot);

@@ -45,43 +45,62 @@ struct RollingParameters {
     double epsd_viscous_damping = 0.0;  // eta_r (epsd)
 };
 
+// Per type pair constants of the kernel, derived once from PairConstants (the products that do
+// not depend on the contact), so that a contact needs one square root for both dashpots.
+struct KernelConstants {
+    PairConstants pc;
+    double normal_stiffness_factor = 0.0;      // 4/3 Y*        (k_n = this sqrt(R* delta))
+    double tangential_stiffness_factor = 0.0;  // 8 G*          (k_t = this sqrt(R* delta))
+    double normal_damping_factor = 0.0;        // 2 sqrt(5/6) beta sqrt(2 Y*) (gamma_n = -this sqrt(sqrt(R* delta) m*))
+    double tangential_damping_factor = 0.0;    // 2 sqrt(5/6) beta sqrt(8 G*) (gamma_t = -this sqrt(sqrt(R* delta) m*))
+    KernelConstants() = default;
+    explicit KernelConstants(const PairConstants& c)
+        : pc(c),
+          normal_stiffness_factor((4.0 / 3.0) * c.youngs_eff),
+          tangential_stiffness_factor(8.0 * c.shear_eff),
+          normal_damping_factor(1.8257418583505538 * c.beta * std::sqrt(2.0 * c.youngs_eff)),  // 2 sqrt(5/6)
+          tangential_damping_factor(1.8257418583505538 * c.beta * std::sqrt(8.0 * c.shear_eff)) {}
+};
+
 // ---- Normal: Hertz with the LIGGGHTS damping mapping ---------------------------------
+// gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), S_n = 2 Y* sqrt(R* delta), evaluated as
+// -[2 sqrt(5/6) beta sqrt(2 Y*)] sqrt(sqrt(R* delta) m*) (the same value up to round-off).
 struct HertzNormal {
     struct Result {
         double force;          // F_n, may be slightly negative at the end of unloading
         double stiffness;      // k_n = 4/3 Y* sqrt(R* delta)
         double tangential_stiffness;  // S_t = 8 G* sqrt(R* delta)
         double sqrt_radius_overlap;   // sqrt(R* delta)
+        double sqrt_damping_mass;     // sqrt(sqrt(R* delta) m*), shared by both dashpots
     };
-    static Result evaluate(const PairConstants& pc, const ContactState& s, double v_n) {
-        constexpr double two_sqrt_5_6 = 1.8257418583505538;  // 2 sqrt(5/6)
+    static Result evaluate(const KernelConstants& kc, const ContactState& s, double v_n) {
         const double sqrt_rd = std::sqrt(s.radius_eff * s.overlap);
-        const double s_n = 2.0 * pc.youngs_eff * sqrt_rd;
-        const double k_n = (4.0 / 3.0) * pc.youngs_eff * sqrt_rd;
-        const double gamma_n = -two_sqrt_5_6 * pc.beta * std::sqrt(s_n * s.mass_eff);
-        return {k_n * s.overlap - gamma_n * v_n, k_n, 8.0 * pc.shear_eff * sqrt_rd, sqrt_rd};
+        const double sqrt_dm = std::sqrt(sqrt_rd * s.mass_eff);
+        const double k_n = kc.normal_stiffness_factor * sqrt_rd;
+        const double gamma_n = -kc.normal_damping_factor * sqrt_dm;
+        return {k_n * s.overlap - gamma_n * v_n, k_n, kc.tangential_stiffness_factor * sqrt_rd, sqrt_rd, sqrt_dm};
     }
 };
 
 // ---- Tangential: history spring with Coulomb cap --------------------------------------
 struct HistoryTangential {
     // Updates xi and returns F_t acting on i.
-    static Vec3 evaluate(const PairConstants& pc, const ContactState& s,
+    static Vec3 evaluate(const KernelConstants& kc, const ContactState& s,
                          const HertzNormal::Result& n, const Vec3& slip_velocity, double dt,
                          Vec3& xi) {
-        constexpr double two_sqrt_5_6 = 1.8257418583505538;
         xi += slip_velocity * dt;
         xi -= xi.dot(s.normal) * s.normal;
         const double k_t = n.tangential_stiffness;
-        const double cap = pc.sliding_friction * std::abs(n.force);
-        const double spring = k_t * xi.norm();
-        if (spring > cap) {
-            // Gross sliding: force on the cone, no damping; xi shrinks onto the cap.
-            const double shrink = cap / spring;
-            xi *= shrink;
-            return -k_t * xi;
-        }
-        const double gamma_t = -two_sqrt_5_6 * pc.beta * std::sqrt(k_t * s.mass_eff);
+        const double cap = kc.pc.sliding_friction * std::abs(n.force);
+        const double xi2 = xi.squaredNorm();
+        // |k_t xi| > cap, without a branch (the sticking/sliding pattern is unpredictable):
+        // both outcomes are computed and one selected; shrink = 1 leaves xi unchanged.
+        const bool sliding = k_t * k_t * xi2 > cap * cap;
+        const double shrink_if_sliding = cap / (k_t * std::sqrt(xi2));
+        const double shrink = sliding ? shrink_if_sliding : 1.0;
+        const double gamma_t = sliding ? 0.0 : -kc.tangential_damping_factor * n.sqrt_damping_mass;
+        // Gross sliding: force on the cone, no damping; xi shrinks onto the cap.
+        xi *= shrink;
         return -k_t * xi - gamma_t * slip_velocity;
     }
 };
@@ -90,12 +109,13 @@ struct HistoryTangential {
 inline Vec3 remove_twist(const Vec3& w, const Vec3& n) { return w - w.dot(n) * n; }
 
 inline void cap_torque(Vec3& m, double cap) {
-    const double norm = m.norm();
-    if (norm > cap) m *= cap / norm;
+    const double m2 = m.squaredNorm();
+    const double scale_if_capped = cap / std::sqrt(m2);
+    m *= m2 > cap * cap ? scale_if_capped : 1.0;  // |m| > cap; branch-free (see HistoryTangential)
 }
 
 struct NoRolling {
-    static Vec3 torque(const PairConstants&, const ContactState&, const HertzNormal::Result&,
+    static Vec3 torque(const KernelConstants&, const ContactState&, const HertzNormal::Result&,
                        double, const RollingParameters&, Vec3&) {
         return Vec3::Zero();
     }
@@ -103,36 +123,36 @@ struct NoRolling {
 
 // Elastic-plastic spring, no dashpot (the thesis model).
 struct Epsd2Rolling {
-    static Vec3 torque(const PairConstants& pc, const ContactState& s, const HertzNormal::Result& n,
+    static Vec3 torque(const KernelConstants& kc, const ContactState& s, const HertzNormal::Result& n,
                        double dt, const RollingParameters&, Vec3& m) {
         const Vec3 w_t = remove_twist(s.rolling_rate, s.normal);
         const double k_r = n.tangential_stiffness * s.radius_eff * s.radius_eff;
         m += k_r * dt * w_t;
-        cap_torque(m, pc.rolling_friction * std::abs(n.force) * s.radius_eff);
+        cap_torque(m, kc.pc.rolling_friction * std::abs(n.force) * s.radius_eff);
         return m;
     }
 };
 
 // Constant directional torque against the relative rotation, no history.
 struct CdtRolling {
-    static Vec3 torque(const PairConstants& pc, const ContactState& s, const HertzNormal::Result& n,
+    static Vec3 torque(const KernelConstants& kc, const ContactState& s, const HertzNormal::Result& n,
                        double, const RollingParameters&, Vec3&) {
         const Vec3 w_t = remove_twist(s.rolling_rate, s.normal);
         const double w = w_t.norm();
         if (w == 0.0) return Vec3::Zero();
-        return (pc.rolling_friction * n.stiffness * s.overlap * s.radius_eff / w) * w_t;
+        return (kc.pc.rolling_friction * n.stiffness * s.overlap * s.radius_eff / w) * w_t;
     }
 };
 
 // Elastic-plastic spring with a dashpot below the cap.
 struct EpsdRolling {
-    static Vec3 torque(const PairConstants& pc, const ContactState& s, const HertzNormal::Result& n,
+    static Vec3 torque(const KernelConstants& kc, const ContactState& s, const HertzNormal::Result& n,
                        double dt, const RollingParameters& p, Vec3& m) {
         const Vec3 w_t = remove_twist(s.rolling_rate, s.normal);
         const double r2 = s.radius_eff * s.radius_eff;
-        const double k_r = 2.25 * n.stiffness * pc.rolling_friction * pc.rolling_friction * r2;
+        const double k_r = 2.25 * n.stiffness * kc.pc.rolling_friction * kc.pc.rolling_friction * r2;
         m += k_r * dt * w_t;
-        const double cap = pc.rolling_friction * std::abs(n.force) * s.radius_eff;
+        const double cap = kc.pc.rolling_friction * std::abs(n.force) * s.radius_eff;
         const double norm = m.norm();
         if (norm > cap) {
             m *= cap / norm;
@@ -145,21 +165,27 @@ struct EpsdRolling {
 // ---- The kernel --------------------------------------------------------------------------
 template <class Rolling>
 struct HertzHistoryContact {
-    static ContactResponse evaluate(const PairConstants& pc, const ContactState& s, double dt,
-                                    const RollingParameters& rp, ContactHistory& h) {
+    [[gnu::always_inline]] static ContactResponse evaluate(const KernelConstants& kc, const ContactState& s,
+                                                           double dt, const RollingParameters& rp,
+                                                           ContactHistory& h) {
         const Vec3& e_n = s.normal;
         const double v_n = s.relative_velocity.dot(e_n);
-        const HertzNormal::Result normal = HertzNormal::evaluate(pc, s, v_n);
+        const HertzNormal::Result normal = HertzNormal::evaluate(kc, s, v_n);
 
         const Vec3 v_t = s.relative_velocity - v_n * e_n;
         const Vec3 slip = v_t + e_n.cross(s.lever_i * s.omega_i + s.lever_j * s.omega_j);
         const Vec3 f_t =
-            HistoryTangential::evaluate(pc, s, normal, slip, dt, h.shear_displacement);
-        const Vec3 m_roll = Rolling::torque(pc, s, normal, dt, rp, h.rolling_torque);
+            HistoryTangential::evaluate(kc, s, normal, slip, dt, h.shear_displacement);
+        const Vec3 m_roll = Rolling::torque(kc, s, normal, dt, rp, h.rolling_torque);
 
         const Vec3 lever_cross = e_n.cross(f_t);
         return {normal.force * e_n + f_t, -s.lever_i * lever_cross - m_roll,
                 -s.lever_j * lever_cross + m_roll};
+    }
+    // Convenience (tests, one-off contacts): derives the kernel constants on each call.
+    static ContactResponse evaluate(const PairConstants& pc, const ContactState& s, double dt,
+                                    const RollingParameters& rp, ContactHistory& h) {
+        return evaluate(KernelConstants(pc), s, dt, rp, h);
     }
 };
 

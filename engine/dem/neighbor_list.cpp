@@ -159,6 +159,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     partner.reserve(first.back());
     for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
     history.assign(first.back(), ContactHistory{});
+    live.assign(first.back(), 0);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
         // Carry over histories: few contacts per owner, so a linear search is cheapest.
@@ -167,6 +168,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
                 if (p.id[partner[k]] == old.partner_id) {
                     history[k] = old.history;
+                    live[k] = 1;
                     break;
                 }
         }

@@ -40,6 +40,14 @@ public:
     std::vector<std::int32_t> first;
     std::vector<std::int32_t> partner;
     std::vector<ContactHistory> history;
+    // live[k] == 0: history[k] is known to be zero (the force loop skips resetting it). After a
+    // build or a load, sync_live() sets it from the histories.
+    std::vector<std::uint8_t> live;
+    void sync_live() {
+        if (live.size() == history.size()) return;
+        live.resize(history.size());
+        for (std::size_t k = 0; k < history.size(); ++k) live[k] = !history[k].empty();
+    }
     std::vector<Vec3> position_at_build;
     std::vector<std::int64_t> ids_at_build;  // maps the list's indices to ids until the next build
 

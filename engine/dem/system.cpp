@@ -54,7 +54,7 @@ void System::refresh_pair_table() {
     const int types = materials.type_count();
     pair_table_.resize(types * types);
     for (int a = 0; a < types; ++a)
-        for (int b = 0; b < types; ++b) pair_table_[a * types + b] = materials.pair(a, b);
+        for (int b = 0; b < types; ++b) pair_table_[a * types + b] = KernelConstants(materials.pair(a, b));
 }
 
 void System::rebuild() {
@@ -81,10 +81,10 @@ void System::rebuild() {
 
 namespace {
 
-ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j, const Vec3& d,
-                        double dist) {
+[[gnu::always_inline]] inline ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j,
+                                                     const Vec3& d, double dist) {
     ContactState s;
-    s.normal = d / dist;
+    s.normal = d * (1.0 / dist);
     s.overlap = p.radius[i] + p.radius[j] - dist;
     s.radius_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
     s.mass_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
@@ -100,9 +100,10 @@ ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j, 
     return s;
 }
 
-ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d, double dist) {
+[[gnu::always_inline]] inline ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d,
+                                                     double dist) {
     ContactState s;
-    s.normal = d / dist;
+    s.normal = d * (1.0 / dist);
     s.overlap = p.radius[i] - dist;
     s.radius_eff = p.radius[i];
     s.mass_eff = p.mass[i];
@@ -123,28 +124,55 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
     ParticleStore& p = particles;
     const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
     const int types = materials.type_count();
-    const PairConstants* pair_table = pair_table_.data();
+    const KernelConstants* pair_table = pair_table_.data();
+    std::uint8_t* live = neighbors_.live.data();
+    const std::int32_t* first = neighbors_.first.data();
+    const std::int32_t* partner = neighbors_.partner.data();
+    ContactHistory* history = neighbors_.history.data();
+    const Vec3* position = p.position.data();
+    const double* radius = p.radius.data();
+    // Two passes per owner: a branch-free filter collects the touching pairs (about half of the
+    // list, in no predictable pattern) and the opened ones whose history is to be reset (rare),
+    // then the kernel runs over the touching ones alone, in list order.
+    constexpr std::int32_t kChunk = 64;
+    std::int32_t touching[kChunk], opened[kChunk];
     for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
-        const Vec3 xi = p.position[i];
-        const double ri = p.radius[i];
-        for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) {
-            const std::int32_t j = neighbors_.partner[k];
-            const Vec3 d = xi - p.position[j];
-            const double sum_r = ri + p.radius[j];
-            const double dist2 = d.squaredNorm();
-            ContactHistory& h = neighbors_.history[k];
-            if (dist2 >= sum_r * sum_r) {
-                h = ContactHistory{};  // contact open: history reset
-                continue;
+        const Vec3 xi = position[i];
+        const double ri = radius[i];
+        const int type_row = p.type[i] * types;
+        Vec3 fi = force[i], ti = torque[i];  // only i's own pairs add to i while i is the owner
+        for (std::int32_t k0 = first[i]; k0 < first[i + 1]; k0 += kChunk) {
+            const std::int32_t k1 = std::min(first[i + 1], k0 + kChunk);
+            int m = 0, o = 0;
+            for (std::int32_t k = k0; k < k1; ++k) {
+                const std::int32_t j = partner[k];
+                const double sum_r = ri + radius[j];
+                const int touch = (xi - position[j]).squaredNorm() < sum_r * sum_r;
+                touching[m] = k;
+                m += touch;
+                opened[o] = k;
+                o += (touch ^ 1) & live[k];  // live[k] == 0: the history is known to be zero
             }
-            const ContactState s = pair_state(p, i, j, d, std::sqrt(dist2));
-            const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                pair_table[p.type[i] * types + p.type[j]], s, dt, settings_.rolling_parameters, h);
-            force[i] += r.force_i;
-            force[j] -= r.force_i;
-            torque[i] += r.torque_i;
-            torque[j] += r.torque_j;
+            for (int q = 0; q < o; ++q) {  // contact open: history reset
+                history[opened[q]] = ContactHistory{};
+                live[opened[q]] = 0;
+            }
+            for (int q = 0; q < m; ++q) {
+                const std::int32_t k = touching[q];
+                const std::int32_t j = partner[k];
+                const Vec3 d = xi - position[j];
+                live[k] = 1;
+                const ContactState s = pair_state(p, i, j, d, std::sqrt(d.squaredNorm()));
+                const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
+                    pair_table[type_row + p.type[j]], s, dt, settings_.rolling_parameters, history[k]);
+                fi += r.force_i;
+                force[j] -= r.force_i;
+                ti += r.torque_i;
+                torque[j] += r.torque_j;
+            }
         }
+        force[i] = fi;
+        torque[i] = ti;
     }
 }
 
@@ -155,6 +183,7 @@ void System::wall_forces_gravity_and_kick(bool kick) {
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
+    const int types = materials.type_count();
 #pragma omp parallel num_threads(active_threads_)
     {
         std::vector<WallTouch> touches;
@@ -194,7 +223,7 @@ void System::wall_forces_gravity_and_kick(bool kick) {
                         if (dist <= 0.0) continue;
                         const ContactState s = wall_state(p, static_cast<std::int32_t>(i), d, dist);
                         const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                            materials.pair(p.type[i], walls_[w]->material_type()), s, dt,
+                            pair_table_[p.type[i] * types + walls_[w]->material_type()], s, dt,
                             settings_.rolling_parameters, slots[slot].history);
                         p.force[i] += r.force_i;
                         p.torque[i] += r.torque_i;
@@ -220,6 +249,7 @@ void System::compute_forces_with(bool kick) {
     const int lanes = settings_.force_lanes;
     for (auto& f : lane_force_) f.resize(n);
     for (auto& t : lane_torque_) t.resize(n);
+    neighbors_.sync_live();
 #pragma omp parallel for schedule(static, 1) num_threads(std::min(active_threads_, lanes))
     for (int lane = 0; lane < lanes; ++lane) {
         Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
@@ -270,6 +300,7 @@ void System::step() {
         compute_forces(false);
         advance_histories_ = true;
         neighbors_.history = pair_histories;
+        neighbors_.live.clear();  // restored histories: flags recomputed by sync_live()
         wall_contacts_.slots = wall_slots;
     }
     const bool moved = kick_drift();  // half kick + drift, and the skin check
@@ -350,6 +381,7 @@ void System::load(std::istream& in) {
     neighbors_.set_builds(r.value<long long>());
     r.vector(neighbors_.first); r.vector(neighbors_.partner); r.vector(neighbors_.history);
     r.vector(neighbors_.position_at_build); r.vector(neighbors_.ids_at_build);
+    neighbors_.live.clear();  // recomputed from the histories by sync_live()
     r.tag("WALL");
     std::vector<char> active;
     r.vector(active);

@@ -95,7 +95,7 @@ private:
     WallContactList wall_contacts_;
     std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
     std::vector<std::int32_t> lane_begin_;
-    std::vector<PairConstants> pair_table_;  // type_count^2, refreshed at rebuilds
+    std::vector<KernelConstants> pair_table_;  // type_count^2, refreshed at rebuilds
     Rng rng_;
     double time_s_ = 0.0;
     long long step_ = 0;
