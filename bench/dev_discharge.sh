@@ -26,7 +26,7 @@ for r in $(seq 1 "$REPEATS"); do
   for t in $THREADS; do
     for b in "$@"; do
         cp "$W/granary_settled.ckpt" "$TMP/ckpt"
-        OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE} /usr/bin/time -f "%U %S" -o "$TMP/time.txt" nice -n 10 "$b" "$CASES_JSON" --case "$CASE" --set /run/seed=1 \
+        OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE} /usr/bin/time -f "%M %U %S" -o "$TMP/time.txt" nice -n 10 "$b" "$CASES_JSON" --case "$CASE" --set /run/seed=1 \
             --set "/cases/$K/geometry/bin_stl=$W/geo/bin.stl" --set "/cases/$K/geometry/hopper_stl=$W/geo/hopper.stl" \
             --threads "$t" --checkpoint "$TMP/ckpt" --set "/cases/$K/run/max_discharge_time_s=$STRETCH" \
             --set "/cases/$K/run/jam_time_s=100" --out "$TMP/run.json" 2> "$TMP/stderr.txt" || { cat "$TMP/stderr.txt"; exit 1; }
@@ -35,9 +35,9 @@ import json, sys
 j = json.load(open(sys.argv[1])); d = j["discharge"]
 s = j["result"]["series"][-1]
 cpu = sum(float(x) for x in open(sys.argv[5]).read().split()[-2:])
-print("%-28s threads %s  %.4e p-steps/s  wall %.2f s  cpu(all) %.2f s  out %.17g kg  load %s" % (
+print("%-28s threads %s  %.4e p-steps/s  wall %.2f s  cpu(all) %.2f s  maxrss %.1f MB  out %.17g kg  load %s" % (
     sys.argv[2][-28:], sys.argv[3], d["particles_at_start"] * d["steps"] / d["wall_seconds"],
-    d["wall_seconds"], cpu, sum(s["discharged_kg"]), sys.argv[4]))
+    d["wall_seconds"], cpu, float(open(sys.argv[5]).read().split()[-3]) / 1024, sum(s["discharged_kg"]), sys.argv[4]))
 PY
     done
   done

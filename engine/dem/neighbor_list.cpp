@@ -5,8 +5,23 @@
 #include <limits>
 
 #include <omp.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace granary::dem {
+
+#if defined(__GLIBC__)
+namespace {
+// The pair histories (several MB) are reallocated when the pair count outgrows them. glibc then
+// raises its mmap threshold to their size (its dynamic threshold), so every later allocation
+// below that size (the particle arrays, which permute() reallocates at each rebuild) comes from
+// the heap, which fragments and is not given back: about 6 MB, 0.2 KB per particle, of resident
+// memory more than the live data at 31 755 particles. A fixed threshold (which turns the dynamic
+// one off) keeps blocks of 2 MB and more in their own mappings, returned when freed.
+const bool kFixedMmapThreshold = mallopt(M_MMAP_THRESHOLD, 2 << 20) == 1;
+}  // namespace
+#endif
 
 bool NeighborList::needs_rebuild(const ParticleStore& p) const {
     if (position_at_build.size() != p.size()) return true;
@@ -66,31 +81,17 @@ inline bool owns(const ParticleStore& p, std::int32_t i, std::int32_t j) {
     return p.radius[i] > p.radius[j] || (p.radius[i] == p.radius[j] && p.id[i] < p.id[j]);
 }
 
-struct OldContact {
-    std::int64_t partner_id;
-    ContactHistory history;
-};
-
 }  // namespace
 
 std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     const std::size_t n = p.size();
     ++builds_;
 
-    // 1. Remember the live histories by (owner id, partner id) before anything moves.
-    std::vector<std::int64_t> old_owner_id;
-    std::vector<OldContact> old_contacts;
-    for (std::size_t i = 0; i + 1 < first.size(); ++i)
-        for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
-            if (!history[k].empty()) {
-                old_owner_id.push_back(ids_at_build[i]);
-                old_contacts.push_back({ids_at_build[partner[k]], history[k]});
-            }
-
-    // 2. Sort particles by cell.
+    // 1. Sort particles by cell.
     CellGrid grid = make_grid(p, skin_);
     const std::int64_t cells = grid.nx * grid.ny * grid.nz;
-    std::vector<std::int64_t> cell_of(n);
+    std::vector<std::int64_t>& cell_of = scratch_cell_of_;  // scratch buffers: kept between builds
+    cell_of.resize(n);
     for (std::size_t i = 0; i < n; ++i) cell_of[i] = grid.index(p.position[i]);
     grid.cell_start.assign(cells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[cell_of[i] + 1];
@@ -102,34 +103,52 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     }
     p.permute(order);
 
-    // 3. Old histories bucketed by the owner's new index.
+    // 2. The live histories of the old list (still intact: it is indexed by the old order and
+    //    ids_at_build), copied out compactly, bucketed by the owner's new index; then the old
+    //    history array is released before the new one is allocated (peak memory).
     std::int64_t max_id = p.next_id;
-    std::vector<std::int32_t> index_of_id(max_id, -1);
+    std::vector<std::int32_t>& index_of_id = scratch_index_of_id_;
+    index_of_id.assign(max_id, -1);
     for (std::size_t i = 0; i < n; ++i) index_of_id[p.id[i]] = static_cast<std::int32_t>(i);
-    std::vector<std::int32_t> bucket_start(n + 1, 0);
-    std::vector<std::int32_t> owner_of_old(old_contacts.size(), -1);
-    for (std::size_t c = 0; c < old_contacts.size(); ++c) {
-        const std::int32_t i = old_owner_id[c] < max_id ? index_of_id[old_owner_id[c]] : -1;
-        owner_of_old[c] = i;
-        if (i >= 0) ++bucket_start[i + 1];
+    const std::size_t old_n = first.empty() ? 0 : first.size() - 1;
+    auto new_index_of_old = [&](std::size_t i_old) -> std::int32_t {
+        const std::int64_t id = ids_at_build[i_old];
+        return id < max_id ? index_of_id[id] : -1;
+    };
+    std::vector<std::int32_t>& bucket_start = scratch_bucket_start_;
+    bucket_start.assign(n + 1, 0);
+    for (std::size_t i = 0; i < old_n; ++i) {
+        std::int32_t live_count = 0;
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) live_count += !history[k].empty();
+        if (live_count == 0) continue;
+        const std::int32_t owner = new_index_of_old(i);
+        if (owner >= 0) bucket_start[owner + 1] += live_count;
     }
     for (std::size_t i = 0; i < n; ++i) bucket_start[i + 1] += bucket_start[i];
-    std::vector<std::int32_t> bucket(bucket_start.back());
+    std::vector<OldContact>& old_contacts = scratch_old_contacts_;
+    old_contacts.resize(bucket_start.back());
     {
         std::vector<std::int32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
-        for (std::size_t c = 0; c < old_contacts.size(); ++c)
-            if (owner_of_old[c] >= 0) bucket[fill[owner_of_old[c]]++] = static_cast<std::int32_t>(c);
+        for (std::size_t i = 0; i < old_n; ++i) {
+            const std::int32_t owner = new_index_of_old(i);
+            if (owner < 0) continue;
+            for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
+                if (!history[k].empty()) old_contacts[fill[owner]++] = {ids_at_build[partner[k]], history[k]};
+        }
     }
 
-    // 4. Pair lists: each thread scans a contiguous block of owners into its own buffer;
+    // 3. Pair lists: each thread scans a contiguous block of owners into its own buffer;
     //    the buffers, concatenated in thread order, are the CSR in owner order.
     first.assign(n + 1, 0);
-    std::vector<std::vector<std::int32_t>> block_partners;
+    std::vector<std::vector<std::int32_t>>& block_partners = scratch_block_partners_;
+    const std::size_t expected_pairs = partner.size() + partner.size() / 8 + 64;
 #pragma omp parallel
     {
 #pragma omp single
-        block_partners.resize(omp_get_num_threads());
+        if (block_partners.size() < static_cast<std::size_t>(omp_get_num_threads())) block_partners.resize(omp_get_num_threads());
         std::vector<std::int32_t>& out = block_partners[omp_get_thread_num()];
+        out.clear();
+        out.reserve(expected_pairs / omp_get_num_threads());
 #pragma omp for schedule(static)
         for (std::size_t i = 0; i < n; ++i) {
             const Vec3& xi = p.position[i];
@@ -158,13 +177,14 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     partner.clear();
     partner.reserve(first.back());
     for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
-    history.assign(first.back(), ContactHistory{});
+    if (static_cast<std::size_t>(first.back()) > history.capacity()) std::vector<ContactHistory>().swap(history);
+    history.assign(first.back(), ContactHistory{});  // reuses the old array when it is large enough
     live.assign(first.back(), 0);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
         // Carry over histories: few contacts per owner, so a linear search is cheapest.
         for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) {
-            const OldContact& old = old_contacts[bucket[b]];
+            const OldContact& old = old_contacts[b];
             for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
                 if (p.id[partner[k]] == old.partner_id) {
                     history[k] = old.history;

@@ -58,6 +58,16 @@ public:
 private:
     double skin_;
     long long builds_ = 0;
+    // Scratch buffers of build(), kept so that a rebuild allocates nothing new (no heap growth
+    // from buffers of changing sizes between rebuilds).
+    struct OldContact {
+        std::int64_t partner_id;
+        ContactHistory history;
+    };
+    std::vector<std::int64_t> scratch_cell_of_;
+    std::vector<std::int32_t> scratch_index_of_id_, scratch_bucket_start_;
+    std::vector<OldContact> scratch_old_contacts_;
+    std::vector<std::vector<std::int32_t>> scratch_block_partners_;
 };
 
 }  // namespace granary::dem

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -16,6 +17,9 @@ System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
     if (s.time_step_s <= 0) throw std::invalid_argument("time_step_s must be > 0");
     if (s.force_lanes < 1) throw std::invalid_argument("force_lanes must be >= 1");
     if (s.skin_m < 0) throw std::invalid_argument("skin_m must be >= 0");
+    // Benchmarking switch: GRANARY_FIXED_THREADS=1 turns the thread governor off (the requested
+    // count is used throughout), e.g. to measure the 2-thread speed-up of a silo run.
+    if (const char* e = std::getenv("GRANARY_FIXED_THREADS"); e && *e == '1') settings_.adapt_threads = false;
     set_threads(s.threads);
 }
 
@@ -65,15 +69,23 @@ void System::rebuild() {
     wall_contacts_.build(particles, walls_, settings_.skin_m);
     refresh_pair_table();
 
-    // Lane boundaries balance the pair entries, not the particle count.
+    // Lane boundaries balance the estimated work, not the particle count: a pair entry costs 1,
+    // a touching one (a carried history) 6 more (the measured kernel / filter cost ratio).
+    // Deterministic: a function of the state alone, not of the thread count.
     const int lanes = settings_.force_lanes;
     const std::size_t n = particles.size();
     lane_begin_.assign(lanes + 1, static_cast<std::int32_t>(n));
     lane_begin_[0] = 0;
-    const double per_lane = static_cast<double>(neighbors_.pair_count()) / lanes;
+    std::vector<double> work(n + 1, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        double w = 0.0;
+        for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) w += 1.0 + 6.0 * neighbors_.live[k];
+        work[i + 1] = work[i] + w;
+    }
+    const double per_lane = work[n] / lanes;
     int lane = 1;
     for (std::size_t i = 0; i < n && lane < lanes; ++i)
-        while (lane < lanes && neighbors_.first[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
+        while (lane < lanes && work[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
     lane_force_.resize(lanes - 1);
     lane_torque_.resize(lanes - 1);
     rebuild_pending_ = false;
@@ -122,7 +134,8 @@ namespace {
 template <class Rolling>
 void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
     ParticleStore& p = particles;
-    const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
+    const bool advance = advance_histories_;
+    const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
     const int types = materials.type_count();
     const KernelConstants* pair_table = pair_table_.data();
     std::uint8_t* live = neighbors_.live.data();
@@ -153,18 +166,21 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
                 opened[o] = k;
                 o += (touch ^ 1) & live[k];  // live[k] == 0: the history is known to be zero
             }
-            for (int q = 0; q < o; ++q) {  // contact open: history reset
-                history[opened[q]] = ContactHistory{};
-                live[opened[q]] = 0;
-            }
+            if (advance)  // (a recomputation of stale forces leaves the histories as they are)
+                for (int q = 0; q < o; ++q) {  // contact open: history reset
+                    history[opened[q]] = ContactHistory{};
+                    live[opened[q]] = 0;
+                }
             for (int q = 0; q < m; ++q) {
                 const std::int32_t k = touching[q];
                 const std::int32_t j = partner[k];
                 const Vec3 d = xi - position[j];
                 live[k] = 1;
                 const ContactState s = pair_state(p, i, j, d, std::sqrt(d.squaredNorm()));
+                ContactHistory h = history[k];
                 const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                    pair_table[type_row + p.type[j]], s, dt, settings_.rolling_parameters, history[k]);
+                    pair_table[type_row + p.type[j]], s, dt, settings_.rolling_parameters, h);
+                if (advance) history[k] = h;
                 fi += r.force_i;
                 force[j] -= r.force_i;
                 ti += r.torque_i;
@@ -179,16 +195,19 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
 template <class Rolling>
 void System::wall_forces_gravity_and_kick(bool kick) {
     ParticleStore& p = particles;
-    const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
+    const bool advance = advance_histories_;
+    const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
     const int types = materials.type_count();
-#pragma omp parallel num_threads(active_threads_)
+    // Called inside compute_forces_with's parallel region (an orphaned worksharing loop). Each
+    // particle's sum is its own, so any schedule gives the same bits: dynamic, as wall contacts
+    // are bunched in the particle order.
     {
         std::vector<WallTouch> touches;
         std::vector<char> used;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 256)
         for (std::int64_t i = 0; i < n; ++i) {
             for (std::size_t l = 0; l < lane_force_.size(); ++l) {  // fixed lane order
                 p.force[i] += lane_force_[l][i];
@@ -216,22 +235,27 @@ void System::wall_forces_gravity_and_kick(bool kick) {
                                 if (slots[k].wall < 0 && !used[k]) { slot = k; break; }
                         if (slot < 0) continue;  // more touches than candidates: cannot happen
                         used[slot] = 1;
-                        slots[slot].wall = w;
-                        slots[slot].feature = t.feature;
+                        if (advance) {  // (a recomputation of stale forces leaves the slots as they are)
+                            slots[slot].wall = w;
+                            slots[slot].feature = t.feature;
+                        }
                         const Vec3 d = p.position[i] - t.point;
                         const double dist = d.norm();
                         if (dist <= 0.0) continue;
                         const ContactState s = wall_state(p, static_cast<std::int32_t>(i), d, dist);
+                        ContactHistory h = slots[slot].history;
                         const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
                             pair_table_[p.type[i] * types + walls_[w]->material_type()], s, dt,
-                            settings_.rolling_parameters, slots[slot].history);
+                            settings_.rolling_parameters, h);
+                        if (advance) slots[slot].history = h;
                         p.force[i] += r.force_i;
                         p.torque[i] += r.torque_i;
                     }
                     c = c_end;
                 }
-                for (int k = 0; k < end - begin; ++k)
-                    if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
+                if (advance)
+                    for (int k = 0; k < end - begin; ++k)
+                        if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
             }
             p.force[i] += p.mass[i] * g;
             if (kick) {  // the second half kick, fused here to pass over the particles once
@@ -250,15 +274,19 @@ void System::compute_forces_with(bool kick) {
     for (auto& f : lane_force_) f.resize(n);
     for (auto& t : lane_torque_) t.resize(n);
     neighbors_.sync_live();
-#pragma omp parallel for schedule(static, 1) num_threads(std::min(active_threads_, lanes))
-    for (int lane = 0; lane < lanes; ++lane) {
-        Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
-        Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
-        std::fill(f, f + n, Vec3::Zero());  // each lane zeroes its own arrays, in parallel
-        std::fill(t, t + n, Vec3::Zero());
-        pair_forces_lane<Rolling>(lane, f, t);
+    // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
+#pragma omp parallel num_threads(active_threads_)
+    {
+#pragma omp for schedule(static, 1)
+        for (int lane = 0; lane < lanes; ++lane) {
+            Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
+            Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
+            std::fill(f, f + n, Vec3::Zero());  // each lane zeroes its own arrays, in parallel
+            std::fill(t, t + n, Vec3::Zero());
+            pair_forces_lane<Rolling>(lane, f, t);
+        }
+        wall_forces_gravity_and_kick<Rolling>(kick);
     }
-    wall_forces_gravity_and_kick<Rolling>(kick);
 }
 
 void System::compute_forces(bool kick) {
@@ -292,16 +320,11 @@ void System::step() {
     if (!forces_current_) {
         // Stale forces (first step, or a particle or wall changed between steps): recompute
         // them from the stored histories without advancing them (zero history increment, and
-        // the stored values kept): histories advance once per step, below. LAMMPS/LIGGGHTS
-        // likewise skip the shear update in a run's setup force call.
-        const std::vector<ContactHistory> pair_histories = neighbors_.history;
-        const std::vector<WallSlot> wall_slots = wall_contacts_.slots;
+        // nothing written back: the kernels work on copies): histories advance once per step,
+        // below. LAMMPS/LIGGGHTS likewise skip the shear update in a run's setup force call.
         advance_histories_ = false;
         compute_forces(false);
         advance_histories_ = true;
-        neighbors_.history = pair_histories;
-        neighbors_.live.clear();  // restored histories: flags recomputed by sync_live()
-        wall_contacts_.slots = wall_slots;
     }
     const bool moved = kick_drift();  // half kick + drift, and the skin check
     time_s_ = static_cast<double>(++step_) * settings_.time_step_s;
