@@ -131,8 +131,30 @@ namespace {
 
 }  // namespace
 
+// The lane kernel is compiled twice: for the baseline x86-64 and with AVX2 encodings (three-
+// operand instructions, more registers live), chosen at run time. Same IEEE operations in the
+// same order (no FMA: target "avx2" does not enable it), so the same bits on either path.
 template <class Rolling>
 void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    static const bool avx2 = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") != 0;
+    }();
+    if (avx2) return pair_forces_lane_avx2<Rolling>(lane, force, torque);
+#endif
+    pair_forces_lane_body<Rolling>(lane, force, torque);
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+template <class Rolling>
+__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque) {
+    pair_forces_lane_body<Rolling>(lane, force, torque);
+}
+#endif
+
+template <class Rolling>
+[[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, Vec3* force, Vec3* torque) {
     ParticleStore& p = particles;
     const bool advance = advance_histories_;
     const double dt = advance ? settings_.time_step_s : 0.0;  // history increment

@@ -84,6 +84,8 @@ private:
     void refresh_pair_table();
     void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
+    template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);
+    template <class Rolling> void pair_forces_lane_body(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void wall_forces_gravity_and_kick(bool kick);
     template <class Rolling> void compute_forces_with(bool kick);
     bool kick_drift();  // returns true when some particle moved more than half the skin
