@@ -45,40 +45,37 @@ struct RollingParameters {
     double epsd_viscous_damping = 0.0;  // eta_r (epsd)
 };
 
-// Per type pair constants of the kernel, derived once from PairConstants (the products that do
-// not depend on the contact), so that a contact needs one square root for both dashpots.
+// Per type pair constants of the kernel: the products of PairConstants that do not depend on the
+// contact, factored out exactly as the expressions below group them (the same bits).
 struct KernelConstants {
     PairConstants pc;
-    double normal_stiffness_factor = 0.0;      // 4/3 Y*        (k_n = this sqrt(R* delta))
-    double tangential_stiffness_factor = 0.0;  // 8 G*          (k_t = this sqrt(R* delta))
-    double normal_damping_factor = 0.0;        // 2 sqrt(5/6) beta sqrt(2 Y*) (gamma_n = -this sqrt(sqrt(R* delta) m*))
-    double tangential_damping_factor = 0.0;    // 2 sqrt(5/6) beta sqrt(8 G*) (gamma_t = -this sqrt(sqrt(R* delta) m*))
+    double normal_stiffness_factor = 0.0;      // 4/3 Y*  (k_n = this sqrt(R* delta))
+    double normal_dashpot_stiffness = 0.0;     // 2 Y*    (S_n = this sqrt(R* delta))
+    double tangential_stiffness_factor = 0.0;  // 8 G*    (k_t = this sqrt(R* delta))
+    double damping_factor = 0.0;               // -2 sqrt(5/6) beta >= 0
     KernelConstants() = default;
     explicit KernelConstants(const PairConstants& c)
         : pc(c),
           normal_stiffness_factor((4.0 / 3.0) * c.youngs_eff),
+          normal_dashpot_stiffness(2.0 * c.youngs_eff),
           tangential_stiffness_factor(8.0 * c.shear_eff),
-          normal_damping_factor(1.8257418583505538 * c.beta * std::sqrt(2.0 * c.youngs_eff)),  // 2 sqrt(5/6)
-          tangential_damping_factor(1.8257418583505538 * c.beta * std::sqrt(8.0 * c.shear_eff)) {}
+          damping_factor(-1.8257418583505538 * c.beta) {}  // 2 sqrt(5/6)
 };
 
 // ---- Normal: Hertz with the LIGGGHTS damping mapping ---------------------------------
-// gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), S_n = 2 Y* sqrt(R* delta), evaluated as
-// -[2 sqrt(5/6) beta sqrt(2 Y*)] sqrt(sqrt(R* delta) m*) (the same value up to round-off).
 struct HertzNormal {
     struct Result {
         double force;          // F_n, may be slightly negative at the end of unloading
         double stiffness;      // k_n = 4/3 Y* sqrt(R* delta)
         double tangential_stiffness;  // S_t = 8 G* sqrt(R* delta)
         double sqrt_radius_overlap;   // sqrt(R* delta)
-        double sqrt_damping_mass;     // sqrt(sqrt(R* delta) m*), shared by both dashpots
     };
     static Result evaluate(const KernelConstants& kc, const ContactState& s, double v_n) {
         const double sqrt_rd = std::sqrt(s.radius_eff * s.overlap);
-        const double sqrt_dm = std::sqrt(sqrt_rd * s.mass_eff);
+        const double s_n = kc.normal_dashpot_stiffness * sqrt_rd;
         const double k_n = kc.normal_stiffness_factor * sqrt_rd;
-        const double gamma_n = -kc.normal_damping_factor * sqrt_dm;
-        return {k_n * s.overlap - gamma_n * v_n, k_n, kc.tangential_stiffness_factor * sqrt_rd, sqrt_rd, sqrt_dm};
+        const double gamma_n = kc.damping_factor * std::sqrt(s_n * s.mass_eff);  // -2 sqrt(5/6) beta sqrt(S_n m*)
+        return {k_n * s.overlap - gamma_n * v_n, k_n, kc.tangential_stiffness_factor * sqrt_rd, sqrt_rd};
     }
 };
 
@@ -92,13 +89,14 @@ struct HistoryTangential {
         xi -= xi.dot(s.normal) * s.normal;
         const double k_t = n.tangential_stiffness;
         const double cap = kc.pc.sliding_friction * std::abs(n.force);
-        const double xi2 = xi.squaredNorm();
-        // |k_t xi| > cap, without a branch (the sticking/sliding pattern is unpredictable):
-        // both outcomes are computed and one selected; shrink = 1 leaves xi unchanged.
-        const bool sliding = k_t * k_t * xi2 > cap * cap;
-        const double shrink_if_sliding = cap / (k_t * std::sqrt(xi2));
+        const double spring = k_t * xi.norm();
+        // Without a branch (the sticking/sliding pattern is unpredictable): both outcomes are
+        // computed and one selected; a factor 1 leaves xi unchanged, a damping 0 adds nothing.
+        const bool sliding = spring > cap;
+        const double shrink_if_sliding = cap / spring;
         const double shrink = sliding ? shrink_if_sliding : 1.0;
-        const double gamma_t = sliding ? 0.0 : -kc.tangential_damping_factor * n.sqrt_damping_mass;
+        const double gamma_t_if_sticking = kc.damping_factor * std::sqrt(k_t * s.mass_eff);
+        const double gamma_t = sliding ? 0.0 : gamma_t_if_sticking;
         // Gross sliding: force on the cone, no damping; xi shrinks onto the cap.
         xi *= shrink;
         return -k_t * xi - gamma_t * slip_velocity;
@@ -109,9 +107,9 @@ struct HistoryTangential {
 inline Vec3 remove_twist(const Vec3& w, const Vec3& n) { return w - w.dot(n) * n; }
 
 inline void cap_torque(Vec3& m, double cap) {
-    const double m2 = m.squaredNorm();
-    const double scale_if_capped = cap / std::sqrt(m2);
-    m *= m2 > cap * cap ? scale_if_capped : 1.0;  // |m| > cap; branch-free (see HistoryTangential)
+    const double norm = m.norm();
+    const double scale_if_capped = cap / norm;
+    m *= norm > cap ? scale_if_capped : 1.0;  // branch-free (see HistoryTangential)
 }
 
 struct NoRolling {

@@ -69,23 +69,15 @@ void System::rebuild() {
     wall_contacts_.build(particles, walls_, settings_.skin_m);
     refresh_pair_table();
 
-    // Lane boundaries balance the estimated work, not the particle count: a pair entry costs 1,
-    // a touching one (a carried history) 6 more (the measured kernel / filter cost ratio).
-    // Deterministic: a function of the state alone, not of the thread count.
+    // Lane boundaries balance the pair entries, not the particle count.
     const int lanes = settings_.force_lanes;
     const std::size_t n = particles.size();
     lane_begin_.assign(lanes + 1, static_cast<std::int32_t>(n));
     lane_begin_[0] = 0;
-    std::vector<double> work(n + 1, 0.0);
-    for (std::size_t i = 0; i < n; ++i) {
-        double w = 0.0;
-        for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) w += 1.0 + 6.0 * neighbors_.live[k];
-        work[i + 1] = work[i] + w;
-    }
-    const double per_lane = work[n] / lanes;
+    const double per_lane = static_cast<double>(neighbors_.pair_count()) / lanes;
     int lane = 1;
     for (std::size_t i = 0; i < n && lane < lanes; ++i)
-        while (lane < lanes && work[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
+        while (lane < lanes && neighbors_.first[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
     lane_force_.resize(lanes - 1);
     lane_torque_.resize(lanes - 1);
     rebuild_pending_ = false;
@@ -96,7 +88,7 @@ namespace {
 [[gnu::always_inline]] inline ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j,
                                                      const Vec3& d, double dist) {
     ContactState s;
-    s.normal = d * (1.0 / dist);
+    s.normal = d / dist;
     s.overlap = p.radius[i] + p.radius[j] - dist;
     s.radius_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
     s.mass_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
@@ -115,7 +107,7 @@ namespace {
 [[gnu::always_inline]] inline ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d,
                                                      double dist) {
     ContactState s;
-    s.normal = d * (1.0 / dist);
+    s.normal = d / dist;
     s.overlap = p.radius[i] - dist;
     s.radius_eff = p.radius[i];
     s.mass_eff = p.mass[i];
@@ -222,7 +214,6 @@ void System::wall_forces_gravity_and_kick(bool kick) {
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
-    const int types = materials.type_count();
     // Called inside compute_forces_with's parallel region (an orphaned worksharing loop). Each
     // particle's sum is its own, so any schedule gives the same bits: dynamic, as wall contacts
     // are bunched in the particle order.
@@ -267,7 +258,7 @@ void System::wall_forces_gravity_and_kick(bool kick) {
                         const ContactState s = wall_state(p, static_cast<std::int32_t>(i), d, dist);
                         ContactHistory h = slots[slot].history;
                         const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                            pair_table_[p.type[i] * types + walls_[w]->material_type()], s, dt,
+                            KernelConstants(materials.pair(p.type[i], walls_[w]->material_type())), s, dt,
                             settings_.rolling_parameters, h);
                         if (advance) slots[slot].history = h;
                         p.force[i] += r.force_i;
