@@ -145,7 +145,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
 #pragma omp parallel
     {
 #pragma omp single
-        if (block_partners.size() < static_cast<std::size_t>(omp_get_num_threads())) block_partners.resize(omp_get_num_threads());
+        block_partners.resize(omp_get_num_threads());  // exactly: all of them are concatenated below
         std::vector<std::int32_t>& out = block_partners[omp_get_thread_num()];
         out.clear();
         out.reserve(expected_pairs / omp_get_num_threads());
