@@ -76,6 +76,30 @@ TEST(Determinism, ChangingThreadsMidRunKeepsResultsBitIdentical) {
     expect_bit_identical(*steady, switched);
 }
 
+// A rebuild on fewer threads than the previous one: the pair list holds exactly the pairs of
+// its CSR (a stale per-thread buffer of the previous build once got appended; it shifted the
+// lane boundaries, which follow the pair count, and so the bits).
+TEST(Determinism, ARebuildOnFewerThreadsKeepsThePairListExact) {
+    const auto steady = pour(1, 2, 3000);
+    test::BoxSpec box;
+    box.count = 400;
+    box.side = 0.04;
+    SystemSettings s = test::box_settings();
+    s.threads = 2;
+    s.force_lanes = 2;
+    s.adapt_threads = false;
+    System switched(s);
+    test::add_box_materials_and_walls(switched, box);
+    test::add_box_particles(switched, box);
+    switched.run(2500);
+    switched.set_threads(1);
+    const long long builds = switched.rebuild_count();
+    switched.run(500);
+    ASSERT_GT(switched.rebuild_count(), builds);
+    EXPECT_EQ(switched.neighbors().pair_count(), static_cast<std::size_t>(switched.neighbors().first.back()));
+    expect_bit_identical(*steady, switched);
+}
+
 // The thread governor (on by default) switches between 1 and 2 threads as it probes and chooses:
 // whatever it chooses, the results stay those of one thread.
 TEST(Determinism, AdaptiveThreadCountKeepsResultsBitIdentical) {
