@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -16,6 +17,9 @@ System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
     if (s.time_step_s <= 0) throw std::invalid_argument("time_step_s must be > 0");
     if (s.force_lanes < 1) throw std::invalid_argument("force_lanes must be >= 1");
     if (s.skin_m < 0) throw std::invalid_argument("skin_m must be >= 0");
+    // Benchmarking switch: GRANARY_FIXED_THREADS=1 turns the thread governor off (the requested
+    // count is used throughout), e.g. to measure the 2-thread speed-up of a silo run.
+    if (const char* e = std::getenv("GRANARY_FIXED_THREADS"); e && *e == '1') settings_.adapt_threads = false;
     set_threads(s.threads);
 }
 
@@ -63,7 +67,7 @@ void System::refresh_pair_table() {
     const int types = materials.type_count();
     pair_table_.resize(types * types);
     for (int a = 0; a < types; ++a)
-        for (int b = 0; b < types; ++b) pair_table_[a * types + b] = materials.pair(a, b);
+        for (int b = 0; b < types; ++b) pair_table_[a * types + b] = KernelConstants(materials.pair(a, b));
 }
 
 void System::rebuild() {
@@ -99,8 +103,8 @@ void System::rebuild() {
 
 namespace {
 
-ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j, const Vec3& d,
-                        double dist) {
+[[gnu::always_inline]] inline ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j,
+                                                     const Vec3& d, double dist) {
     ContactState s;
     s.normal = d / dist;
     s.overlap = p.radius[i] + p.radius[j] - dist;
@@ -118,7 +122,8 @@ ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j, 
     return s;
 }
 
-ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d, double dist) {
+[[gnu::always_inline]] inline ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d,
+                                                     double dist) {
     ContactState s;
     s.normal = d / dist;
     s.overlap = p.radius[i] - dist;
@@ -136,48 +141,104 @@ ContactState wall_state(const ParticleStore& p, std::int32_t i, const Vec3& d, d
 
 }  // namespace
 
+// The lane kernel is compiled twice: for the baseline x86-64 and with AVX2 encodings (three-
+// operand instructions, more registers live), chosen at run time. Same IEEE operations in the
+// same order (no FMA: target "avx2" does not enable it), so the same bits on either path.
 template <class Rolling>
 void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    static const bool avx2 = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") != 0;
+    }();
+    if (avx2) return pair_forces_lane_avx2<Rolling>(lane, force, torque);
+#endif
+    pair_forces_lane_body<Rolling>(lane, force, torque);
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+template <class Rolling>
+__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque) {
+    pair_forces_lane_body<Rolling>(lane, force, torque);
+}
+#endif
+
+template <class Rolling>
+[[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, Vec3* force, Vec3* torque) {
     ParticleStore& p = particles;
-    const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
+    const bool advance = advance_histories_;
+    const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
     const int types = materials.type_count();
-    const PairConstants* pair_table = pair_table_.data();
+    const KernelConstants* pair_table = pair_table_.data();
+    std::uint8_t* live = neighbors_.live.data();
+    const std::int32_t* first = neighbors_.first.data();
+    const std::int32_t* partner = neighbors_.partner.data();
+    ContactHistory* history = neighbors_.history.data();
+    const Vec3* position = p.position.data();
+    const double* radius = p.radius.data();
+    // Two passes per owner: a branch-free filter collects the touching pairs (about half of the
+    // list, in no predictable pattern) and the opened ones whose history is to be reset (rare),
+    // then the kernel runs over the touching ones alone, in list order.
+    constexpr std::int32_t kChunk = 64;
+    std::int32_t touching[kChunk], opened[kChunk];
     for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
-        const Vec3 xi = p.position[i];
-        const double ri = p.radius[i];
-        for (std::int32_t k = neighbors_.first[i]; k < neighbors_.first[i + 1]; ++k) {
-            const std::int32_t j = neighbors_.partner[k];
-            const Vec3 d = xi - p.position[j];
-            const double sum_r = ri + p.radius[j];
-            const double dist2 = d.squaredNorm();
-            ContactHistory& h = neighbors_.history[k];
-            if (dist2 >= sum_r * sum_r) {
-                h = ContactHistory{};  // contact open: history reset
-                continue;
+        const Vec3 xi = position[i];
+        const double ri = radius[i];
+        const int type_row = p.type[i] * types;
+        Vec3 fi = force[i], ti = torque[i];  // only i's own pairs add to i while i is the owner
+        for (std::int32_t k0 = first[i]; k0 < first[i + 1]; k0 += kChunk) {
+            const std::int32_t k1 = std::min(first[i + 1], k0 + kChunk);
+            int m = 0, o = 0;
+            for (std::int32_t k = k0; k < k1; ++k) {
+                const std::int32_t j = partner[k];
+                const double sum_r = ri + radius[j];
+                const int touch = (xi - position[j]).squaredNorm() < sum_r * sum_r;
+                touching[m] = k;
+                m += touch;
+                opened[o] = k;
+                o += (touch ^ 1) & live[k];  // live[k] == 0: the history is known to be zero
             }
-            const ContactState s = pair_state(p, i, j, d, std::sqrt(dist2));
-            const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                pair_table[p.type[i] * types + p.type[j]], s, dt, settings_.rolling_parameters, h);
-            force[i] += r.force_i;
-            force[j] -= r.force_i;
-            torque[i] += r.torque_i;
-            torque[j] += r.torque_j;
+            if (advance)  // (a recomputation of stale forces leaves the histories as they are)
+                for (int q = 0; q < o; ++q) {  // contact open: history reset
+                    history[opened[q]] = ContactHistory{};
+                    live[opened[q]] = 0;
+                }
+            for (int q = 0; q < m; ++q) {
+                const std::int32_t k = touching[q];
+                const std::int32_t j = partner[k];
+                const Vec3 d = xi - position[j];
+                live[k] = 1;
+                const ContactState s = pair_state(p, i, j, d, std::sqrt(d.squaredNorm()));
+                ContactHistory h = history[k];
+                const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
+                    pair_table[type_row + p.type[j]], s, dt, settings_.rolling_parameters, h);
+                if (advance) history[k] = h;
+                fi += r.force_i;
+                force[j] -= r.force_i;
+                ti += r.torque_i;
+                torque[j] += r.torque_j;
+            }
         }
+        force[i] = fi;
+        torque[i] = ti;
     }
 }
 
 template <class Rolling>
 void System::wall_forces_gravity_and_kick(bool kick) {
     ParticleStore& p = particles;
-    const double dt = advance_histories_ ? settings_.time_step_s : 0.0;  // history increment
+    const bool advance = advance_histories_;
+    const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel num_threads(active_threads_)
+    // Called inside compute_forces_with's parallel region (an orphaned worksharing loop). Each
+    // particle's sum is its own, so any schedule gives the same bits: dynamic, as wall contacts
+    // are bunched in the particle order.
     {
         std::vector<WallTouch> touches;
         std::vector<char> used;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 256)
         for (std::int64_t i = 0; i < n; ++i) {
             for (std::size_t l = 0; l < lane_force_.size(); ++l) {  // fixed lane order
                 p.force[i] += lane_force_[l][i];
@@ -205,22 +266,27 @@ void System::wall_forces_gravity_and_kick(bool kick) {
                                 if (slots[k].wall < 0 && !used[k]) { slot = k; break; }
                         if (slot < 0) continue;  // more touches than candidates: cannot happen
                         used[slot] = 1;
-                        slots[slot].wall = w;
-                        slots[slot].feature = t.feature;
+                        if (advance) {  // (a recomputation of stale forces leaves the slots as they are)
+                            slots[slot].wall = w;
+                            slots[slot].feature = t.feature;
+                        }
                         const Vec3 d = p.position[i] - t.point;
                         const double dist = d.norm();
                         if (dist <= 0.0) continue;
                         const ContactState s = wall_state(p, static_cast<std::int32_t>(i), d, dist);
+                        ContactHistory h = slots[slot].history;
                         const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                            materials.pair(p.type[i], walls_[w]->material_type()), s, dt,
-                            settings_.rolling_parameters, slots[slot].history);
+                            KernelConstants(materials.pair(p.type[i], walls_[w]->material_type())), s, dt,
+                            settings_.rolling_parameters, h);
+                        if (advance) slots[slot].history = h;
                         p.force[i] += r.force_i;
                         p.torque[i] += r.torque_i;
                     }
                     c = c_end;
                 }
-                for (int k = 0; k < end - begin; ++k)
-                    if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
+                if (advance)
+                    for (int k = 0; k < end - begin; ++k)
+                        if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
             }
             p.force[i] += p.mass[i] * g;
             if (kick) {  // the second half kick, fused here to pass over the particles once
@@ -238,15 +304,20 @@ void System::compute_forces_with(bool kick) {
     const int lanes = settings_.force_lanes;
     for (auto& f : lane_force_) f.resize(n);
     for (auto& t : lane_torque_) t.resize(n);
-#pragma omp parallel for schedule(static, 1) num_threads(std::min(active_threads_, lanes))
-    for (int lane = 0; lane < lanes; ++lane) {
-        Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
-        Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
-        std::fill(f, f + n, Vec3::Zero());  // each lane zeroes its own arrays, in parallel
-        std::fill(t, t + n, Vec3::Zero());
-        pair_forces_lane<Rolling>(lane, f, t);
+    neighbors_.sync_live();
+    // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
+#pragma omp parallel num_threads(active_threads_)
+    {
+#pragma omp for schedule(static, 1)
+        for (int lane = 0; lane < lanes; ++lane) {
+            Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
+            Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
+            std::fill(f, f + n, Vec3::Zero());  // each lane zeroes its own arrays, in parallel
+            std::fill(t, t + n, Vec3::Zero());
+            pair_forces_lane<Rolling>(lane, f, t);
+        }
+        wall_forces_gravity_and_kick<Rolling>(kick);
     }
-    wall_forces_gravity_and_kick<Rolling>(kick);
     if (!clumps.empty()) {
         clumps.collect_forces(p);
         if (kick) clumps.kick(p, 0.5 * settings_.time_step_s);
@@ -289,15 +360,11 @@ void System::step() {
     if (!forces_current_) {
         // Stale forces (first step, or a particle or wall changed between steps): recompute
         // them from the stored histories without advancing them (zero history increment, and
-        // the stored values kept): histories advance once per step, below. LAMMPS/LIGGGHTS
-        // likewise skip the shear update in a run's setup force call.
-        const std::vector<ContactHistory> pair_histories = neighbors_.history;
-        const std::vector<WallSlot> wall_slots = wall_contacts_.slots;
+        // nothing written back: the kernels work on copies): histories advance once per step,
+        // below. LAMMPS/LIGGGHTS likewise skip the shear update in a run's setup force call.
         advance_histories_ = false;
         compute_forces(false);
         advance_histories_ = true;
-        neighbors_.history = pair_histories;
-        wall_contacts_.slots = wall_slots;
     }
     const bool moved = kick_drift();  // half kick + drift, and the skin check
     time_s_ = static_cast<double>(++step_) * settings_.time_step_s;
@@ -409,6 +476,7 @@ void System::load(std::istream& in) {
     neighbors_.set_builds(r.value<long long>());
     r.vector(neighbors_.first); r.vector(neighbors_.partner); r.vector(neighbors_.history);
     r.vector(neighbors_.position_at_build); r.vector(neighbors_.ids_at_build);
+    neighbors_.live.clear();  // recomputed from the histories by sync_live()
     r.tag("WALL");
     std::vector<char> active;
     r.vector(active);
