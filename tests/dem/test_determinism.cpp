@@ -18,7 +18,7 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
 }
 
-std::unique_ptr<System> pour(int threads, int lanes, long long steps, bool adapt_threads = false) {
+std::unique_ptr<System> box_pour(int threads, int lanes, bool adapt_threads = false) {
     test::BoxSpec box;
     box.count = 400;
     box.side = 0.04;
@@ -29,6 +29,11 @@ std::unique_ptr<System> pour(int threads, int lanes, long long steps, bool adapt
     auto sys = std::make_unique<System>(s);
     test::add_box_materials_and_walls(*sys, box);
     test::add_box_particles(*sys, box);
+    return sys;
+}
+
+std::unique_ptr<System> pour(int threads, int lanes, long long steps, bool adapt_threads = false) {
+    auto sys = box_pour(threads, lanes, adapt_threads);
     sys->run(steps);
     return sys;
 }
@@ -60,16 +65,8 @@ TEST(Determinism, ThreeForceLanesGiveBitIdenticalResultsOnOneAndTwoThreads) {
 // Switching the thread count of a running system changes nothing either.
 TEST(Determinism, ChangingThreadsMidRunKeepsResultsBitIdentical) {
     const auto steady = pour(1, 2, 2000);
-    test::BoxSpec box;
-    box.count = 400;
-    box.side = 0.04;
-    SystemSettings s = test::box_settings();
-    s.threads = 2;
-    s.force_lanes = 2;
-    s.adapt_threads = false;
-    System switched(s);
-    test::add_box_materials_and_walls(switched, box);
-    test::add_box_particles(switched, box);
+    const std::unique_ptr<System> box = box_pour(2, 2);
+    System& switched = *box;
     switched.run(1000);
     switched.set_threads(1);
     switched.run(1000);
@@ -81,16 +78,8 @@ TEST(Determinism, ChangingThreadsMidRunKeepsResultsBitIdentical) {
 // lane boundaries, which follow the pair count, and so the bits).
 TEST(Determinism, ARebuildOnFewerThreadsKeepsThePairListExact) {
     const auto steady = pour(1, 2, 3000);
-    test::BoxSpec box;
-    box.count = 400;
-    box.side = 0.04;
-    SystemSettings s = test::box_settings();
-    s.threads = 2;
-    s.force_lanes = 2;
-    s.adapt_threads = false;
-    System switched(s);
-    test::add_box_materials_and_walls(switched, box);
-    test::add_box_particles(switched, box);
+    const std::unique_ptr<System> box = box_pour(2, 2);
+    System& switched = *box;
     switched.run(2500);
     switched.set_threads(1);
     const long long builds = switched.rebuild_count();
