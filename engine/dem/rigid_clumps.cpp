@@ -26,12 +26,9 @@ double gauss5(double a, double b, F&& f) {
     return half * s;
 }
 
-// e turned about the rotation vector phi by the Cayley map: exactly orthogonal, so lengths and
-// angles to the axis are kept, through an angle 2 atan(|phi| / 2) = |phi| to third order.
-Vec3 turned(const Vec3& e, const Vec3& phi) {
-    const Vec3 a = 0.5 * phi;
-    const Vec3 ae = a.cross(e);
-    return e + (2.0 / (1.0 + a.squaredNorm())) * (ae + a.cross(ae));
+// The rotation by the vector phi as the Cayley quaternion (1, phi/2) / |.|.
+Eigen::Quaterniond cayley(const Vec3& phi) {
+    return Eigen::Quaterniond(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z()).normalized();
 }
 
 }  // namespace
@@ -93,7 +90,8 @@ std::int32_t RigidClumps::add(ParticleStore& p, int shape_index, double scale_m,
     angular_velocity.push_back(Vec3::Zero());
     force.push_back(Vec3::Zero());
     torque.push_back(Vec3::Zero());
-    axis.push_back(q.normalized() * Vec3::UnitX());
+    orientation.push_back(q.normalized());
+    axis.push_back(orientation.back() * Vec3::UnitX());
     inertia.push_back(m * scale_m * scale_m * s.inertia_per_mass);
     mass.push_back(m);
     scale.push_back(scale_m);
@@ -136,10 +134,13 @@ void RigidClumps::kick_drift(ParticleStore& p, double dt) {
         velocity[c] += (h / mass[c]) * force[c];
         angular_momentum[c] += h * torque[c];
         position[c] += dt * velocity[c];
-        // Between kicks L is constant and the axis of a symmetric top precesses about it:
-        // de/dt = w x e = (L x e) / I_t (the part of w along e does not move e). Turning e about
-        // L by dt |L| / I_t is that motion, keeping e.L and so the energy.
-        axis[c] = turned(axis[c], (dt / inertia[c].y()) * angular_momentum[c]);
+        // The free symmetric top over dt (header): precession about L, spin about the axis.
+        const double along = 1.0 / inertia[c].x(), across = 1.0 / inertia[c].y();
+        const Vec3& l = angular_momentum[c];
+        const Eigen::Quaterniond precession = cayley((dt * across) * l);
+        const Eigen::Quaterniond spin = cayley(Vec3(dt * (along - across) * l.dot(axis[c]), 0.0, 0.0));
+        orientation[c] = (precession * orientation[c] * spin).normalized();
+        axis[c] = orientation[c] * Vec3::UnitX();
         angular_velocity[c] = omega_from(c, axis[c]);
     }
     place_members(p, true);
@@ -170,7 +171,7 @@ void RigidClumps::remove_flagged(const std::vector<char>& flag, ParticleStore& p
         }
     auto each = [&](auto&& f) {
         f(position); f(velocity); f(angular_momentum); f(angular_velocity); f(force); f(torque);
-        f(axis); f(inertia); f(mass); f(scale); f(shape);
+        f(orientation); f(axis); f(inertia); f(mass); f(scale); f(shape);
     };
     each([&](auto& a) { drop_flagged(a, flag); });
 }

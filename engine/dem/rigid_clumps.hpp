@@ -6,11 +6,15 @@
 // one rigid body. Per step (System::step):
 //   collect: member forces -> F and the torque T about the clump's centre of mass
 //   kick:    V += dt/2 F / M,  L += dt/2 T              (angular momentum L, world frame)
-//   drift:   X += dt V;  the axis e precesses about L (below)
-//   place:   x_m = X + s_m e,  v_m = V + w x (x_m - X),  w_m = w
-// The shapes are rows of spheres along an axis e, so a clump is a symmetric top and its axis is
-// all the orientation it needs: w = L / I_t + (1/I_a - 1/I_t) (L.e) e exactly (I_a about the
-// axis, I_t across it), and the members sit on e (a turn about e moves none of them).
+//   drift:   X += dt V;  the orientation quaternion q turned as a free symmetric top (below)
+//   place:   x_m = X + s_m e,  v_m = V + w x (x_m - X),  w_m = w,  e = q e_x
+// The shapes are rows of spheres along the body x axis, so a clump is a symmetric top:
+// w = L / I_t + (1/I_a - 1/I_t) (L.e) e exactly (I_a about the axis, I_t across it). Between
+// kicks L and L.e are constant and the free motion is exact in closed form: a precession about L
+// at |L| / I_t (world frame, left factor) and a spin about e_x at (1/I_a - 1/I_t) L.e (body frame,
+// right factor): q <- p(dt L / I_t) q s(dt (1/I_a - 1/I_t) L.e e_x), each factor the Cayley
+// quaternion (1, phi/2)/|.| of its rotation vector phi (exactly a rotation; its angle
+// 2 atan(|phi|/2) is |phi| to third order). So a torque-free clump keeps e.L and its energy.
 // Members carry inv_mass = inv_inertia = 0, so the sphere integrator leaves them alone. A
 // member's mass is its share of the clump's (equal shares: with the symmetric rows built here
 // gravity then exerts no torque about the centre of mass). Outlet counting, fill masses and the
@@ -50,7 +54,8 @@ struct ClumpShape {
 class RigidClumps {
 public:
     std::vector<Vec3> position, velocity, angular_momentum, angular_velocity, force, torque;
-    std::vector<Vec3> axis;                       // e: unit, the row's direction
+    std::vector<Eigen::Quaterniond> orientation;  // q: body -> world
+    std::vector<Vec3> axis;                       // e = q e_x, the row's direction (kept with q)
     std::vector<Vec3> inertia;                    // principal moments (I_a, I_t, I_t) [kg m^2]
     std::vector<double> mass, scale;              // [kg], volume-equivalent diameter [m]
     std::vector<std::int32_t> shape;              // index into shapes
@@ -61,7 +66,7 @@ public:
     int add_shape(ClumpShape s);
 
     // Adds a clump of shapes[shape_index] with volume-equivalent diameter `scale_m` and its
-    // members to `p` (ids taken from p), its axis q e_x. Returns the clump index.
+    // members to `p` (ids taken from p), oriented by q. Returns the clump index.
     std::int32_t add(ParticleStore& p, int shape_index, double scale_m, const Vec3& x, const Vec3& v,
                      const Eigen::Quaterniond& q, int type, double density_kg_m3);
 

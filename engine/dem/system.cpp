@@ -406,7 +406,7 @@ void save_clumps(BinaryWriter& w, const RigidClumps& c) {
         w.value(s.member_radius); w.value(s.aspect_ratio); w.value(s.inertia_per_mass); w.value(s.bounding_radius);
     }
     w.vector(c.position); w.vector(c.velocity); w.vector(c.angular_momentum); w.vector(c.angular_velocity);
-    w.vector(c.force); w.vector(c.torque); w.vector(c.axis); w.vector(c.inertia);
+    w.vector(c.force); w.vector(c.torque); w.vector(c.orientation); w.vector(c.axis); w.vector(c.inertia);
     w.vector(c.mass); w.vector(c.scale); w.vector(c.shape);
 }
 
@@ -419,7 +419,7 @@ void load_clumps(BinaryReader& r, RigidClumps& c) {
         r.value(s.member_radius); r.value(s.aspect_ratio); r.value(s.inertia_per_mass); r.value(s.bounding_radius);
     }
     r.vector(c.position); r.vector(c.velocity); r.vector(c.angular_momentum); r.vector(c.angular_velocity);
-    r.vector(c.force); r.vector(c.torque); r.vector(c.axis); r.vector(c.inertia);
+    r.vector(c.force); r.vector(c.torque); r.vector(c.orientation); r.vector(c.axis); r.vector(c.inertia);
     r.vector(c.mass); r.vector(c.scale); r.vector(c.shape);
 }
 }  // namespace

@@ -104,7 +104,11 @@ TEST(RigidClumps, TorqueFreeTrimerKeepsItsAngularMomentumEnergyAndShape) {
     }
     EXPECT_LT((sys.clumps.angular_momentum[0] - l0).norm(), 1e-20);  // no torque: L is never touched
     EXPECT_LT(max_energy_error, 1e-9) << "the axis precesses about L: e.L and the energy are kept";
-    EXPECT_NEAR(sys.clumps.axis[0].norm(), 1.0, 1e-12);
+    EXPECT_NEAR(sys.clumps.orientation[0].norm(), 1.0, 1e-12);
+    EXPECT_LT((sys.clumps.orientation[0] * Vec3::UnitX() - sys.clumps.axis[0]).norm(), 1e-15);
+    EXPECT_GT(std::abs(sys.clumps.orientation[0].angularDistance(
+                  Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())))), 0.1)
+        << "it turned";
     EXPECT_NEAR((sys.particles.position[0] - sys.particles.position[2]).norm(), span0, 1e-15);
     EXPECT_GT((sys.clumps.angular_velocity[0].normalized() - l0.normalized()).norm(), 1e-3)
         << "a tumbling body's spin is not parallel to L";
@@ -260,6 +264,7 @@ TEST(RigidClumps, ResultsAreBitIdenticalForOneOrTwoThreadsAndAcrossARestart) {
     for (std::size_t c = 0; c < s.clumps.size(); ++c) {
         ASSERT_EQ(r.clumps.position[c], s.clumps.position[c]);
         ASSERT_EQ(r.clumps.axis[c], s.clumps.axis[c]);
+        ASSERT_EQ(r.clumps.orientation[c].coeffs(), s.clumps.orientation[c].coeffs());
     }
 }
 
