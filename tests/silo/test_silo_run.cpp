@@ -114,6 +114,7 @@ TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
 
 TEST(SiloRun, DimerGrainsFillDischargeAndLeaveTheSiloWhole) {
     SiloCase c = tiny_silo(0.3);
+    c.geometry.outlet_diameter_m = 0.03;   // dimers can arch in the 22 mm outlet: this test is about accounting
     c.species[0].aspect_ratio = 1.6;   // coarse dimers
     c.species[1].aspect_ratio = 1.4;   // fines dimers
     const SiloResult r = run_silo_case(c);
