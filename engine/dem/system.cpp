@@ -424,9 +424,14 @@ void load_clumps(BinaryReader& r, RigidClumps& c) {
 }
 }  // namespace
 
+// Bumped whenever the layout below changes, so that a checkpoint of another build is refused
+// by name instead of misread (2: rigid clumps).
+constexpr std::uint32_t kCheckpointFormat = 2;
+
 void System::save(std::ostream& out) const {
     BinaryWriter w(out);
     w.tag("GSYS");
+    w.value(kCheckpointFormat);
     w.value(step_);
     w.value(time_s_);
     w.value(rebuild_pending_);
@@ -458,6 +463,10 @@ void System::save(std::ostream& out) const {
 void System::load(std::istream& in) {
     BinaryReader r(in);
     r.tag("GSYS");
+    const auto format = r.value<std::uint32_t>();
+    if (format != kCheckpointFormat)
+        throw std::runtime_error("checkpoint: format " + std::to_string(format) + " was written by another build; this one reads format " +
+                                 std::to_string(kCheckpointFormat) + " (run the case again from the start)");
     r.value(step_);
     r.value(time_s_);
     r.value(rebuild_pending_);

@@ -103,5 +103,27 @@ TEST(Restart, LoadRejectsACheckpointForADifferentWallSetUp) {
     EXPECT_THROW(other.load(truncated), std::runtime_error);
 }
 
+TEST(Restart, ACheckpointOfAnotherFormatIsRefusedByName) {
+    test::BoxSpec box;
+    box.count = 10;
+    SystemSettings s = test::box_settings();
+    System sys(s);
+    test::add_box_materials_and_walls(sys, box);
+    test::add_box_particles(sys, box);
+    std::stringstream checkpoint;
+    sys.save(checkpoint);
+    std::string bytes = checkpoint.str();
+    bytes[4] = static_cast<char>(bytes[4] + 1);   // the format number follows the 4-byte "GSYS" tag
+    std::stringstream other_format(bytes);
+    System fresh(s);
+    test::add_box_materials_and_walls(fresh, box);
+    try {
+        fresh.load(other_format);
+        FAIL() << "a checkpoint of another format was read";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("written by another build"), std::string::npos) << e.what();
+    }
+}
+
 }  // namespace
 }  // namespace granary::dem
