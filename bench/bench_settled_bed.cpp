@@ -79,6 +79,15 @@ void build_bed(System& sys, const Options& o) {
     while (sys.kinetic_energy() / static_cast<double>(sys.particles.size()) > 1e-9 && sys.time() < 1.5) sys.run(1000);
 }
 
+// FNV-1a of the whole saved state: equal digests mean bit-identical runs (builds, thread counts).
+unsigned long long state_digest(const System& sys) {
+    std::stringstream out;
+    sys.save(out);
+    unsigned long long h = 1469598103934665603ULL;
+    for (const char c : out.str()) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
+    return h;
+}
+
 double time_steps(System& sys, long long steps) {
     const auto t0 = std::chrono::steady_clock::now();
     sys.run(steps);
@@ -121,8 +130,8 @@ int main(int argc, char** argv) {
         const double wall = time_steps(sys, o.steps);
         const double r = static_cast<double>(sys.particles.size()) * static_cast<double>(o.steps) / wall;
         if (!config.adapt) rate[config.threads] = r;
-        std::printf("%s: %lld steps in %.3f s -> %.3e particle-steps/s (%lld rebuilds)\n", config.label, o.steps,
-                    wall, r, sys.rebuild_count() - rebuilds0);
+        std::printf("%s: %lld steps in %.3f s -> %.3e particle-steps/s (%lld rebuilds), state digest %016llx\n",
+                    config.label, o.steps, wall, r, sys.rebuild_count() - rebuilds0, state_digest(sys));
     }
     std::printf("speed-up 2 threads / 1 thread: %.2f\n", rate[2] / rate[1]);
 }

@@ -3,6 +3,10 @@ file(GLOB DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
 add_library(granary_dem STATIC ${DEM_SOURCES})
 target_include_directories(granary_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granary_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+# sqrt as one instruction (scalar or packed) rather than a call that may set errno: the same
+# values, and the contact kernel's lanes (dem/lanes.hpp) vectorize. -Wno-psabi: the packs are
+# passed only between inlined functions.
+target_compile_options(granary_dem PRIVATE -fno-math-errno -Wno-psabi)
 
 file(GLOB ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cpp)
 add_library(granary_analysis STATIC ${ANALYSIS_SOURCES})

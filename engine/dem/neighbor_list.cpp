@@ -194,6 +194,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
                 }
         }
     }
+    std::vector<OldContact>().swap(old_contacts);  // (released: no resident memory between builds)
     position_at_build = p.position;
     ids_at_build = p.id;
     return order;

@@ -71,6 +71,9 @@ void System::refresh_pair_table() {
 }
 
 void System::rebuild() {
+    // The packed copy is refilled at every force computation; released here, it does not add
+    // to the rebuild's peak memory (the pair lists are reallocated below).
+    std::vector<PairKinematics>().swap(kinematics_);
     std::vector<char> remove(particles.size(), 0);
     for (StepHook* h : hooks_) h->select_removals(*this, remove);
     if (std::find(remove.begin(), remove.end(), 1) != remove.end()) {
@@ -103,22 +106,27 @@ void System::rebuild() {
 
 namespace {
 
-[[gnu::always_inline]] inline ContactState pair_state(const ParticleStore& p, std::int32_t i, std::int32_t j,
-                                                     const Vec3& d, double dist) {
-    ContactState s;
+// A pair contact seen from its owner i (per-owner values broadcast, T = double or Pack4), with
+// the expressions grouped as in contact-model.md.
+template <class T>
+[[gnu::always_inline]] inline ContactStateOf<T> pair_state(const lanes::Vec3Of<T>& d, T ri, T rj, T mi, T mj,
+                                                          const lanes::Vec3Of<T>& vi, const lanes::Vec3Of<T>& vj,
+                                                          const lanes::Vec3Of<T>& wi, const lanes::Vec3Of<T>& wj) {
+    ContactStateOf<T> s;
+    const T dist = lanes::norm(d);
     s.normal = d / dist;
-    s.overlap = p.radius[i] + p.radius[j] - dist;
-    s.radius_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-    s.mass_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-    s.lever_i = p.radius[i] - 0.5 * s.overlap;
-    s.lever_j = p.radius[j] - 0.5 * s.overlap;
-    s.relative_velocity = p.velocity[i] - p.velocity[j];
-    s.omega_i = p.angular_velocity[i];
-    s.omega_j = p.angular_velocity[j];
-    s.rolling_rate = s.omega_i - s.omega_j;
-    const double ai = p.mass[i] * p.radius[i] * p.radius[i];
-    const double aj = p.mass[j] * p.radius[j] * p.radius[j];
-    s.rolling_inertia = 1.4 * ai * aj / (ai + aj);
+    s.overlap = ri + rj - dist;
+    s.radius_eff = ri * rj / (ri + rj);
+    s.mass_eff = mi * mj / (mi + mj);
+    s.lever_i = ri - 0.5 * s.overlap;
+    s.lever_j = rj - 0.5 * s.overlap;
+    s.relative_velocity = vi - vj;
+    s.omega_i = wi;
+    s.omega_j = wj;
+    s.rolling_rate = wi - wj;
+    const T ai = mi * ri * ri;
+    const T aj = mj * rj * rj;
+    s.rolling_inertia = 1.4 * ai * aj / (ai + aj);  // (epsd only: dead code for the others)
     return s;
 }
 
@@ -141,9 +149,10 @@ namespace {
 
 }  // namespace
 
-// The lane kernel is compiled twice: for the baseline x86-64 and with AVX2 encodings (three-
-// operand instructions, more registers live), chosen at run time. Same IEEE operations in the
-// same order (no FMA: target "avx2" does not enable it), so the same bits on either path.
+// The lane kernel is compiled twice: for the baseline x86-64, one contact at a time (T = double),
+// and with AVX2 for four contacts per register (T = Pack4), chosen at run time. Both do the same
+// IEEE operations in the same order on each contact (no FMA: target "avx2" does not enable it)
+// and sum the results in list order, so both give the same bits.
 template <class Rolling>
 void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
@@ -153,18 +162,57 @@ void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
     }();
     if (avx2) return pair_forces_lane_avx2<Rolling>(lane, force, torque);
 #endif
-    pair_forces_lane_body<Rolling>(lane, force, torque);
+    pair_forces_lane_body<Rolling, double>(lane, force, torque);
 }
 
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 template <class Rolling>
 __attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque) {
-    pair_forces_lane_body<Rolling>(lane, force, torque);
+    pair_forces_lane_body<Rolling, lanes::Pack4>(lane, force, torque);
 }
 #endif
 
-template <class Rolling>
+namespace {
+// Up to width<T> touching pairs of one owner, gathered lane by lane from the particle arrays.
+template <class T>
+struct PairGather {
+    static constexpr int W = lanes::width<T>;
+    alignas(32) double d[3][W], radius[W], mass[W], velocity[3][W], omega[3][W];
+    alignas(32) double shear[3][W], rolling[3][W];
+    alignas(32) double constants[6][W];
+
+    template <class Kinematics>
+    [[gnu::always_inline]] void set(int l, const Kinematics& kj, const Vec3& xi, const KernelConstants& kc,
+                                    const ContactHistory& h) {
+        for (int c = 0; c < 3; ++c) {
+            d[c][l] = xi[c] - kj.position[c];
+            velocity[c][l] = kj.velocity[c];
+            omega[c][l] = kj.angular_velocity[c];
+            shear[c][l] = h.shear_displacement[c];
+            rolling[c][l] = h.rolling_torque[c];
+        }
+        radius[l] = kj.radius;
+        mass[l] = kj.mass;
+        const double k[6] = {kc.normal_stiffness_factor, kc.normal_dashpot_stiffness, kc.tangential_stiffness_factor,
+                             kc.damping_factor, kc.pc.sliding_friction, kc.pc.rolling_friction};
+        for (int c = 0; c < 6; ++c) constants[c][l] = k[c];
+    }
+    static lanes::Vec3Of<T> vec(const double (&a)[3][W]) {
+        return {lanes::load<T>(a[0]), lanes::load<T>(a[1]), lanes::load<T>(a[2])};
+    }
+};
+
+template <class T>
+[[gnu::always_inline]] inline lanes::Vec3Of<T> broadcast(const Vec3& v) {
+    return {lanes::broadcast<T>(v.x()), lanes::broadcast<T>(v.y()), lanes::broadcast<T>(v.z())};
+}
+[[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<double>& v, int) { return {v.x, v.y, v.z}; }
+[[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<lanes::Pack4>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
+}  // namespace
+
+template <class Rolling, class T>
 [[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, Vec3* force, Vec3* torque) {
+    constexpr int W = lanes::width<T>;
     ParticleStore& p = particles;
     const bool advance = advance_histories_;
     const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
@@ -174,25 +222,28 @@ template <class Rolling>
     const std::int32_t* first = neighbors_.first.data();
     const std::int32_t* partner = neighbors_.partner.data();
     ContactHistory* history = neighbors_.history.data();
-    const Vec3* position = p.position.data();
-    const double* radius = p.radius.data();
+    const PairKinematics* kin = kinematics_.data();
     // Two passes per owner: a branch-free filter collects the touching pairs (about half of the
     // list, in no predictable pattern) and the opened ones whose history is to be reset (rare),
-    // then the kernel runs over the touching ones alone, in list order.
+    // then the kernel runs over the touching ones alone, W at a time, in list order.
     constexpr std::int32_t kChunk = 64;
     std::int32_t touching[kChunk], opened[kChunk];
+    PairGather<T> g;
     for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
-        const Vec3 xi = position[i];
-        const double ri = radius[i];
+        const Vec3 xi = p.position[i];
+        const double ri = p.radius[i];
         const int type_row = p.type[i] * types;
+        const T ri_t = lanes::broadcast<T>(ri), mi_t = lanes::broadcast<T>(p.mass[i]);
+        const lanes::Vec3Of<T> vi = broadcast<T>(p.velocity[i]), wi = broadcast<T>(p.angular_velocity[i]);
         Vec3 fi = force[i], ti = torque[i];  // only i's own pairs add to i while i is the owner
         for (std::int32_t k0 = first[i]; k0 < first[i + 1]; k0 += kChunk) {
             const std::int32_t k1 = std::min(first[i + 1], k0 + kChunk);
             int m = 0, o = 0;
             for (std::int32_t k = k0; k < k1; ++k) {
-                const std::int32_t j = partner[k];
-                const double sum_r = ri + radius[j];
-                const int touch = (xi - position[j]).squaredNorm() < sum_r * sum_r;
+                const PairKinematics& kj = kin[partner[k]];
+                const double sum_r = ri + kj.radius;
+                const double dx = xi.x() - kj.position[0], dy = xi.y() - kj.position[1], dz = xi.z() - kj.position[2];
+                const int touch = (dx * dx + dy * dy) + dz * dz < sum_r * sum_r;  // squaredNorm's order
                 touching[m] = k;
                 m += touch;
                 opened[o] = k;
@@ -203,20 +254,33 @@ template <class Rolling>
                     history[opened[q]] = ContactHistory{};
                     live[opened[q]] = 0;
                 }
-            for (int q = 0; q < m; ++q) {
-                const std::int32_t k = touching[q];
-                const std::int32_t j = partner[k];
-                const Vec3 d = xi - position[j];
-                live[k] = 1;
-                const ContactState s = pair_state(p, i, j, d, std::sqrt(d.squaredNorm()));
-                ContactHistory h = history[k];
-                const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                    pair_table[type_row + p.type[j]], s, dt, settings_.rolling_parameters, h);
-                if (advance) history[k] = h;
-                fi += r.force_i;
-                force[j] -= r.force_i;
-                ti += r.torque_i;
-                torque[j] += r.torque_j;
+            for (int q = 0; q < m; q += W) {
+                const int count = std::min(W, m - q);
+                for (int l = 0; l < W; ++l) {  // spare lanes repeat the last contact, unused
+                    const std::int32_t k = touching[q + std::min(l, count - 1)];
+                    const PairKinematics& kj = kin[partner[k]];
+                    g.set(l, kj, xi, pair_table[type_row + kj.type], history[k]);
+                }
+                const ContactStateOf<T> s =
+                    pair_state<T>(g.vec(g.d), ri_t, lanes::load<T>(g.radius), mi_t, lanes::load<T>(g.mass), vi,
+                                  g.vec(g.velocity), wi, g.vec(g.omega));
+                const KernelConstantsOf<T> kc{lanes::load<T>(g.constants[0]), lanes::load<T>(g.constants[1]),
+                                              lanes::load<T>(g.constants[2]), lanes::load<T>(g.constants[3]),
+                                              lanes::load<T>(g.constants[4]), lanes::load<T>(g.constants[5])};
+                ContactHistoryOf<T> h{g.vec(g.shear), g.vec(g.rolling)};
+                const ContactResponseOf<T> r =
+                    HertzHistoryContact<Rolling>::evaluate(kc, s, dt, settings_.rolling_parameters, h);
+                for (int l = 0; l < count; ++l) {
+                    const std::int32_t k = touching[q + l];
+                    const std::int32_t j = partner[k];
+                    live[k] = 1;
+                    if (advance) history[k] = {lane_of(h.shear_displacement, l), lane_of(h.rolling_torque, l)};
+                    const Vec3 f = lane_of(r.force_i, l);
+                    fi += f;
+                    force[j] -= f;
+                    ti += lane_of(r.torque_i, l);
+                    torque[j] += lane_of(r.torque_j, l);
+                }
             }
         }
         force[i] = fi;
@@ -306,8 +370,21 @@ void System::compute_forces_with(bool kick) {
     for (auto& t : lane_torque_) t.resize(n);
     neighbors_.sync_live();
     // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
+    kinematics_.resize(n);
 #pragma omp parallel num_threads(active_threads_)
     {
+#pragma omp for schedule(static)
+        for (std::size_t i = 0; i < n; ++i) {
+            PairKinematics& k = kinematics_[i];
+            for (int c = 0; c < 3; ++c) {
+                k.position[c] = p.position[i][c];
+                k.velocity[c] = p.velocity[i][c];
+                k.angular_velocity[c] = p.angular_velocity[i][c];
+            }
+            k.radius = p.radius[i];
+            k.mass = p.mass[i];
+            k.type = p.type[i];
+        }
 #pragma omp for schedule(static, 1)
         for (int lane = 0; lane < lanes; ++lane) {
             Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();

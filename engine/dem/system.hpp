@@ -92,7 +92,7 @@ private:
     void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);
-    template <class Rolling> void pair_forces_lane_body(int lane, Vec3* force, Vec3* torque);
+    template <class Rolling, class T> void pair_forces_lane_body(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void wall_forces_gravity_and_kick(bool kick);
     template <class Rolling> void compute_forces_with(bool kick);
     bool kick_drift();  // returns true when some particle moved more than half the skin
@@ -105,6 +105,13 @@ private:
     std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
     std::vector<std::int32_t> lane_begin_;
     std::vector<KernelConstants> pair_table_;  // type_count^2, refreshed at rebuilds
+    // What the pair kernel reads of a partner, packed (two cache lines instead of six arrays):
+    // copied from the particle arrays at the start of each force computation.
+    struct PairKinematics {
+        double position[3], radius, velocity[3], mass, angular_velocity[3];
+        std::int32_t type, unused;
+    };
+    std::vector<PairKinematics> kinematics_;
     Rng rng_;
     double time_s_ = 0.0;
     long long step_ = 0;
