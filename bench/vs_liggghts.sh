@@ -29,7 +29,9 @@
 # Memory: peak of the summed VmRSS of the process tree (both MPI ranks), sampled every 0.25 s
 # over the whole timed invocation (loading the restart/checkpoint included), per particle.
 # LIGGGHTS runs under `mpirun -np P` with `processors 2 1 1` for P = 2 (a cut through the axis,
-# so both halves hold the same number of particles); Granary with --threads P. Waiting ranks
+# so both halves hold the same number of particles); Granary with --threads P, held fixed
+# (GRANARY_FIXED_THREADS=1: the thread governor of silo runs, which drops to one thread while
+# that is faster on a loaded machine, is off, as LIGGGHTS's rank count is fixed). Waiting ranks
 # yield and waiting OpenMP threads sleep (OMP_WAIT_POLICY=PASSIVE); POLITE=0 makes both spin.
 # Runs are sequential, each with `nice`; the machine may be shared: the 1-minute load average
 # before each timing is printed with it.
@@ -127,7 +129,7 @@ for CASE in $CASES; do
                 cp "$W/granary_settled.ckpt" "$d/ckpt"
                 cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
                 log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
-                $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
+                GRANARY_FIXED_THREADS=1 $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
                     --checkpoint "$d/ckpt" --set "/cases/$K/run/max_discharge_time_s=$STRETCH" --set "/cases/$K/run/jam_time_s=100" \
                     --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
                 rm -f "$d/ckpt"

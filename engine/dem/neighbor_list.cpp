@@ -117,9 +117,11 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     };
     std::vector<std::int32_t>& bucket_start = scratch_bucket_start_;
     bucket_start.assign(n + 1, 0);
+    sync_live();  // live[k] == 0 spares reading history[k] (most entries are not touching)
+    auto has_history = [&](std::int32_t k) { return live[k] && !history[k].empty(); };
     for (std::size_t i = 0; i < old_n; ++i) {
         std::int32_t live_count = 0;
-        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) live_count += !history[k].empty();
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) live_count += has_history(k);
         if (live_count == 0) continue;
         const std::int32_t owner = new_index_of_old(i);
         if (owner >= 0) bucket_start[owner + 1] += live_count;
@@ -133,7 +135,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             const std::int32_t owner = new_index_of_old(i);
             if (owner < 0) continue;
             for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
-                if (!history[k].empty()) old_contacts[fill[owner]++] = {ids_at_build[partner[k]], history[k]};
+                if (has_history(k)) old_contacts[fill[owner]++] = {ids_at_build[partner[k]], history[k]};
         }
     }
 

@@ -71,8 +71,9 @@ void System::refresh_pair_table() {
 }
 
 void System::rebuild() {
-    // The packed copy is refilled at every force computation; released here, it does not add
-    // to the rebuild's peak memory (the pair lists are reallocated below).
+    // Particles are removed and re-sorted below: the packed copy is refilled before the forces.
+    // Released meanwhile, it does not add to the rebuild's peak memory.
+    kinematics_fresh_ = false;
     std::vector<PairKinematics>().swap(kinematics_);
     std::vector<char> remove(particles.size(), 0);
     for (StepHook* h : hooks_) h->select_removals(*this, remove);
@@ -370,20 +371,14 @@ void System::compute_forces_with(bool kick) {
     for (auto& t : lane_torque_) t.resize(n);
     neighbors_.sync_live();
     // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
+    const bool copy_kinematics_here = !kinematics_fresh_;
+    kinematics_fresh_ = false;
     kinematics_.resize(n);
 #pragma omp parallel num_threads(active_threads_)
     {
+        if (copy_kinematics_here) {
 #pragma omp for schedule(static)
-        for (std::size_t i = 0; i < n; ++i) {
-            PairKinematics& k = kinematics_[i];
-            for (int c = 0; c < 3; ++c) {
-                k.position[c] = p.position[i][c];
-                k.velocity[c] = p.velocity[i][c];
-                k.angular_velocity[c] = p.angular_velocity[i][c];
-            }
-            k.radius = p.radius[i];
-            k.mass = p.mass[i];
-            k.type = p.type[i];
+            for (std::size_t i = 0; i < n; ++i) copy_kinematics(i);
         }
 #pragma omp for schedule(static, 1)
         for (int lane = 0; lane < lanes; ++lane) {
@@ -417,13 +412,16 @@ bool System::kick_drift() {
     const std::int64_t n = static_cast<std::int64_t>(p.size());
     const bool resized = neighbors_.position_at_build.size() != p.size();
     bool moved = false;
+    kinematics_.resize(n);
 #pragma omp parallel for schedule(static) reduction(|| : moved) num_threads(active_threads_)
     for (std::int64_t i = 0; i < n; ++i) {
         p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
         p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
         p.position[i] += dt * p.velocity[i];
+        copy_kinematics(i);
         moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
     }
+    kinematics_fresh_ = clumps.empty();
     if (!clumps.empty()) {  // members (drifted straight above, unkicked) are placed by their clumps
         clumps.kick_drift(p, dt);
         for (std::int64_t i = 0; i < n && !moved && !resized; ++i)

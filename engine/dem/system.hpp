@@ -106,12 +106,25 @@ private:
     std::vector<std::int32_t> lane_begin_;
     std::vector<KernelConstants> pair_table_;  // type_count^2, refreshed at rebuilds
     // What the pair kernel reads of a partner, packed (two cache lines instead of six arrays):
-    // copied from the particle arrays at the start of each force computation.
+    // copied from the particle arrays by the drift (or before a force computation that does
+    // not follow one). Step hooks between the two only read the particles.
     struct PairKinematics {
         double position[3], radius, velocity[3], mass, angular_velocity[3];
         std::int32_t type, unused;
     };
     std::vector<PairKinematics> kinematics_;
+    bool kinematics_fresh_ = false;  // written by kick_drift, nothing moved or re-sorted since
+    void copy_kinematics(std::size_t i) {
+        PairKinematics& k = kinematics_[i];
+        for (int c = 0; c < 3; ++c) {
+            k.position[c] = particles.position[i][c];
+            k.velocity[c] = particles.velocity[i][c];
+            k.angular_velocity[c] = particles.angular_velocity[i][c];
+        }
+        k.radius = particles.radius[i];
+        k.mass = particles.mass[i];
+        k.type = particles.type[i];
+    }
     Rng rng_;
     double time_s_ = 0.0;
     long long step_ = 0;

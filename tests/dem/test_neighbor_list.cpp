@@ -148,6 +148,7 @@ TEST(NeighborList, CarriesHistoriesOverByIdAcrossRebuildAndResorting) {
             h.shear_displacement = Vec3(1e-6 * a, 1e-6 * b, 1e-9 * (a + b));
             h.rolling_torque = Vec3(b, -a, 1.0);
             nl.history[k] = h;
+            nl.live[k] = 1;  // (the list's invariant: live[k] == 0 only for a zero history)
             tagged[IdPair{a, b}] = h;  // (owner id, partner id)
         }
     ASSERT_GT(tagged.size(), 1000u);
