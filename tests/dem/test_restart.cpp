@@ -82,16 +82,22 @@ TEST(Restart, SaveLoadIntoAFreshSystemContinuesBitIdentically) {
     EXPECT_TRUE(a.str() == b.str());
 }
 
+// The checkpoint of a box of ten particles after `steps` steps, and the box it was made in.
+std::string small_box_checkpoint(const test::BoxSpec& box, long long steps) {
+    System sys(test::box_settings());
+    test::add_box_materials_and_walls(sys, box);
+    test::add_box_particles(sys, box);
+    sys.run(steps);
+    std::stringstream checkpoint;
+    sys.save(checkpoint);
+    return checkpoint.str();
+}
+
 TEST(Restart, LoadRejectsACheckpointForADifferentWallSetUp) {
     test::BoxSpec box;
     box.count = 10;
-    SystemSettings s = test::box_settings();
-    System sys(s);
-    test::add_box_materials_and_walls(sys, box);
-    test::add_box_particles(sys, box);
-    sys.run(10);
-    std::stringstream checkpoint;
-    sys.save(checkpoint);
+    const SystemSettings s = test::box_settings();
+    std::stringstream checkpoint(small_box_checkpoint(box, 10));
 
     System no_walls(s);
     no_walls.materials.add_type("grain", {5e6, 0.25, 2500});
@@ -106,13 +112,8 @@ TEST(Restart, LoadRejectsACheckpointForADifferentWallSetUp) {
 TEST(Restart, ACheckpointOfAnotherFormatIsRefusedByName) {
     test::BoxSpec box;
     box.count = 10;
-    SystemSettings s = test::box_settings();
-    System sys(s);
-    test::add_box_materials_and_walls(sys, box);
-    test::add_box_particles(sys, box);
-    std::stringstream checkpoint;
-    sys.save(checkpoint);
-    std::string bytes = checkpoint.str();
+    const SystemSettings s = test::box_settings();
+    std::string bytes = small_box_checkpoint(box, 0);
     bytes[4] = static_cast<char>(bytes[4] + 1);   // the format number follows the 4-byte "GSYS" tag
     std::stringstream other_format(bytes);
     System fresh(s);

@@ -51,6 +51,18 @@ SiloCase tiny_silo(double fines_fraction) {
     return c;
 }
 
+// Masses of one grain of the tiny silo's species (diameters are volume-equivalent, so a dimer
+// weighs what its sphere would).
+const double kCoarseGrainKg = 1348 * 3.14159265 / 6 * std::pow(0.00368, 3);
+const double kFinesGrainKg = 1348 * 3.14159265 / 6 * std::pow(0.0017, 3);
+
+// The fill reaches each species' target mass to within one grain.
+void expect_fill_to_within_one_grain(const SiloResult& r) {
+    ASSERT_EQ(r.fill.size(), 2u);
+    EXPECT_NEAR(r.fill[0].achieved_kg, r.fill[0].target_kg, kCoarseGrainKg);
+    EXPECT_NEAR(r.fill[1].achieved_kg, r.fill[1].target_kg, kFinesGrainKg);
+}
+
 double total_discharged(const TimeSample& s) {
     double m = 0;
     for (double d : s.discharged_kg) m += d;
@@ -63,12 +75,8 @@ TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
     const SiloCase c = tiny_silo(0.3);
     const SiloResult r = run_silo_case(c);
 
-    // Fill reaches each species' target mass to within one particle.
+    expect_fill_to_within_one_grain(r);
     ASSERT_EQ(r.fill.size(), 2u);
-    const double coarse_mass = 1348 * 3.14159265 / 6 * std::pow(0.00368, 3);
-    const double fines_mass = 1348 * 3.14159265 / 6 * std::pow(0.0017, 3);
-    EXPECT_NEAR(r.fill[0].achieved_kg, r.fill[0].target_kg, coarse_mass);
-    EXPECT_NEAR(r.fill[1].achieved_kg, r.fill[1].target_kg, fines_mass);
     EXPECT_GT(r.fill[1].count, r.fill[0].count);
 
     EXPECT_FALSE(r.jammed);
@@ -119,13 +127,10 @@ TEST(SiloRun, DimerGrainsFillDischargeAndLeaveTheSiloWhole) {
     c.species[1].aspect_ratio = 1.4;   // fines dimers
     const SiloResult r = run_silo_case(c);
 
-    // Fill by mass (diameters are volume-equivalent: a grain weighs what its sphere would).
+    // Fill by mass.
+    expect_fill_to_within_one_grain(r);
     ASSERT_EQ(r.fill.size(), 2u);
-    const double coarse_grain = 1348 * 3.14159265 / 6 * std::pow(0.00368, 3);
-    const double fines_grain = 1348 * 3.14159265 / 6 * std::pow(0.0017, 3);
-    EXPECT_NEAR(r.fill[0].achieved_kg, r.fill[0].target_kg, coarse_grain);
-    EXPECT_NEAR(r.fill[1].achieved_kg, r.fill[1].target_kg, fines_grain);
-    EXPECT_NEAR(static_cast<double>(r.fill[0].count), r.fill[0].achieved_kg / coarse_grain, 0.01)
+    EXPECT_NEAR(static_cast<double>(r.fill[0].count), r.fill[0].achieved_kg / kCoarseGrainKg, 0.01)
         << "counts are grains, not member spheres";
     EXPECT_EQ(r.particle_count, r.fill[0].count + r.fill[1].count);
 
