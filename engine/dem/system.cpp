@@ -174,7 +174,7 @@ __attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, Vec
 #endif
 
 namespace {
-// Up to width<T> touching pairs of one owner, gathered lane by lane from the particle arrays.
+// Up to width<T> touching pairs of one owner, gathered lane by lane from the packed kinematics.
 template <class T>
 struct PairGather {
     static constexpr int W = lanes::width<T>;
