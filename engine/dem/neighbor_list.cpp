@@ -92,6 +92,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     const std::int64_t cells = grid.nx * grid.ny * grid.nz;
     std::vector<std::int64_t>& cell_of = scratch_cell_of_;  // scratch buffers: kept between builds
     cell_of.resize(n);
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) cell_of[i] = grid.index(p.position[i]);
     grid.cell_start.assign(cells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[cell_of[i] + 1];
@@ -109,6 +110,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     std::int64_t max_id = p.next_id;
     std::vector<std::int32_t>& index_of_id = scratch_index_of_id_;
     index_of_id.assign(max_id, -1);
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) index_of_id[p.id[i]] = static_cast<std::int32_t>(i);
     const std::size_t old_n = first.empty() ? 0 : first.size() - 1;
     auto new_index_of_old = [&](std::size_t i_old) -> std::int32_t {
@@ -119,6 +121,8 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     bucket_start.assign(n + 1, 0);
     sync_live();  // live[k] == 0 spares reading history[k] (most entries are not touching)
     auto has_history = [&](std::int32_t k) { return live[k] && !history[k].empty(); };
+    // Old owners map one to one onto new ones, so each old owner writes only its own bucket.
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < old_n; ++i) {
         std::int32_t live_count = 0;
         for (std::int32_t k = first[i]; k < first[i + 1]; ++k) live_count += has_history(k);
@@ -127,16 +131,22 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         if (owner >= 0) bucket_start[owner + 1] += live_count;
     }
     for (std::size_t i = 0; i < n; ++i) bucket_start[i + 1] += bucket_start[i];
-    std::vector<OldContact>& old_contacts = scratch_old_contacts_;
-    old_contacts.resize(bucket_start.back());
-    {
-        std::vector<std::int32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
-        for (std::size_t i = 0; i < old_n; ++i) {
-            const std::int32_t owner = new_index_of_old(i);
-            if (owner < 0) continue;
-            for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
-                if (has_history(k)) old_contacts[fill[owner]++] = {ids_at_build[partner[k]], history[k]};
-        }
+    // (Default-initialised, not zeroed; released at the end: no resident memory between builds.)
+    std::unique_ptr<OldContact[]> old_contacts(new OldContact[bucket_start.back()]);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < old_n; ++i) {
+        const std::int32_t owner = new_index_of_old(i);
+        if (owner < 0) continue;
+        std::int32_t b = bucket_start[owner];
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
+            if (has_history(k)) {
+                OldContact& c = old_contacts[b++];
+                c.partner_id = ids_at_build[partner[k]];
+                for (int d = 0; d < 3; ++d) {
+                    c.shear_displacement[d] = history[k].shear_displacement[d];
+                    c.rolling_torque[d] = history[k].rolling_torque[d];
+                }
+            }
     }
 
     // 3. Pair lists: each thread scans a contiguous block of owners into its own buffer;
@@ -181,22 +191,25 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     partner.reserve(first.back());
     for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
     if (static_cast<std::size_t>(first.back()) > history.capacity()) std::vector<ContactHistory>().swap(history);
-    history.assign(first.back(), ContactHistory{});  // reuses the old array when it is large enough
-    live.assign(first.back(), 0);
+    history.resize(first.back());  // reuses the old array when it is large enough; zeroed below
+    live.resize(first.back());
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
+        std::fill(history.begin() + first[i], history.begin() + first[i + 1], ContactHistory{});
+        std::fill(live.begin() + first[i], live.begin() + first[i + 1], 0);
         // Carry over histories: few contacts per owner, so a linear search is cheapest.
         for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) {
             const OldContact& old = old_contacts[b];
             for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
                 if (p.id[partner[k]] == old.partner_id) {
-                    history[k] = old.history;
+                    history[k].shear_displacement = Vec3(old.shear_displacement);
+                    history[k].rolling_torque = Vec3(old.rolling_torque);
                     live[k] = 1;
                     break;
                 }
         }
     }
-    std::vector<OldContact>().swap(old_contacts);  // (released: no resident memory between builds)
+    old_contacts.reset();
     position_at_build = p.position;
     ids_at_build = p.id;
     return order;

@@ -11,6 +11,7 @@
 // A build also sorts the particles by cell (cache locality) and carries contact histories
 // over by particle id, so histories survive both rebuilds and reordering.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "dem/contact_law.hpp"
@@ -60,13 +61,12 @@ private:
     long long builds_ = 0;
     // Scratch buffers of build(), kept so that a rebuild allocates nothing new (no heap growth
     // from buffers of changing sizes between rebuilds).
-    struct OldContact {
+    struct OldContact {  // trivially constructible: its buffer is not zeroed before being filled
         std::int64_t partner_id;
-        ContactHistory history;
+        double shear_displacement[3], rolling_torque[3];
     };
     std::vector<std::int64_t> scratch_cell_of_;
     std::vector<std::int32_t> scratch_index_of_id_, scratch_bucket_start_;
-    std::vector<OldContact> scratch_old_contacts_;
     std::vector<std::vector<std::int32_t>> scratch_block_partners_;
 };
 

@@ -10,7 +10,9 @@ namespace granary::dem {
 template <class T>
 void apply_order(std::vector<T>& a, const std::vector<std::int32_t>& order) {
     std::vector<T> out(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) out[k] = a[order[k]];
+    const std::int64_t n = static_cast<std::int64_t>(order.size());
+#pragma omp parallel for schedule(static) if (n >= 16384)  // (a rebuild's serial part otherwise)
+    for (std::int64_t k = 0; k < n; ++k) out[k] = a[order[k]];
     a.swap(out);
 }
 

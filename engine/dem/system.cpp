@@ -73,8 +73,7 @@ void System::refresh_pair_table() {
 void System::rebuild() {
     // Particles are removed and re-sorted below: the packed copy is refilled before the forces.
     // Released meanwhile, it does not add to the rebuild's peak memory.
-    kinematics_fresh_ = false;
-    std::vector<PairKinematics>().swap(kinematics_);
+    size_kinematics(0);
     std::vector<char> remove(particles.size(), 0);
     for (StepHook* h : hooks_) h->select_removals(*this, remove);
     if (std::find(remove.begin(), remove.end(), 1) != remove.end()) {
@@ -223,7 +222,7 @@ template <class Rolling, class T>
     const std::int32_t* first = neighbors_.first.data();
     const std::int32_t* partner = neighbors_.partner.data();
     ContactHistory* history = neighbors_.history.data();
-    const PairKinematics* kin = kinematics_.data();
+    const PairKinematics* kin = kinematics_.get();
     // Two passes per owner: a branch-free filter collects the touching pairs (about half of the
     // list, in no predictable pattern) and the opened ones whose history is to be reset (rare),
     // then the kernel runs over the touching ones alone, W at a time, in list order.
@@ -371,9 +370,9 @@ void System::compute_forces_with(bool kick) {
     for (auto& t : lane_torque_) t.resize(n);
     neighbors_.sync_live();
     // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
+    size_kinematics(n);
     const bool copy_kinematics_here = !kinematics_fresh_;
     kinematics_fresh_ = false;
-    kinematics_.resize(n);
 #pragma omp parallel num_threads(active_threads_)
     {
         if (copy_kinematics_here) {
@@ -412,7 +411,7 @@ bool System::kick_drift() {
     const std::int64_t n = static_cast<std::int64_t>(p.size());
     const bool resized = neighbors_.position_at_build.size() != p.size();
     bool moved = false;
-    kinematics_.resize(n);
+    size_kinematics(n);
 #pragma omp parallel for schedule(static) reduction(|| : moved) num_threads(active_threads_)
     for (std::int64_t i = 0; i < n; ++i) {
         p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];

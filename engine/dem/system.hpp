@@ -112,8 +112,16 @@ private:
         double position[3], radius, velocity[3], mass, angular_velocity[3];
         std::int32_t type, unused;
     };
-    std::vector<PairKinematics> kinematics_;
+    // Default-initialised (not zeroed): its pages are first touched by the parallel copy.
+    std::unique_ptr<PairKinematics[]> kinematics_;
+    std::size_t kinematics_size_ = 0;
     bool kinematics_fresh_ = false;  // written by kick_drift, nothing moved or re-sorted since
+    void size_kinematics(std::size_t n) {
+        if (n == kinematics_size_) return;
+        kinematics_.reset(n ? new PairKinematics[n] : nullptr);
+        kinematics_size_ = n;
+        kinematics_fresh_ = false;
+    }
     void copy_kinematics(std::size_t i) {
         PairKinematics& k = kinematics_[i];
         for (int c = 0; c < 3; ++c) {

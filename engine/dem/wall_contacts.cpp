@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include <omp.h>
-
 namespace granary::dem {
 
 void WallContactList::build(const ParticleStore& p, const std::vector<std::unique_ptr<Wall>>& walls,
@@ -20,43 +18,44 @@ void WallContactList::build(const ParticleStore& p, const std::vector<std::uniqu
     std::sort(old.begin(), old.end(), [](const Old& a, const Old& b) { return a.id < b.id; });
 
     const std::size_t n = p.size();
-    // Candidates: each thread scans a contiguous block of particles into its own flat buffers;
-    // concatenated in thread order they are the CSR in particle order.
+    // Candidates: fixed blocks of particles, each scanned into its own buffers by whichever
+    // thread takes it (dynamic: the wall particles are bunched, e.g. in the hopper, at the
+    // start of the particle order); concatenated in block order they are the CSR.
     first.assign(n + 1, 0);
-    std::vector<std::vector<std::int32_t>> block_walls, block_prims;
+    constexpr std::size_t kBlock = 1024;
+    const std::size_t blocks = (n + kBlock - 1) / kBlock;
+    std::vector<std::vector<std::int32_t>> block_walls(blocks), block_prims(blocks);
 #pragma omp parallel
     {
-#pragma omp single
-        {
-            block_walls.resize(omp_get_num_threads());
-            block_prims.resize(omp_get_num_threads());
-        }
-        std::vector<std::int32_t>& bw = block_walls[omp_get_thread_num()];
-        std::vector<std::int32_t>& bp = block_prims[omp_get_thread_num()];
         std::vector<int> found;
-#pragma omp for schedule(static)
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::size_t before = bw.size();
-            for (std::size_t w = 0; w < walls.size(); ++w) {
-                if (!walls[w]->active()) continue;
-                found.clear();
-                walls[w]->candidates(p.position[i], p.radius[i] + skin, found);
-                for (int prim : found) {
-                    bw.push_back(static_cast<std::int32_t>(w));
-                    bp.push_back(prim);
+#pragma omp for schedule(dynamic, 1)
+        for (std::size_t b = 0; b < blocks; ++b) {
+            std::vector<std::int32_t>& bw = block_walls[b];
+            std::vector<std::int32_t>& bp = block_prims[b];
+            for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+                const std::size_t before = bw.size();
+                for (std::size_t w = 0; w < walls.size(); ++w) {
+                    if (!walls[w]->active()) continue;
+                    found.clear();
+                    walls[w]->candidates(p.position[i], p.radius[i] + skin, found);
+                    for (int prim : found) {
+                        bw.push_back(static_cast<std::int32_t>(w));
+                        bp.push_back(prim);
+                    }
                 }
+                first[i + 1] = static_cast<std::int32_t>(bw.size() - before);
             }
-            first[i + 1] = static_cast<std::int32_t>(bw.size() - before);
         }
     }
     for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
     candidate_wall.clear();
     candidate_primitive.clear();
-    for (std::size_t t = 0; t < block_walls.size(); ++t) {
-        candidate_wall.insert(candidate_wall.end(), block_walls[t].begin(), block_walls[t].end());
-        candidate_primitive.insert(candidate_primitive.end(), block_prims[t].begin(), block_prims[t].end());
+    for (std::size_t b = 0; b < blocks; ++b) {
+        candidate_wall.insert(candidate_wall.end(), block_walls[b].begin(), block_walls[b].end());
+        candidate_primitive.insert(candidate_primitive.end(), block_prims[b].begin(), block_prims[b].end());
     }
     slots.assign(first.back(), WallSlot{});
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
         // Slots: one per candidate, the live histories of this particle first.
         auto it = std::lower_bound(old.begin(), old.end(), p.id[i],
