@@ -545,6 +545,7 @@ void System::load(std::istream& in) {
     r.value(time_s_);
     r.value(rebuild_pending_);
     r.value(forces_current_);
+    kinematics_fresh_ = false;  // the packed copy (not saved) is of the state before the load
     rng_.set_state(r.value<std::array<std::uint64_t, 4>>());
     ParticleStore& p = particles;
     r.tag("PART");
