@@ -59,12 +59,14 @@ public:
 private:
     double skin_;
     long long builds_ = 0;
-    // Scratch buffers of build(), kept so that a rebuild allocates nothing new (no heap growth
-    // from buffers of changing sizes between rebuilds).
-    struct OldContact {  // trivially constructible: its buffer is not zeroed before being filled
+    // A live history of the old list, copied out during build(). Trivially constructible: the
+    // buffer, allocated per build and released after it, is not zeroed before being filled.
+    struct OldContact {
         std::int64_t partner_id;
         double shear_displacement[3], rolling_torque[3];
     };
+    // Scratch buffers of build(), kept so that a rebuild allocates nothing new (no heap growth
+    // from buffers of changing sizes between rebuilds).
     std::vector<std::int64_t> scratch_cell_of_;
     std::vector<std::int32_t> scratch_index_of_id_, scratch_bucket_start_;
     std::vector<std::vector<std::int32_t>> scratch_block_partners_;
