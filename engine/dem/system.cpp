@@ -173,26 +173,31 @@ __attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, Vec
 #endif
 
 namespace {
-// Up to width<T> touching pairs of one owner, gathered lane by lane from the packed kinematics.
+// Up to width<T> touching pairs, gathered lane by lane from the packed kinematics.
 template <class T>
 struct PairGather {
     static constexpr int W = lanes::width<T>;
-    alignas(32) double d[3][W], radius[W], mass[W], velocity[3][W], omega[3][W];
+    alignas(32) double d[3][W], radius_i[W], radius_j[W], mass_i[W], mass_j[W];
+    alignas(32) double velocity_i[3][W], velocity_j[3][W], omega_i[3][W], omega_j[3][W];
     alignas(32) double shear[3][W], rolling[3][W];
     alignas(32) double constants[6][W];
 
     template <class Kinematics>
-    [[gnu::always_inline]] void set(int l, const Kinematics& kj, const Vec3& xi, const KernelConstants& kc,
+    [[gnu::always_inline]] void set(int l, const Kinematics& ki, const Kinematics& kj, const KernelConstants& kc,
                                     const ContactHistory& h) {
         for (int c = 0; c < 3; ++c) {
-            d[c][l] = xi[c] - kj.position[c];
-            velocity[c][l] = kj.velocity[c];
-            omega[c][l] = kj.angular_velocity[c];
+            d[c][l] = ki.position[c] - kj.position[c];
+            velocity_i[c][l] = ki.velocity[c];
+            velocity_j[c][l] = kj.velocity[c];
+            omega_i[c][l] = ki.angular_velocity[c];
+            omega_j[c][l] = kj.angular_velocity[c];
             shear[c][l] = h.shear_displacement[c];
             rolling[c][l] = h.rolling_torque[c];
         }
-        radius[l] = kj.radius;
-        mass[l] = kj.mass;
+        radius_i[l] = ki.radius;
+        radius_j[l] = kj.radius;
+        mass_i[l] = ki.mass;
+        mass_j[l] = kj.mass;
         const double k[6] = {kc.normal_stiffness_factor, kc.normal_dashpot_stiffness, kc.tangential_stiffness_factor,
                              kc.damping_factor, kc.pc.sliding_friction, kc.pc.rolling_friction};
         for (int c = 0; c < 6; ++c) constants[c][l] = k[c];
@@ -213,7 +218,6 @@ template <class T>
 template <class Rolling, class T>
 [[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, Vec3* force, Vec3* torque) {
     constexpr int W = lanes::width<T>;
-    ParticleStore& p = particles;
     const bool advance = advance_histories_;
     const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
     const int types = materials.type_count();
@@ -223,69 +227,78 @@ template <class Rolling, class T>
     const std::int32_t* partner = neighbors_.partner.data();
     ContactHistory* history = neighbors_.history.data();
     const PairKinematics* kin = kinematics_.get();
-    // Two passes per owner: a branch-free filter collects the touching pairs (about half of the
-    // list, in no predictable pattern) and the opened ones whose history is to be reset (rare),
-    // then the kernel runs over the touching ones alone, W at a time, in list order.
-    constexpr std::int32_t kChunk = 64;
-    std::int32_t touching[kChunk], opened[kChunk];
+    // A branch-free filter collects the touching pairs (about 40 % of the list, in no
+    // predictable pattern) into a batch that spans owners, and resets the histories of the
+    // opened ones (rare); the kernel then runs over the batch W contacts at a time, and the
+    // results are added in batch order, which is list order. (Batched per owner instead, the
+    // W lanes were half empty: an owner has two touching pairs on average.) Every particle's
+    // force gets the same additions in the same order as in a loop over the list, one pair
+    // at a time.
+    constexpr int kBatch = 64;
+    std::int32_t batch_entry[kBatch], batch_owner[kBatch];
+    int m = 0;
     PairGather<T> g;
-    for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
-        const Vec3 xi = p.position[i];
-        const double ri = p.radius[i];
-        const int type_row = p.type[i] * types;
-        const T ri_t = lanes::broadcast<T>(ri), mi_t = lanes::broadcast<T>(p.mass[i]);
-        const lanes::Vec3Of<T> vi = broadcast<T>(p.velocity[i]), wi = broadcast<T>(p.angular_velocity[i]);
-        Vec3 fi = force[i], ti = torque[i];  // only i's own pairs add to i while i is the owner
-        for (std::int32_t k0 = first[i]; k0 < first[i + 1]; k0 += kChunk) {
-            const std::int32_t k1 = std::min(first[i + 1], k0 + kChunk);
-            int m = 0, o = 0;
-            for (std::int32_t k = k0; k < k1; ++k) {
-                const PairKinematics& kj = kin[partner[k]];
-                const double sum_r = ri + kj.radius;
-                const double dx = xi.x() - kj.position[0], dy = xi.y() - kj.position[1], dz = xi.z() - kj.position[2];
-                const int touch = (dx * dx + dy * dy) + dz * dz < sum_r * sum_r;  // squaredNorm's order
-                touching[m] = k;
-                m += touch;
-                opened[o] = k;
-                o += (touch ^ 1) & live[k];  // live[k] == 0: the history is known to be zero
+    const auto run_batch = [&]() __attribute__((always_inline)) {  // (inlined: the AVX2 target applies)
+        for (int q = 0; q < m; q += W) {
+            const int count = std::min(W, m - q);
+            for (int l = 0; l < W; ++l) {  // spare lanes repeat the last contact, unused
+                const int b = q + std::min(l, count - 1);
+                const PairKinematics& ki = kin[batch_owner[b]];
+                const PairKinematics& kj = kin[partner[batch_entry[b]]];
+                g.set(l, ki, kj, pair_table[ki.type * types + kj.type], history[batch_entry[b]]);
             }
-            if (advance)  // (a recomputation of stale forces leaves the histories as they are)
-                for (int q = 0; q < o; ++q) {  // contact open: history reset
-                    history[opened[q]] = ContactHistory{};
-                    live[opened[q]] = 0;
-                }
-            for (int q = 0; q < m; q += W) {
-                const int count = std::min(W, m - q);
-                for (int l = 0; l < W; ++l) {  // spare lanes repeat the last contact, unused
-                    const std::int32_t k = touching[q + std::min(l, count - 1)];
-                    const PairKinematics& kj = kin[partner[k]];
-                    g.set(l, kj, xi, pair_table[type_row + kj.type], history[k]);
-                }
-                const ContactStateOf<T> s =
-                    pair_state<T>(g.vec(g.d), ri_t, lanes::load<T>(g.radius), mi_t, lanes::load<T>(g.mass), vi,
-                                  g.vec(g.velocity), wi, g.vec(g.omega));
-                const KernelConstantsOf<T> kc{lanes::load<T>(g.constants[0]), lanes::load<T>(g.constants[1]),
-                                              lanes::load<T>(g.constants[2]), lanes::load<T>(g.constants[3]),
-                                              lanes::load<T>(g.constants[4]), lanes::load<T>(g.constants[5])};
-                ContactHistoryOf<T> h{g.vec(g.shear), g.vec(g.rolling)};
-                const ContactResponseOf<T> r =
-                    HertzHistoryContact<Rolling>::evaluate(kc, s, dt, settings_.rolling_parameters, h);
-                for (int l = 0; l < count; ++l) {
-                    const std::int32_t k = touching[q + l];
-                    const std::int32_t j = partner[k];
-                    live[k] = 1;
-                    if (advance) history[k] = {lane_of(h.shear_displacement, l), lane_of(h.rolling_torque, l)};
-                    const Vec3 f = lane_of(r.force_i, l);
-                    fi += f;
-                    force[j] -= f;
-                    ti += lane_of(r.torque_i, l);
-                    torque[j] += lane_of(r.torque_j, l);
-                }
+            const ContactStateOf<T> s =
+                pair_state<T>(g.vec(g.d), lanes::load<T>(g.radius_i), lanes::load<T>(g.radius_j),
+                              lanes::load<T>(g.mass_i), lanes::load<T>(g.mass_j), g.vec(g.velocity_i),
+                              g.vec(g.velocity_j), g.vec(g.omega_i), g.vec(g.omega_j));
+            const KernelConstantsOf<T> kc{lanes::load<T>(g.constants[0]), lanes::load<T>(g.constants[1]),
+                                          lanes::load<T>(g.constants[2]), lanes::load<T>(g.constants[3]),
+                                          lanes::load<T>(g.constants[4]), lanes::load<T>(g.constants[5])};
+            ContactHistoryOf<T> h{g.vec(g.shear), g.vec(g.rolling)};
+            const ContactResponseOf<T> r =
+                HertzHistoryContact<Rolling>::evaluate(kc, s, dt, settings_.rolling_parameters, h);
+            for (int l = 0; l < count; ++l) {
+                const std::int32_t k = batch_entry[q + l], i = batch_owner[q + l], j = partner[k];
+                live[k] = 1;
+                if (advance) history[k] = {lane_of(h.shear_displacement, l), lane_of(h.rolling_torque, l)};
+                const Vec3 f = lane_of(r.force_i, l);
+                force[i] += f;
+                force[j] -= f;
+                torque[i] += lane_of(r.torque_i, l);
+                torque[j] += lane_of(r.torque_j, l);
             }
         }
-        force[i] = fi;
-        torque[i] = ti;
+        m = 0;
+    };
+    // The filter's partner reads go by index, which no hardware prefetcher follows, and the
+    // histories are read sparsely (only the touching ones): both are prefetched a fixed number
+    // of entries ahead. (Without it the first partner read took 14 % of the loop's samples.)
+    constexpr std::int32_t kPrefetchAhead = 16;
+    const std::int32_t last_entry = first[lane_begin_[lane + 1]] - 1;  // (read only if the lane has entries)
+    for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
+        const PairKinematics& ki = kin[i];
+        const double xi = ki.position[0], yi = ki.position[1], zi = ki.position[2], ri = ki.radius;
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) {
+            const std::int32_t k_ahead = std::min(k + kPrefetchAhead, last_entry);
+            const char* ahead = reinterpret_cast<const char*>(&kin[partner[k_ahead]]);
+            __builtin_prefetch(ahead);
+            __builtin_prefetch(ahead + 64);  // (a record spans two cache lines)
+            __builtin_prefetch(&history[k_ahead]);
+            const PairKinematics& kj = kin[partner[k]];
+            const double sum_r = ri + kj.radius;
+            const double dx = xi - kj.position[0], dy = yi - kj.position[1], dz = zi - kj.position[2];
+            const int touch = (dx * dx + dy * dy) + dz * dz < sum_r * sum_r;  // squaredNorm's order
+            batch_entry[m] = k;
+            batch_owner[m] = i;
+            m += touch;
+            if (!touch && live[k] && advance) {  // contact open: history reset (live[k] == 0: known zero)
+                history[k] = ContactHistory{};    // (a recomputation of stale forces leaves it as it is)
+                live[k] = 0;
+            }
+            if (m == kBatch) run_batch();
+        }
     }
+    run_batch();
 }
 
 template <class Rolling>
