@@ -291,8 +291,11 @@ template <class Rolling, class T>
             batch_entry[m] = k;
             batch_owner[m] = i;
             m += touch;
-            if (!touch && live[k] && advance) {  // contact open: history reset (live[k] == 0: known zero)
-                history[k] = ContactHistory{};    // (a recomputation of stale forces leaves it as it is)
+            // Contact open (rare): history reset; live[k] == 0: known to be zero. Evaluated without
+            // a branch on touch, which is unpredictable.
+            const int opened = (touch ^ 1) & live[k];
+            if (opened && advance) {  // (a recomputation of stale forces leaves the history as it is)
+                history[k] = ContactHistory{};
                 live[k] = 0;
             }
             if (m == kBatch) run_batch();
