@@ -183,6 +183,17 @@ MeshWall::MeshWall(int material_type, std::string label, std::span<const Triangl
     build_edges(tolerance);
     classify(options.coplanar_angle);
     build_bins(options.bin_size);
+    build_planes();
+}
+
+void MeshWall::build_planes() {
+    planes_.resize(faces_.size());
+    for (int f = 0; f < num_faces(); ++f) {
+        if (degenerate(f)) continue;  // (never tested)
+        const Triangle t = triangle(f);
+        const Vec3 n = (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]).normalized();
+        planes_[f] = {n, n.dot(t.v[0])};
+    }
 }
 
 void MeshWall::weld(std::span<const Triangle> triangles, double tolerance) {
@@ -337,7 +348,7 @@ void MeshWall::candidates(const Vec3& x, double range, std::vector<int>& out) co
     std::sort(out.begin() + begin, out.end());
     out.erase(std::unique(out.begin() + begin, out.end()), out.end());
     out.erase(std::remove_if(out.begin() + begin, out.end(),
-                             [&](int f) { return distance2(f, x) >= range * range; }),
+                             [&](int f) { return !near_plane(f, x, range) || distance2(f, x) >= range * range; }),
               out.end());
 }
 
@@ -347,6 +358,7 @@ void MeshWall::touches(const Vec3& x, double radius, std::span<const int> candid
     const std::size_t begin = out.size();
     for (int f : candidates) {
         if (degenerate(f)) continue;
+        if (!near_plane(f, x, radius)) continue;
         const TrianglePoint hit = closest_point_on_triangle(x, triangle(f));
         if ((hit.point - x).squaredNorm() >= radius * radius) continue;
         int feature;
