@@ -207,10 +207,6 @@ struct PairGather {
     }
 };
 
-template <class T>
-[[gnu::always_inline]] inline lanes::Vec3Of<T> broadcast(const Vec3& v) {
-    return {lanes::broadcast<T>(v.x()), lanes::broadcast<T>(v.y()), lanes::broadcast<T>(v.z())};
-}
 [[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<double>& v, int) { return {v.x, v.y, v.z}; }
 [[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<lanes::Pack4>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
 }  // namespace
