@@ -1,5 +1,7 @@
 #include "dem/neighbor_list.hpp"
 
+#include "dem/huge_page_array.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -76,6 +78,14 @@ CellGrid make_grid(const ParticleStore& p, double skin) {
     return g;
 }
 
+// The pair count changes a little at every build: grown to exactly its size, an array would
+// be reallocated (and its fresh pages faulted in) whenever the count exceeds its last maximum.
+// The headroom costs no resident memory: pages never touched are not backed.
+template <class T>
+void reserve_with_headroom(std::vector<T>& v, std::size_t n) {
+    if (n > v.capacity()) v.reserve(n + n / 8);
+}
+
 // Pair owner rule: the larger particle, ties broken by the lower id (stable under sorting).
 inline bool owns(const ParticleStore& p, std::int32_t i, std::int32_t j) {
     return p.radius[i] > p.radius[j] || (p.radius[i] == p.radius[j] && p.id[i] < p.id[j]);
@@ -132,7 +142,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     }
     for (std::size_t i = 0; i < n; ++i) bucket_start[i + 1] += bucket_start[i];
     // (Default-initialised, not zeroed; released at the end: no resident memory between builds.)
-    std::unique_ptr<OldContact[]> old_contacts(new OldContact[bucket_start.back()]);
+    HugePageArray<OldContact> old_contacts(bucket_start.back());
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < old_n; ++i) {
         const std::int32_t owner = new_index_of_old(i);
@@ -188,10 +198,14 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     }
     for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
     partner.clear();
-    partner.reserve(first.back());
+    reserve_with_headroom(partner, first.back());
     for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
-    if (static_cast<std::size_t>(first.back()) > history.capacity()) std::vector<ContactHistory>().swap(history);
+    if (static_cast<std::size_t>(first.back()) > history.capacity()) {
+        std::vector<ContactHistory>().swap(history);  // released before the new one: peak memory
+        reserve_with_headroom(history, first.back());
+    }
     history.resize(first.back());  // reuses the old array when it is large enough; zeroed below
+    reserve_with_headroom(live, first.back());
     live.resize(first.back());
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "dem/contact_law.hpp"
+#include "dem/huge_page_array.hpp"
 #include "dem/material.hpp"
 #include "dem/neighbor_list.hpp"
 #include "dem/particles.hpp"
@@ -113,13 +114,12 @@ private:
         std::int32_t type, unused;
     };
     // Default-initialised (not zeroed): its pages are first touched by the parallel copy.
-    std::unique_ptr<PairKinematics[]> kinematics_;
-    std::size_t kinematics_size_ = 0;
+    // Released at rebuilds (peak memory) and allocated again: hence huge pages.
+    HugePageArray<PairKinematics> kinematics_;
     bool kinematics_fresh_ = false;  // written by kick_drift, nothing moved or re-sorted since
     void size_kinematics(std::size_t n) {
-        if (n == kinematics_size_) return;
-        kinematics_.reset(n ? new PairKinematics[n] : nullptr);
-        kinematics_size_ = n;
+        if (n == kinematics_.size()) return;
+        kinematics_ = HugePageArray<PairKinematics>(n);
         kinematics_fresh_ = false;
     }
     void copy_kinematics(std::size_t i) {

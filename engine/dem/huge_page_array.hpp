@@ -1,0 +1,58 @@
+#pragma once
+// Arrays of megabytes that are allocated afresh at every neighbour rebuild (the packed pair
+// kinematics, the carried-over histories) are backed by transparent huge pages (2 MB) where the
+// kernel offers them (Linux, THP "madvise" or "always"). A fresh 4 KB page costs a fault on its
+// first touch, and a fault costs microseconds: measured here 12 us (a VM with page-table
+// isolation), i.e. 13 ms to first touch 4 MB, against 0.2 ms with huge pages.
+//
+// Arrays under 2 MB come from the heap, as with operator new.
+#include <cstddef>
+#include <memory>
+#include <new>
+#include <type_traits>
+
+namespace granary::dem {
+
+namespace huge_pages {
+void* allocate(std::size_t bytes);               // never null (throws std::bad_alloc)
+void release(void* p, std::size_t bytes) noexcept;
+}  // namespace huge_pages
+
+// A fixed-size array of trivially constructible T, default-initialised (not zeroed: its pages
+// are first touched by whoever fills it, e.g. in parallel).
+template <class T>
+class HugePageArray {
+    static_assert(std::is_trivially_default_constructible_v<T> && std::is_trivially_destructible_v<T>);
+
+public:
+    HugePageArray() = default;
+    explicit HugePageArray(std::size_t n) : data_(n ? static_cast<T*>(huge_pages::allocate(n * sizeof(T))) : nullptr), size_(n) {}
+    HugePageArray(HugePageArray&& o) noexcept : data_(o.data_), size_(o.size_) { o.data_ = nullptr, o.size_ = 0; }
+    HugePageArray& operator=(HugePageArray&& o) noexcept {
+        if (this != &o) {
+            reset();
+            data_ = o.data_, size_ = o.size_;
+            o.data_ = nullptr, o.size_ = 0;
+        }
+        return *this;
+    }
+    HugePageArray(const HugePageArray&) = delete;
+    HugePageArray& operator=(const HugePageArray&) = delete;
+    ~HugePageArray() { reset(); }
+
+    void reset() noexcept {
+        if (data_) huge_pages::release(data_, size_ * sizeof(T));
+        data_ = nullptr, size_ = 0;
+    }
+    std::size_t size() const { return size_; }
+    T* get() { return data_; }
+    const T* get() const { return data_; }
+    T& operator[](std::size_t i) { return data_[i]; }
+    const T& operator[](std::size_t i) const { return data_[i]; }
+
+private:
+    T* data_ = nullptr;
+    std::size_t size_ = 0;
+};
+
+}  // namespace granary::dem
