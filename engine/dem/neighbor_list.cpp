@@ -87,8 +87,9 @@ void reserve_with_headroom(std::vector<T>& v, std::size_t n) {
 }
 
 // Pair owner rule: the larger particle, ties broken by the lower id (stable under sorting).
+// (Bitwise operators: evaluated without branches, see build().)
 inline bool owns(const ParticleStore& p, std::int32_t i, std::int32_t j) {
-    return p.radius[i] > p.radius[j] || (p.radius[i] == p.radius[j] && p.id[i] < p.id[j]);
+    return (p.radius[i] > p.radius[j]) | ((p.radius[i] == p.radius[j]) & (p.id[i] < p.id[j]));
 }
 
 }  // namespace
@@ -181,19 +182,28 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             const std::int64_t cy = grid.coord(xi.y(), grid.origin.y(), grid.ny);
             const std::int64_t cz = grid.coord(xi.z(), grid.origin.z(), grid.nz);
             const std::size_t before = out.size();
+            std::size_t m = before;
             for (std::int64_t z = std::max<std::int64_t>(0, cz - reach); z <= std::min(grid.nz - 1, cz + reach); ++z)
                 for (std::int64_t y = std::max<std::int64_t>(0, cy - reach); y <= std::min(grid.ny - 1, cy + reach); ++y) {
                     // Cells of one row are contiguous in the sorted particle order.
                     const std::int64_t row = (z * grid.ny + y) * grid.nx;
                     const std::int64_t x0 = std::max<std::int64_t>(0, cx - reach);
                     const std::int64_t x1 = std::min(grid.nx - 1, cx + reach);
-                    for (std::int32_t j = grid.cell_start[row + x0]; j < grid.cell_start[row + x1 + 1]; ++j) {
-                        if (!owns(p, static_cast<std::int32_t>(i), j) || (clump_i >= 0 && p.clump[j] == clump_i)) continue;
+                    const std::int32_t j0 = grid.cell_start[row + x0], j1 = grid.cell_start[row + x1 + 1];
+                    out.resize(m + (j1 - j0));
+                    std::int32_t* slot = out.data();
+                    // Every candidate is written and kept or overwritten, without a branch: the
+                    // tests go either way in no pattern (owner rule about half the time).
+                    for (std::int32_t j = j0; j < j1; ++j) {
+                        const bool other_body = (clump_i < 0) | (p.clump[j] != clump_i);
                         const double cut = ri + p.radius[j] + skin_;
-                        if ((p.position[j] - xi).squaredNorm() < cut * cut) out.push_back(j);
+                        const bool near = (p.position[j] - xi).squaredNorm() < cut * cut;
+                        slot[m] = j;
+                        m += owns(p, static_cast<std::int32_t>(i), j) & other_body & near;
                     }
                 }
-            first[i + 1] = static_cast<std::int32_t>(out.size() - before);
+            out.resize(m);
+            first[i + 1] = static_cast<std::int32_t>(m - before);
         }
     }
     for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
