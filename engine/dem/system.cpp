@@ -101,7 +101,28 @@ void System::rebuild() {
         while (lane < lanes && neighbors_.first[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
     lane_force_.resize(lanes - 1);
     lane_torque_.resize(lanes - 1);
+    find_lane_reach();
     rebuild_pending_ = false;
+}
+
+void System::find_lane_reach() {
+    const int lanes = settings_.force_lanes;
+    lane_reach_begin_.assign(lanes, 0);
+    lane_reach_end_.assign(lanes, 0);
+    // (A checkpoint written before the first build has no lanes yet: the next step builds them.)
+    const bool lists_built = lane_begin_.size() == static_cast<std::size_t>(lanes) + 1 &&
+                             neighbors_.first.size() > static_cast<std::size_t>(lane_begin_.back());
+    if (!lists_built) return;
+#pragma omp parallel for schedule(static, 1) num_threads(active_threads_)
+    for (int lane = 1; lane < lanes; ++lane) {
+        std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
+        for (std::int32_t k = neighbors_.first[lo]; k < neighbors_.first[hi]; ++k) {
+            lo = std::min(lo, neighbors_.partner[k]);
+            hi = std::max(hi, neighbors_.partner[k] + 1);
+        }
+        lane_reach_begin_[lane] = lo;
+        lane_reach_end_[lane] = hi;
+    }
 }
 
 namespace {
@@ -316,10 +337,13 @@ void System::wall_forces_gravity_and_kick(bool kick) {
         std::vector<char> used;
 #pragma omp for schedule(dynamic, 256)
         for (std::int64_t i = 0; i < n; ++i) {
-            for (std::size_t l = 0; l < lane_force_.size(); ++l) {  // fixed lane order
-                p.force[i] += lane_force_[l][i];
-                p.torque[i] += lane_torque_[l][i];
-            }
+            // Fixed lane order. Outside its reach a lane's arrays hold zeros, and x + 0 == x for
+            // every x these sums can hold (they start at +0, so none is -0).
+            for (std::size_t l = 0; l < lane_force_.size(); ++l)
+                if (i >= lane_reach_begin_[l + 1] && i < lane_reach_end_[l + 1]) {
+                    p.force[i] += lane_force_[l][i];
+                    p.torque[i] += lane_torque_[l][i];
+                }
             const std::int32_t begin = wall_contacts_.first[i], end = wall_contacts_.first[i + 1];
             if (begin < end) {
                 used.assign(end - begin, 0);
@@ -395,8 +419,12 @@ void System::compute_forces_with(bool kick) {
         for (int lane = 0; lane < lanes; ++lane) {
             Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
             Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
-            std::fill(f, f + n, Vec3::Zero());  // each lane zeroes its own arrays, in parallel
-            std::fill(t, t + n, Vec3::Zero());
+            // Each lane zeroes its own arrays, in parallel: all of particles.force (the sums),
+            // the reach of the others.
+            const std::size_t begin = lane == 0 ? 0 : lane_reach_begin_[lane];
+            const std::size_t end = lane == 0 ? n : lane_reach_end_[lane];
+            std::fill(f + begin, f + end, Vec3::Zero());
+            std::fill(t + begin, t + end, Vec3::Zero());
             pair_forces_lane<Rolling>(lane, f, t);
         }
         wall_forces_gravity_and_kick<Rolling>(kick);
@@ -584,6 +612,7 @@ void System::load(std::istream& in) {
     r.vector(lane_begin_);
     lane_force_.resize(settings_.force_lanes - 1);
     lane_torque_.resize(settings_.force_lanes - 1);
+    find_lane_reach();
     refresh_pair_table();
 }
 

@@ -90,6 +90,7 @@ private:
     void use_threads(int t);
     void rebuild();
     void refresh_pair_table();
+    void find_lane_reach();
     void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);
@@ -105,6 +106,9 @@ private:
     WallContactList wall_contacts_;
     std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
     std::vector<std::int32_t> lane_begin_;
+    // The particle range each lane >= 1 writes (its owners and their partners, neighbours in
+    // the cell order): only that much of its arrays is zeroed and added (find_lane_reach()).
+    std::vector<std::int32_t> lane_reach_begin_, lane_reach_end_;
     std::vector<KernelConstants> pair_table_;  // type_count^2, refreshed at rebuilds
     // What the pair kernel reads of a partner, packed (two cache lines instead of six arrays):
     // copied from the particle arrays by the drift (or before a force computation that does
