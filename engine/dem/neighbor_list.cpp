@@ -22,6 +22,13 @@ namespace {
 // memory more than the live data at 31 755 particles. A fixed threshold (which turns the dynamic
 // one off) keeps blocks of 2 MB and more in their own mappings, returned when freed.
 const bool kFixedMmapThreshold = mallopt(M_MMAP_THRESHOLD, 2 << 20) == 1;
+// Below that, permute() swaps every particle array for a new one at each rebuild. By default
+// glibc gives the top of the heap back to the kernel when 128 KB of it are free, so the next
+// rebuild faults the same pages in again (page by page, microseconds each): half the page
+// faults left in a discharge. Kept up to 32 MB, the heap's freed blocks are reused; the peak
+// resident memory is the same (it is reached during the permutation either way): measured on
+// the `perf` case, 0.02 s, page faults 14 739 -> 7 439, peak RSS 30.68 -> 30.58 MB.
+const bool kTrimThreshold = mallopt(M_TRIM_THRESHOLD, 32 << 20) == 1;
 }  // namespace
 #endif
 

@@ -321,78 +321,90 @@ template <class Rolling, class T>
     run_batch();
 }
 
+// The wall contacts of particle i (it has candidates), added to its force and torque.
 template <class Rolling>
-void System::wall_forces_gravity_and_kick(bool kick) {
+[[gnu::noinline]] void System::add_wall_forces(std::int32_t i, std::vector<WallTouch>& touches, std::vector<char>& used) {
     ParticleStore& p = particles;
     const bool advance = advance_histories_;
     const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
+    const std::int32_t begin = wall_contacts_.first[i], end = wall_contacts_.first[i + 1];
+    used.assign(end - begin, 0);
+    WallSlot* slots = &wall_contacts_.slots[begin];
+    // Candidates of one wall are contiguous.
+    for (std::int32_t c = begin; c < end;) {
+        const std::int32_t w = wall_contacts_.candidate_wall[c];
+        std::int32_t c_end = c;
+        while (c_end < end && wall_contacts_.candidate_wall[c_end] == w) ++c_end;
+        touches.clear();
+        walls_[w]->touches(p.position[i], p.radius[i],
+                           {wall_contacts_.candidate_primitive.data() + c, static_cast<std::size_t>(c_end - c)}, touches);
+        for (const WallTouch& t : touches) {
+            int slot = -1;
+            for (int k = 0; k < end - begin; ++k)
+                if (slots[k].wall == w && slots[k].feature == t.feature) { slot = k; break; }
+            if (slot < 0)
+                for (int k = 0; k < end - begin; ++k)
+                    if (slots[k].wall < 0 && !used[k]) { slot = k; break; }
+            if (slot < 0) continue;  // more touches than candidates: cannot happen
+            used[slot] = 1;
+            if (advance) {  // (a recomputation of stale forces leaves the slots as they are)
+                slots[slot].wall = w;
+                slots[slot].feature = t.feature;
+            }
+            const Vec3 d = p.position[i] - t.point;
+            const double dist = d.norm();
+            if (dist <= 0.0) continue;
+            const ContactState s = wall_state(p, i, d, dist);
+            ContactHistory h = slots[slot].history;
+            const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
+                KernelConstants(materials.pair(p.type[i], walls_[w]->material_type())), s, dt,
+                settings_.rolling_parameters, h);
+            if (advance) slots[slot].history = h;
+            p.force[i] += r.force_i;
+            p.torque[i] += r.torque_i;
+        }
+        c = c_end;
+    }
+    if (advance)
+        for (int k = 0; k < end - begin; ++k)
+            if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
+}
+
+template <class Rolling>
+void System::wall_forces_gravity_and_kick(bool kick) {
+    ParticleStore& p = particles;
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
     const std::int64_t n = static_cast<std::int64_t>(p.size());
+    // The streamed arrays, read through local pointers: the stores to force and velocity
+    // cannot then alias the vectors' own pointers, which would be reloaded at every particle.
+    Vec3* const force = p.force.data();
+    Vec3* const torque = p.torque.data();
+    Vec3* const velocity = p.velocity.data();
+    Vec3* const angular_velocity = p.angular_velocity.data();
+    const double* const mass = p.mass.data();
+    const double* const inv_mass = p.inv_mass.data();
+    const double* const inv_inertia = p.inv_inertia.data();
+    const std::int32_t* const wall_first = wall_contacts_.first.data();
     // Called inside compute_forces_with's parallel region (an orphaned worksharing loop). Each
     // particle's sum is its own, so any schedule gives the same bits: dynamic, as wall contacts
     // are bunched in the particle order.
-    {
-        std::vector<WallTouch> touches;
-        std::vector<char> used;
+    std::vector<WallTouch> touches;
+    std::vector<char> used;
 #pragma omp for schedule(dynamic, 256)
-        for (std::int64_t i = 0; i < n; ++i) {
-            // Fixed lane order. Outside its reach a lane's arrays hold zeros, and x + 0 == x for
-            // every x these sums can hold (they start at +0, so none is -0).
-            for (std::size_t l = 0; l < lane_force_.size(); ++l)
-                if (i >= lane_reach_begin_[l + 1] && i < lane_reach_end_[l + 1]) {
-                    p.force[i] += lane_force_[l][i];
-                    p.torque[i] += lane_torque_[l][i];
-                }
-            const std::int32_t begin = wall_contacts_.first[i], end = wall_contacts_.first[i + 1];
-            if (begin < end) {
-                used.assign(end - begin, 0);
-                WallSlot* slots = &wall_contacts_.slots[begin];
-                // Candidates of one wall are contiguous.
-                for (std::int32_t c = begin; c < end;) {
-                    const std::int32_t w = wall_contacts_.candidate_wall[c];
-                    std::int32_t c_end = c;
-                    while (c_end < end && wall_contacts_.candidate_wall[c_end] == w) ++c_end;
-                    touches.clear();
-                    walls_[w]->touches(p.position[i], p.radius[i],
-                                       {wall_contacts_.candidate_primitive.data() + c, static_cast<std::size_t>(c_end - c)},
-                                       touches);
-                    for (const WallTouch& t : touches) {
-                        int slot = -1;
-                        for (int k = 0; k < end - begin; ++k)
-                            if (slots[k].wall == w && slots[k].feature == t.feature) { slot = k; break; }
-                        if (slot < 0)
-                            for (int k = 0; k < end - begin; ++k)
-                                if (slots[k].wall < 0 && !used[k]) { slot = k; break; }
-                        if (slot < 0) continue;  // more touches than candidates: cannot happen
-                        used[slot] = 1;
-                        if (advance) {  // (a recomputation of stale forces leaves the slots as they are)
-                            slots[slot].wall = w;
-                            slots[slot].feature = t.feature;
-                        }
-                        const Vec3 d = p.position[i] - t.point;
-                        const double dist = d.norm();
-                        if (dist <= 0.0) continue;
-                        const ContactState s = wall_state(p, static_cast<std::int32_t>(i), d, dist);
-                        ContactHistory h = slots[slot].history;
-                        const ContactResponse r = HertzHistoryContact<Rolling>::evaluate(
-                            KernelConstants(materials.pair(p.type[i], walls_[w]->material_type())), s, dt,
-                            settings_.rolling_parameters, h);
-                        if (advance) slots[slot].history = h;
-                        p.force[i] += r.force_i;
-                        p.torque[i] += r.torque_i;
-                    }
-                    c = c_end;
-                }
-                if (advance)
-                    for (int k = 0; k < end - begin; ++k)
-                        if (!used[k]) slots[k] = WallSlot{};  // separated: history reset
+    for (std::int64_t i = 0; i < n; ++i) {
+        // Fixed lane order. Outside its reach a lane's arrays hold zeros, and x + 0 == x for
+        // every x these sums can hold (they start at +0, so none is -0).
+        for (std::size_t l = 0; l < lane_force_.size(); ++l)
+            if (i >= lane_reach_begin_[l + 1] && i < lane_reach_end_[l + 1]) {
+                force[i] += lane_force_[l][i];
+                torque[i] += lane_torque_[l][i];
             }
-            p.force[i] += p.mass[i] * g;
-            if (kick) {  // the second half kick, fused here to pass over the particles once
-                p.velocity[i] += (half_dt * p.inv_mass[i]) * p.force[i];
-                p.angular_velocity[i] += (half_dt * p.inv_inertia[i]) * p.torque[i];
-            }
+        if (wall_first[i] < wall_first[i + 1]) add_wall_forces<Rolling>(static_cast<std::int32_t>(i), touches, used);
+        force[i] += mass[i] * g;
+        if (kick) {  // the second half kick, fused here to pass over the particles once
+            velocity[i] += (half_dt * inv_mass[i]) * force[i];
+            angular_velocity[i] += (half_dt * inv_inertia[i]) * torque[i];
         }
     }
 }

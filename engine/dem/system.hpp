@@ -96,6 +96,8 @@ private:
     template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);
     template <class Rolling, class T> void pair_forces_lane_body(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void wall_forces_gravity_and_kick(bool kick);
+    template <class Rolling>
+    void add_wall_forces(std::int32_t i, std::vector<WallTouch>& touches, std::vector<char>& used);
     template <class Rolling> void compute_forces_with(bool kick);
     bool kick_drift();  // returns true when some particle moved more than half the skin
 
