@@ -105,6 +105,14 @@ void System::rebuild() {
     rebuild_pending_ = false;
 }
 
+std::pair<std::int64_t, std::int64_t> System::particle_block(int t, int threads) const {
+    const auto n = static_cast<std::int64_t>(particles.size());
+    const bool one_lane_each = threads == settings_.force_lanes &&
+                               lane_begin_.size() == static_cast<std::size_t>(threads) + 1 && lane_begin_.back() == n;
+    if (one_lane_each) return {lane_begin_[t], lane_begin_[t + 1]};
+    return {n * t / threads, n * (t + 1) / threads};
+}
+
 void System::find_lane_reach() {
     const int lanes = settings_.force_lanes;
     lane_reach_begin_.assign(lanes, 0);
@@ -375,7 +383,6 @@ void System::wall_forces_gravity_and_kick(bool kick) {
     ParticleStore& p = particles;
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
-    const std::int64_t n = static_cast<std::int64_t>(p.size());
     // The streamed arrays, read through local pointers: the stores to force and velocity
     // cannot then alias the vectors' own pointers, which would be reloaded at every particle.
     Vec3* const force = p.force.data();
@@ -386,13 +393,12 @@ void System::wall_forces_gravity_and_kick(bool kick) {
     const double* const inv_mass = p.inv_mass.data();
     const double* const inv_inertia = p.inv_inertia.data();
     const std::int32_t* const wall_first = wall_contacts_.first.data();
-    // Called inside compute_forces_with's parallel region (an orphaned worksharing loop). Each
-    // particle's sum is its own, so any schedule gives the same bits: dynamic, as wall contacts
-    // are bunched in the particle order.
+    // Called inside compute_forces_with's parallel region, by each thread for its block. Each
+    // particle's sum is its own, so any split gives the same bits.
     std::vector<WallTouch> touches;
     std::vector<char> used;
-#pragma omp for schedule(dynamic, 256)
-    for (std::int64_t i = 0; i < n; ++i) {
+    const auto [begin, end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
+    for (std::int64_t i = begin; i < end; ++i) {
         // Fixed lane order. Outside its reach a lane's arrays hold zeros, and x + 0 == x for
         // every x these sums can hold (they start at +0, so none is -0).
         for (std::size_t l = 0; l < lane_force_.size(); ++l)
@@ -424,8 +430,9 @@ void System::compute_forces_with(bool kick) {
 #pragma omp parallel num_threads(active_threads_)
     {
         if (copy_kinematics_here) {
-#pragma omp for schedule(static)
-            for (std::size_t i = 0; i < n; ++i) copy_kinematics(i);
+            const auto [begin, end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
+            for (std::int64_t i = begin; i < end; ++i) copy_kinematics(i);
+#pragma omp barrier
         }
 #pragma omp for schedule(static, 1)
         for (int lane = 0; lane < lanes; ++lane) {
@@ -464,13 +471,16 @@ bool System::kick_drift() {
     const bool resized = neighbors_.position_at_build.size() != p.size();
     bool moved = false;
     size_kinematics(n);
-#pragma omp parallel for schedule(static) reduction(|| : moved) num_threads(active_threads_)
-    for (std::int64_t i = 0; i < n; ++i) {
-        p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
-        p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
-        p.position[i] += dt * p.velocity[i];
-        copy_kinematics(i);
-        moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
+#pragma omp parallel reduction(|| : moved) num_threads(active_threads_)
+    {
+        const auto [begin, end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
+        for (std::int64_t i = begin; i < end; ++i) {
+            p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
+            p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
+            p.position[i] += dt * p.velocity[i];
+            copy_kinematics(i);
+            moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
+        }
     }
     kinematics_fresh_ = clumps.empty();
     if (!clumps.empty()) {  // members (drifted straight above, unkicked) are placed by their clumps

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "dem/contact_law.hpp"
@@ -91,6 +92,12 @@ private:
     void rebuild();
     void refresh_pair_table();
     void find_lane_reach();
+    // The particles thread t of `threads` takes in every per-particle pass (drift, kinematics
+    // copy, walls and kick): its lane's owners when each thread has one lane, else an equal
+    // block. The same particles every pass and every step keep their records in the cache of
+    // the core that wrote them (measured: the wall pass split dynamically instead was 10 % slower
+    // at 2 threads).
+    std::pair<std::int64_t, std::int64_t> particle_block(int t, int threads) const;
     void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);

@@ -57,6 +57,7 @@ void WallContactList::build(const ParticleStore& p, const std::vector<std::uniqu
     slots.assign(first.back(), WallSlot{});
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
+        if (first[i] == first[i + 1]) continue;  // (most particles: no search of `old` then)
         // Slots: one per candidate, the live histories of this particle first.
         auto it = std::lower_bound(old.begin(), old.end(), p.id[i],
                                    [](const Old& o, std::int64_t id) { return o.id < id; });
