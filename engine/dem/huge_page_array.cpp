@@ -13,14 +13,18 @@ namespace {
 constexpr std::size_t kHugePage = std::size_t{2} << 20;
 // Below one huge page nothing could be gained: the heap serves it (and reuses freed blocks).
 constexpr std::size_t kThreshold = kHugePage;
+constexpr std::size_t kPage = 4096;
 
-// Only whole 2 MB extents become huge pages, so the mapping is rounded up to whole ones: the
-// last extent, touched at all, is then resident as a whole (less than 2 MB more per array, and
-// the two users, kinematics and carried-over histories, are never allocated at the same time).
-// Measured on the `perf` bench case (0.02 s of discharge, 1 thread; with the pair arrays'
-// headroom of neighbor_list.cpp): page faults 100 651 -> 14 875, peak RSS 30.97 -> 31.16 MB. Left as 4 KB pages, the 1 MB tail of the 3 MB kinematics
-// array alone faulted 250 times per rebuild.
-std::size_t mapped_length(std::size_t bytes) { return (bytes + kHugePage - 1) & ~(kHugePage - 1); }
+// Only whole 2 MB extents become huge pages. The last, partial one is rounded up to a whole one
+// only when that adds at most 1/16 to the array: rounded up, it would be resident as a whole.
+// The 3 MB kinematics array of 31 755 particles, say, keeps its last 1 MB in 4 KB pages: rounded
+// up, the peak RSS of the `perf` bench case (2 threads, 0.1 s of discharge) rose from 0.96 to
+// 1.01 KB per particle (30 612 to 32 004 KB), above the 1 KB budget of issue 5, for page faults
+// down from 148 k to 9 k (495 k with 4 KB pages only).
+std::size_t mapped_length(std::size_t bytes) {
+    const std::size_t whole = (bytes + kHugePage - 1) & ~(kHugePage - 1);
+    return whole - bytes <= bytes / 16 ? whole : (bytes + kPage - 1) & ~(kPage - 1);
+}
 }  // namespace
 
 #if defined(__linux__)

@@ -3,7 +3,8 @@
 // kinematics, the carried-over histories) are backed by transparent huge pages (2 MB) where the
 // kernel offers them (Linux, THP "madvise" or "always"). A fresh 4 KB page costs a fault on its
 // first touch, and a fault costs microseconds: measured here 12 us (a VM with page-table
-// isolation), i.e. 13 ms to first touch 4 MB, against 0.2 ms with huge pages.
+// isolation), i.e. 13 ms to first touch 4 MB, against 0.2 ms with huge pages. Measured on the
+// `perf` bench case (2 threads, 0.1 s of discharge): 495 k page faults before, 148 k after.
 //
 // Arrays under 2 MB come from the heap, as with operator new.
 #include <cstddef>
