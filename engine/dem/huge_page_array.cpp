@@ -25,14 +25,16 @@ std::size_t mapped_length(std::size_t bytes) {
     const std::size_t whole = (bytes + kHugePage - 1) & ~(kHugePage - 1);
     return whole - bytes <= bytes / 16 ? whole : (bytes + kPage - 1) & ~(kPage - 1);
 }
+
+void* heap_allocate(std::size_t bytes) {
+    if (void* p = std::malloc(bytes)) return p;
+    throw std::bad_alloc();
+}
 }  // namespace
 
 #if defined(__linux__)
 void* allocate(std::size_t bytes) {
-    if (bytes < kThreshold) {
-        if (void* p = std::malloc(bytes)) return p;
-        throw std::bad_alloc();
-    }
+    if (bytes < kThreshold) return heap_allocate(bytes);
     // Over-map by one huge page, then unmap the slack on both sides: the array starts on a 2 MB
     // boundary, and its mapping is exactly its own pages (release() unmaps the same extent).
     const std::size_t length = mapped_length(bytes);
@@ -54,10 +56,7 @@ void release(void* p, std::size_t bytes) noexcept {
     munmap(p, mapped_length(bytes));
 }
 #else
-void* allocate(std::size_t bytes) {
-    if (void* p = std::malloc(bytes)) return p;
-    throw std::bad_alloc();
-}
+void* allocate(std::size_t bytes) { return heap_allocate(bytes); }
 void release(void* p, std::size_t) noexcept { std::free(p); }
 #endif
 

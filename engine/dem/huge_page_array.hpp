@@ -8,7 +8,6 @@
 //
 // Arrays under 2 MB come from the heap, as with operator new.
 #include <cstddef>
-#include <memory>
 #include <new>
 #include <type_traits>
 

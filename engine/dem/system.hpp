@@ -95,8 +95,8 @@ private:
     // The particles thread t of `threads` takes in every per-particle pass (drift, kinematics
     // copy, walls and kick): its lane's owners when each thread has one lane, else an equal
     // block. The same particles every pass and every step keep their records in the cache of
-    // the core that wrote them (measured: the wall pass split dynamically instead was 10 % slower
-    // at 2 threads).
+    // the core that wrote them (measured at 2 threads: 1.09x the speed of a static drift with a
+    // dynamically split wall pass).
     std::pair<std::int64_t, std::int64_t> particle_block(int t, int threads) const;
     void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);

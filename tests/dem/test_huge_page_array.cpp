@@ -29,10 +29,12 @@ TEST(HugePageArray, HoldsEveryElementAtEverySize) {
         expect_holds_every_element(n);
 }
 
+#if defined(__linux__)  // (elsewhere the heap serves every size)
 TEST(HugePageArray, LargeArraysStartOnAHugePageBoundary) {
     HugePageArray<Record> a(31755);  // 3 MB
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.get()) % (std::uintptr_t{2} << 20), 0u);
 }
+#endif
 
 TEST(HugePageArray, MoveTransfersOwnershipAndEmptiesTheSource) {
     HugePageArray<Record> a(40000);
