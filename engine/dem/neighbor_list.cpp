@@ -176,7 +176,9 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     {
 #pragma omp single
         block_partners.resize(omp_get_num_threads());  // exactly: all of them are concatenated below
-        std::vector<std::int32_t>& out = block_partners[omp_get_thread_num()];
+        // A private vector while it grows: the vectors of block_partners share a cache line, and
+        // every resize writes its end pointer (false sharing doubled the scan's time at 2 threads).
+        std::vector<std::int32_t> out = std::move(block_partners[omp_get_thread_num()]);
         out.clear();
         out.reserve(expected_pairs / omp_get_num_threads());
 #pragma omp for schedule(static)
@@ -212,6 +214,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             out.resize(m);
             first[i + 1] = static_cast<std::int32_t>(m - before);
         }
+        block_partners[omp_get_thread_num()] = std::move(out);
     }
     for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
     partner.clear();

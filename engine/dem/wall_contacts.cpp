@@ -30,8 +30,9 @@ void WallContactList::build(const ParticleStore& p, const std::vector<std::uniqu
         std::vector<int> found;
 #pragma omp for schedule(dynamic, 1)
         for (std::size_t b = 0; b < blocks; ++b) {
-            std::vector<std::int32_t>& bw = block_walls[b];
-            std::vector<std::int32_t>& bp = block_prims[b];
+            // Private while they grow, moved in when done: the vectors of neighbouring blocks
+            // share cache lines, and each push_back writes an end pointer.
+            std::vector<std::int32_t> bw, bp;
             for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
                 const std::size_t before = bw.size();
                 for (std::size_t w = 0; w < walls.size(); ++w) {
@@ -45,6 +46,8 @@ void WallContactList::build(const ParticleStore& p, const std::vector<std::uniqu
                 }
                 first[i + 1] = static_cast<std::int32_t>(bw.size() - before);
             }
+            block_walls[b] = std::move(bw);
+            block_prims[b] = std::move(bp);
         }
     }
     for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
