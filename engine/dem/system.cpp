@@ -16,6 +16,7 @@ namespace granary::dem {
 System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
     if (s.time_step_s <= 0) throw std::invalid_argument("time_step_s must be > 0");
     if (s.force_lanes < 1) throw std::invalid_argument("force_lanes must be >= 1");
+    lane_done_ = std::make_unique<std::atomic<std::uint8_t>[]>(s.force_lanes);
     if (s.skin_m < 0) throw std::invalid_argument("skin_m must be >= 0");
     // Benchmarking switch: GRANARY_FIXED_THREADS=1 turns the thread governor off (the requested
     // count is used throughout), e.g. to measure the 2-thread speed-up of a silo run.
@@ -122,7 +123,7 @@ void System::find_lane_reach() {
                              neighbors_.first.size() > static_cast<std::size_t>(lane_begin_.back());
     if (!lists_built) return;
 #pragma omp parallel for schedule(static, 1) num_threads(active_threads_)
-    for (int lane = 1; lane < lanes; ++lane) {
+    for (int lane = 0; lane < lanes; ++lane) {
         std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
         for (std::int32_t k = neighbors_.first[lo]; k < neighbors_.first[hi]; ++k) {
             lo = std::min(lo, neighbors_.partner[k]);
@@ -379,7 +380,7 @@ template <class Rolling>
 }
 
 template <class Rolling>
-void System::wall_forces_gravity_and_kick(bool kick) {
+void System::wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::int64_t end, WallScratch& scratch) {
     ParticleStore& p = particles;
     const Vec3 g = settings_.gravity_m_s2;
     const double half_dt = 0.5 * settings_.time_step_s;
@@ -393,12 +394,13 @@ void System::wall_forces_gravity_and_kick(bool kick) {
     const double* const inv_mass = p.inv_mass.data();
     const double* const inv_inertia = p.inv_inertia.data();
     const std::int32_t* const wall_first = wall_contacts_.first.data();
-    // Called inside compute_forces_with's parallel region, by each thread for its block. Each
+    // Called inside compute_forces_with's parallel region, for chunks of particles. Each
     // particle's sum is its own, so any split gives the same bits.
-    std::vector<WallTouch> touches;
-    std::vector<char> used;
-    const auto [begin, end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
     for (std::int64_t i = begin; i < end; ++i) {
+        if (i >= lane_reach_end_[0]) {  // lane 0 (these very arrays) zeroed only its reach
+            force[i] = Vec3::Zero();
+            torque[i] = Vec3::Zero();
+        }
         // Fixed lane order. Outside its reach a lane's arrays hold zeros, and x + 0 == x for
         // every x these sums can hold (they start at +0, so none is -0).
         for (std::size_t l = 0; l < lane_force_.size(); ++l)
@@ -406,7 +408,8 @@ void System::wall_forces_gravity_and_kick(bool kick) {
                 force[i] += lane_force_[l][i];
                 torque[i] += lane_torque_[l][i];
             }
-        if (wall_first[i] < wall_first[i + 1]) add_wall_forces<Rolling>(static_cast<std::int32_t>(i), touches, used);
+        if (wall_first[i] < wall_first[i + 1])
+            add_wall_forces<Rolling>(static_cast<std::int32_t>(i), scratch.touches, scratch.used);
         force[i] += mass[i] * g;
         if (kick) {  // the second half kick, fused here to pass over the particles once
             velocity[i] += (half_dt * inv_mass[i]) * force[i];
@@ -427,26 +430,39 @@ void System::compute_forces_with(bool kick) {
     size_kinematics(n);
     const bool copy_kinematics_here = !kinematics_fresh_;
     kinematics_fresh_ = false;
+    for (int lane = 0; lane < lanes; ++lane) lane_done_[lane].store(0, std::memory_order_relaxed);
+    particle_chunks_.reset(static_cast<std::int64_t>(n), kParticleChunk);
 #pragma omp parallel num_threads(active_threads_)
     {
+        const auto [own_begin, own_end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
         if (copy_kinematics_here) {
-            const auto [begin, end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
-            for (std::int64_t i = begin; i < end; ++i) copy_kinematics(i);
+            for (std::int64_t i = own_begin; i < own_end; ++i) copy_kinematics(i);
 #pragma omp barrier
         }
-#pragma omp for schedule(static, 1)
+        // No barrier after the lanes: a chunk of the wall pass starts as soon as the lanes that
+        // write its particles are done (the reach of each lane), whichever thread is free.
+#pragma omp for schedule(static, 1) nowait
         for (int lane = 0; lane < lanes; ++lane) {
             Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
             Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
-            // Each lane zeroes its own arrays, in parallel: all of particles.force (the sums),
-            // the reach of the others.
-            const std::size_t begin = lane == 0 ? 0 : lane_reach_begin_[lane];
-            const std::size_t end = lane == 0 ? n : lane_reach_end_[lane];
-            std::fill(f + begin, f + end, Vec3::Zero());
-            std::fill(t + begin, t + end, Vec3::Zero());
+            // Each lane zeroes its own arrays, in parallel, over its reach (beyond lane 0's, the
+            // wall pass zeroes particles.force, the sums).
+            std::fill(f + lane_reach_begin_[lane], f + lane_reach_end_[lane], Vec3::Zero());
+            std::fill(t + lane_reach_begin_[lane], t + lane_reach_end_[lane], Vec3::Zero());
             pair_forces_lane<Rolling>(lane, f, t);
+            lane_done_[lane].store(1, std::memory_order_release);
         }
-        wall_forces_gravity_and_kick<Rolling>(kick);
+        auto lanes_done_over = [&](std::int64_t begin, std::int64_t end) {
+            for (int lane = 0; lane < lanes; ++lane)
+                if (begin < lane_reach_end_[lane] && end > lane_reach_begin_[lane] &&
+                    !lane_done_[lane].load(std::memory_order_acquire))
+                    return false;
+            return true;
+        };
+        WallScratch scratch;
+        particle_chunks_.run(own_begin, lanes_done_over, [&](std::int64_t begin, std::int64_t end) {
+            wall_forces_gravity_and_kick<Rolling>(kick, begin, end, scratch);
+        });
     }
     if (!clumps.empty()) {
         clumps.collect_forces(p);
@@ -471,16 +487,20 @@ bool System::kick_drift() {
     const bool resized = neighbors_.position_at_build.size() != p.size();
     bool moved = false;
     size_kinematics(n);
+    particle_chunks_.reset(n, kParticleChunk);
 #pragma omp parallel reduction(|| : moved) num_threads(active_threads_)
     {
-        const auto [begin, end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
-        for (std::int64_t i = begin; i < end; ++i) {
-            p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
-            p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
-            p.position[i] += dt * p.velocity[i];
-            copy_kinematics(i);
-            moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
-        }
+        const std::int64_t own_begin = particle_block(omp_get_thread_num(), omp_get_num_threads()).first;
+        particle_chunks_.run(own_begin, [](std::int64_t, std::int64_t) { return true; },
+                             [&](std::int64_t begin, std::int64_t end) {
+                                 for (std::int64_t i = begin; i < end; ++i) {
+                                     p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
+                                     p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
+                                     p.position[i] += dt * p.velocity[i];
+                                     copy_kinematics(i);
+                                     moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
+                                 }
+                             });
     }
     kinematics_fresh_ = clumps.empty();
     if (!clumps.empty()) {  // members (drifted straight above, unkicked) are placed by their clumps

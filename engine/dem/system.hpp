@@ -7,12 +7,14 @@
 // Determinism: pair forces are accumulated in a fixed number of "force lanes" (contiguous
 // blocks of owners, each summed by one thread in a fixed order, then added lane by lane),
 // so results are bit-identical for any thread count with the same force_lanes.
+#include <atomic>
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
 #include <utility>
 #include <vector>
 
+#include "dem/chunk_claims.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/huge_page_array.hpp"
 #include "dem/material.hpp"
@@ -92,17 +94,26 @@ private:
     void rebuild();
     void refresh_pair_table();
     void find_lane_reach();
-    // The particles thread t of `threads` takes in every per-particle pass (drift, kinematics
-    // copy, walls and kick): its lane's owners when each thread has one lane, else an equal
-    // block. The same particles every pass and every step keep their records in the cache of
-    // the core that wrote them (measured at 2 threads: 1.09x the speed of a static drift with a
-    // dynamically split wall pass).
+    // The particles thread t of `threads` starts with in every per-particle pass (drift,
+    // kinematics copy, walls and kick): its lane's owners when each thread has one lane, else an
+    // equal block. The same particles every pass and every step keep their records in the cache
+    // of the core that wrote them (measured at 2 threads: 1.09x the speed of a static drift with
+    // a dynamically split wall pass). The drift and the wall pass then share what is left in
+    // chunks (ChunkClaims), so that a slower core does less.
     std::pair<std::int64_t, std::int64_t> particle_block(int t, int threads) const;
+    static constexpr std::int64_t kParticleChunk = 1024;
+    ChunkClaims particle_chunks_;
+    std::unique_ptr<std::atomic<std::uint8_t>[]> lane_done_;  // per lane: its pair forces are in
+    struct WallScratch {  // per thread, reused over its chunks
+        std::vector<WallTouch> touches;
+        std::vector<char> used;
+    };
     void compute_forces(bool kick);  // kick: finish with the second half kick
     template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
     template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);
     template <class Rolling, class T> void pair_forces_lane_body(int lane, Vec3* force, Vec3* torque);
-    template <class Rolling> void wall_forces_gravity_and_kick(bool kick);
+    template <class Rolling>
+    void wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::int64_t end, WallScratch& scratch);
     template <class Rolling>
     void add_wall_forces(std::int32_t i, std::vector<WallTouch>& touches, std::vector<char>& used);
     template <class Rolling> void compute_forces_with(bool kick);
@@ -115,8 +126,8 @@ private:
     WallContactList wall_contacts_;
     std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
     std::vector<std::int32_t> lane_begin_;
-    // The particle range each lane >= 1 writes (its owners and their partners, neighbours in
-    // the cell order): only that much of its arrays is zeroed and added (find_lane_reach()).
+    // The particle range each lane writes (its owners and their partners, neighbours in the
+    // cell order): only that much of its arrays is zeroed and added (find_lane_reach()).
     std::vector<std::int32_t> lane_reach_begin_, lane_reach_end_;
     std::vector<KernelConstants> pair_table_;  // type_count^2, refreshed at rebuilds
     // What the pair kernel reads of a partner, packed (two cache lines instead of six arrays):
