@@ -5,8 +5,10 @@
 // around, taking every chunk not yet taken, so a slower core ends up with fewer chunks. (The
 // two vCPUs of the benchmark machine differ by ~30 % in memory bandwidth, measured with a
 // triad on 24 MB pinned to each: a fixed split left the faster one waiting at every barrier.)
-// A chunk may also have to wait until it is ready (e.g. until the force lanes that write its
-// particles are done): a thread then takes ready chunks elsewhere, or yields.
+// A chunk can also be not ready yet (e.g. while a force lane that writes its particles is still
+// running): it is left for a later call. Nothing waits here: a thread that finds nothing ready
+// returns, and waits (asleep, with OMP_WAIT_POLICY=PASSIVE) at the region's next barrier, not
+// spinning on a core that the other thread may share.
 //
 // Every chunk is done exactly once and a particle's arithmetic involves only itself, so the
 // results do not depend on which thread did which chunk.
@@ -14,7 +16,6 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <thread>
 
 namespace granary::dem {
 
@@ -31,17 +32,17 @@ public:
         }
         count_ = count;
         for (std::int64_t c = 0; c < count_; ++c) taken_[c].store(0, std::memory_order_relaxed);
-        left_.store(count_, std::memory_order_relaxed);
     }
 
-    // Called by every thread of the region. ready(begin, end) -> bool; work(begin, end).
-    // Returns when every chunk has been done (by some thread).
+    // Called by the threads of the region: takes and does (work(begin, end)) every chunk that is
+    // ready (ready(begin, end) -> bool) and not taken, until none is left that is both. The
+    // chunks being done by other threads may still be in progress on return.
     template <class Ready, class Work>
-    void run(std::int64_t start_particle, Ready&& ready, Work&& work) {
+    void take_ready(std::int64_t start_particle, Ready&& ready, Work&& work) {
         if (count_ == 0) return;
         const std::int64_t first = std::clamp<std::int64_t>(start_particle / chunk_, 0, count_ - 1);
-        while (left_.load(std::memory_order_acquire) > 0) {
-            bool progressed = false;
+        for (bool progressed = true; progressed;) {
+            progressed = false;
             for (std::int64_t s = 0; s < count_; ++s) {
                 const std::int64_t c = (first + s) % count_;
                 if (taken_[c].load(std::memory_order_relaxed)) continue;
@@ -49,17 +50,14 @@ public:
                 if (!ready(begin, end)) continue;
                 if (taken_[c].exchange(1, std::memory_order_acq_rel)) continue;
                 work(begin, end);
-                left_.fetch_sub(1, std::memory_order_acq_rel);
                 progressed = true;
             }
-            if (!progressed) std::this_thread::yield();
         }
     }
 
 private:
     std::int64_t n_ = 0, chunk_ = 1, count_ = 0, capacity_ = 0;
     std::unique_ptr<std::atomic<std::uint8_t>[]> taken_;
-    std::atomic<std::int64_t> left_{0};
 };
 
 }  // namespace granary::dem
