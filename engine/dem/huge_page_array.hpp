@@ -5,6 +5,8 @@
 // first touch, and a fault costs microseconds: measured here 12 us (a VM with page-table
 // isolation), i.e. 13 ms to first touch 4 MB, against 0.2 ms with huge pages. Measured on the
 // `perf` bench case (2 threads, 0.1 s of discharge): 495 k page faults before, 148 k after.
+// The pages are then populated in one call at allocation (faults left in 0.02 s of `perf` on
+// one thread: 35.6 k -> 7.2 k; system time 0.26 -> 0.13 s).
 //
 // Arrays under 2 MB come from the heap, as with operator new.
 #include <cstddef>
@@ -18,8 +20,8 @@ void* allocate(std::size_t bytes);               // never null (throws std::bad_
 void release(void* p, std::size_t bytes) noexcept;
 }  // namespace huge_pages
 
-// A fixed-size array of trivially constructible T, default-initialised (not zeroed: its pages
-// are first touched by whoever fills it, e.g. in parallel).
+// A fixed-size array of trivially constructible T, default-initialised (its contents are
+// undefined: whoever uses it fills it).
 template <class T>
 class HugePageArray {
     static_assert(std::is_trivially_default_constructible_v<T> && std::is_trivially_destructible_v<T>);

@@ -137,8 +137,8 @@ private:
         double position[3], radius, velocity[3], mass, angular_velocity[3];
         std::int32_t type, unused;
     };
-    // Default-initialised (not zeroed): its pages are first touched by the parallel copy.
-    // Released at rebuilds (peak memory) and allocated again: hence huge pages.
+    // Default-initialised (not zeroed): filled by the parallel copy. Released at rebuilds (peak
+    // memory) and allocated again: hence huge pages.
     HugePageArray<PairKinematics> kinematics_;
     bool kinematics_fresh_ = false;  // written by kick_drift, nothing moved or re-sorted since
     void size_kinematics(std::size_t n) {
