@@ -11,8 +11,14 @@ namespace granary::dem::huge_pages {
 
 namespace {
 constexpr std::size_t kHugePage = std::size_t{2} << 20;
-// Below one huge page nothing could be gained: the heap serves it (and reuses freed blocks).
-constexpr std::size_t kThreshold = kHugePage;
+// Arrays from 128 KB (glibc's default mmap threshold) up get their own mapping, in 4 KB pages
+// below one huge page, so that freeing one gives its pages back. From the heap, as arrays under
+// 2 MB used to come, they grew it for good: the carried-over histories of the draining `perf`
+// silo drop under 2 MB 0.47 s into the discharge, found no hole that large in the heap (its free
+// blocks are the particle arrays' old copies, 0.25-0.76 MB each), and the heap grew by 1.5 MB,
+// which raised the peak RSS of a 0.5 s run from 30.9 to 31.6 MB, over the 1 KB per particle of
+// issue 5.
+constexpr std::size_t kThreshold = std::size_t{128} << 10;
 constexpr std::size_t kPage = 4096;
 
 // Only whole 2 MB extents become huge pages. The last, partial one is rounded up to a whole one

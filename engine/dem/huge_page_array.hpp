@@ -8,7 +8,8 @@
 // The pages are then populated in one call at allocation (faults left in 0.02 s of `perf` on
 // one thread: 35.6 k -> 7.2 k; system time 0.26 -> 0.13 s).
 //
-// Arrays under 2 MB come from the heap, as with operator new.
+// Arrays under 2 MB are not rounded up to a huge page: from 128 KB they get their own mapping of
+// 4 KB pages (given back when freed), and below that they come from the heap, as with operator new.
 #include <cstddef>
 #include <new>
 #include <type_traits>

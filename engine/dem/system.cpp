@@ -101,8 +101,6 @@ void System::rebuild() {
     int lane = 1;
     for (std::size_t i = 0; i < n && lane < lanes; ++i)
         while (lane < lanes && neighbors_.first[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
-    lane_force_.resize(lanes - 1);
-    lane_torque_.resize(lanes - 1);
     find_lane_reach();
     rebuild_pending_ = false;
 }
@@ -115,23 +113,45 @@ std::pair<std::int64_t, std::int64_t> System::particle_block(int t, int threads)
     return {n * t / threads, n * (t + 1) / threads};
 }
 
+namespace {
+// A lane's sums cover its reach only. Their contents need not survive (each step zeroes them),
+// so a larger reach gets a fresh allocation with some slack rather than a doubling; a smaller
+// one keeps the capacity, as the reach changes a little at every rebuild.
+void fit_lane_sums(std::vector<Vec3>& sums, std::size_t n) {
+    if (n > sums.capacity()) {
+        std::vector<Vec3> grown;
+        grown.reserve(n + n / 16);
+        sums.swap(grown);
+    }
+    sums.resize(n);
+}
+}  // namespace
+
 void System::find_lane_reach() {
     const int lanes = settings_.force_lanes;
     lane_reach_begin_.assign(lanes, 0);
     lane_reach_end_.assign(lanes, 0);
+    lane_force_.resize(lanes - 1);
+    lane_torque_.resize(lanes - 1);
     // (A checkpoint written before the first build has no lanes yet: the next step builds them.)
     const bool lists_built = lane_begin_.size() == static_cast<std::size_t>(lanes) + 1 &&
                              neighbors_.first.size() > static_cast<std::size_t>(lane_begin_.back());
-    if (!lists_built) return;
+    if (lists_built) {
 #pragma omp parallel for schedule(static, 1) num_threads(active_threads_)
-    for (int lane = 0; lane < lanes; ++lane) {
-        std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
-        for (std::int32_t k = neighbors_.first[lo]; k < neighbors_.first[hi]; ++k) {
-            lo = std::min(lo, neighbors_.partner[k]);
-            hi = std::max(hi, neighbors_.partner[k] + 1);
+        for (int lane = 0; lane < lanes; ++lane) {
+            std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
+            for (std::int32_t k = neighbors_.first[lo]; k < neighbors_.first[hi]; ++k) {
+                lo = std::min(lo, neighbors_.partner[k]);
+                hi = std::max(hi, neighbors_.partner[k] + 1);
+            }
+            lane_reach_begin_[lane] = lo;
+            lane_reach_end_[lane] = hi;
         }
-        lane_reach_begin_[lane] = lo;
-        lane_reach_end_[lane] = hi;
+    }
+    for (int lane = 1; lane < lanes; ++lane) {
+        const std::size_t reach = lane_reach_end_[lane] - lane_reach_begin_[lane];
+        fit_lane_sums(lane_force_[lane - 1], reach);
+        fit_lane_sums(lane_torque_[lane - 1], reach);
     }
 }
 
@@ -185,21 +205,21 @@ template <class T>
 // IEEE operations in the same order on each contact (no FMA: target "avx2" does not enable it)
 // and sum the results in list order, so both give the same bits.
 template <class Rolling>
-void System::pair_forces_lane(int lane, Vec3* force, Vec3* torque) {
+void System::pair_forces_lane(int lane, LaneSums sums) {
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
     static const bool avx2 = [] {
         __builtin_cpu_init();
         return __builtin_cpu_supports("avx2") != 0;
     }();
-    if (avx2) return pair_forces_lane_avx2<Rolling>(lane, force, torque);
+    if (avx2) return pair_forces_lane_avx2<Rolling>(lane, sums);
 #endif
-    pair_forces_lane_body<Rolling, double>(lane, force, torque);
+    pair_forces_lane_body<Rolling, double>(lane, sums);
 }
 
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 template <class Rolling>
-__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque) {
-    pair_forces_lane_body<Rolling, lanes::Pack4>(lane, force, torque);
+__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, LaneSums sums) {
+    pair_forces_lane_body<Rolling, lanes::Pack4>(lane, sums);
 }
 #endif
 
@@ -243,7 +263,7 @@ struct PairGather {
 }  // namespace
 
 template <class Rolling, class T>
-[[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, Vec3* force, Vec3* torque) {
+[[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, LaneSums sums) {
     constexpr int W = lanes::width<T>;
     const bool advance = advance_histories_;
     const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
@@ -254,6 +274,9 @@ template <class Rolling, class T>
     const std::int32_t* partner = neighbors_.partner.data();
     ContactHistory* history = neighbors_.history.data();
     const PairKinematics* kin = kinematics_.get();
+    Vec3* const force = sums.force;
+    Vec3* const torque = sums.torque;
+    const std::int32_t first_sum = sums.first;
     // A branch-free filter collects the touching pairs (about 40 % of the list, in no
     // predictable pattern) into a batch that spans owners, and resets the histories of the
     // opened ones (rare); the kernel then runs over the batch W contacts at a time, and the
@@ -289,10 +312,10 @@ template <class Rolling, class T>
                 live[k] = 1;
                 if (advance) history[k] = {lane_of(h.shear_displacement, l), lane_of(h.rolling_torque, l)};
                 const Vec3 f = lane_of(r.force_i, l);
-                force[i] += f;
-                force[j] -= f;
-                torque[i] += lane_of(r.torque_i, l);
-                torque[j] += lane_of(r.torque_j, l);
+                force[i - first_sum] += f;
+                force[j - first_sum] -= f;
+                torque[i - first_sum] += lane_of(r.torque_i, l);
+                torque[j - first_sum] += lane_of(r.torque_j, l);
             }
         }
         m = 0;
@@ -406,8 +429,8 @@ void System::wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::in
         // every x these sums can hold (they start at +0, so none is -0).
         for (std::size_t l = 0; l < lane_force_.size(); ++l)
             if (i >= lane_reach_begin_[l + 1] && i < lane_reach_end_[l + 1]) {
-                force[i] += lane_force_[l][i];
-                torque[i] += lane_torque_[l][i];
+                force[i] += lane_force_[l][i - lane_reach_begin_[l + 1]];
+                torque[i] += lane_torque_[l][i - lane_reach_begin_[l + 1]];
             }
         if (wall_first[i] < wall_first[i + 1])
             add_wall_forces<Rolling>(static_cast<std::int32_t>(i), scratch.touches, scratch.used);
@@ -419,13 +442,16 @@ void System::wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::in
     }
 }
 
+System::LaneSums System::lane_sums(int lane) {
+    if (lane == 0) return {particles.force.data(), particles.torque.data(), 0};
+    return {lane_force_[lane - 1].data(), lane_torque_[lane - 1].data(), lane_reach_begin_[lane]};
+}
+
 template <class Rolling>
 void System::compute_forces_with(bool kick) {
     ParticleStore& p = particles;
     const std::size_t n = p.size();
     const int lanes = settings_.force_lanes;
-    for (auto& f : lane_force_) f.resize(n);
-    for (auto& t : lane_torque_) t.resize(n);
     neighbors_.sync_live();
     // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
     size_kinematics(n);
@@ -443,13 +469,13 @@ void System::compute_forces_with(bool kick) {
         // No barrier right after the lanes: see below.
 #pragma omp for schedule(static, 1) nowait
         for (int lane = 0; lane < lanes; ++lane) {
-            Vec3* f = lane == 0 ? p.force.data() : lane_force_[lane - 1].data();
-            Vec3* t = lane == 0 ? p.torque.data() : lane_torque_[lane - 1].data();
-            // Each lane zeroes its own arrays, in parallel, over its reach (beyond lane 0's, the
-            // wall pass zeroes particles.force, the sums).
-            std::fill(f + lane_reach_begin_[lane], f + lane_reach_end_[lane], Vec3::Zero());
-            std::fill(t + lane_reach_begin_[lane], t + lane_reach_end_[lane], Vec3::Zero());
-            pair_forces_lane<Rolling>(lane, f, t);
+            // Each lane zeroes its own sums, in parallel, over its reach (beyond lane 0's, the
+            // wall pass zeroes particles.force, the totals).
+            const LaneSums sums = lane_sums(lane);
+            const std::int32_t from = lane_reach_begin_[lane] - sums.first, to = lane_reach_end_[lane] - sums.first;
+            std::fill(sums.force + from, sums.force + to, Vec3::Zero());
+            std::fill(sums.torque + from, sums.torque + to, Vec3::Zero());
+            pair_forces_lane<Rolling>(lane, sums);
             lane_done_[lane].store(1, std::memory_order_release);
         }
         // A chunk of the wall pass is ready once the lanes that write its particles are done: a
@@ -668,8 +694,6 @@ void System::load(std::istream& in) {
     r.vector(wall_contacts_.candidate_primitive); r.vector(wall_contacts_.slots);
     r.vector(wall_contacts_.ids_at_build);
     r.vector(lane_begin_);
-    lane_force_.resize(settings_.force_lanes - 1);
-    lane_torque_.resize(settings_.force_lanes - 1);
     find_lane_reach();
     refresh_pair_table();
 }

@@ -109,9 +109,16 @@ private:
         std::vector<char> used;
     };
     void compute_forces(bool kick);  // kick: finish with the second half kick
-    template <class Rolling> void pair_forces_lane(int lane, Vec3* force, Vec3* torque);
-    template <class Rolling> void pair_forces_lane_avx2(int lane, Vec3* force, Vec3* torque);
-    template <class Rolling, class T> void pair_forces_lane_body(int lane, Vec3* force, Vec3* torque);
+    // Where a lane adds its pair forces: particle i's are force[i - first], torque[i - first].
+    struct LaneSums {
+        Vec3* force;
+        Vec3* torque;
+        std::int32_t first;
+    };
+    LaneSums lane_sums(int lane);
+    template <class Rolling> void pair_forces_lane(int lane, LaneSums sums);
+    template <class Rolling> void pair_forces_lane_avx2(int lane, LaneSums sums);
+    template <class Rolling, class T> void pair_forces_lane_body(int lane, LaneSums sums);
     template <class Rolling>
     void wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::int64_t end, WallScratch& scratch);
     template <class Rolling>
@@ -124,11 +131,12 @@ private:
     std::vector<StepHook*> hooks_;
     NeighborList neighbors_;
     WallContactList wall_contacts_;
-    std::vector<std::vector<Vec3>> lane_force_, lane_torque_;  // lanes 1.. (lane 0 is particles.force)
     std::vector<std::int32_t> lane_begin_;
     // The particle range each lane writes (its owners and their partners, neighbours in the
-    // cell order): only that much of its arrays is zeroed and added (find_lane_reach()).
+    // cell order): only that much of its sums is zeroed and added (find_lane_reach()).
     std::vector<std::int32_t> lane_reach_begin_, lane_reach_end_;
+    // The sums of lanes 1.., over their reach only (lane 0 adds into particles.force/torque).
+    std::vector<std::vector<Vec3>> lane_force_, lane_torque_;
     std::vector<KernelConstants> pair_table_;  // type_count^2, refreshed at rebuilds
     // What the pair kernel reads of a partner, packed (two cache lines instead of six arrays):
     // copied from the particle arrays by the drift (or before a force computation that does

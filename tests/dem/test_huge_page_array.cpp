@@ -34,6 +34,14 @@ TEST(HugePageArray, LargeArraysStartOnAHugePageBoundary) {
     HugePageArray<Record> a(31755);  // 3 MB
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.get()) % (std::uintptr_t{2} << 20), 0u);
 }
+
+// From 128 KB up, an array is its own mapping (page-aligned), not a heap block (which starts past
+// the heap's chunk header): released, its pages go back to the kernel instead of staying in a
+// heap that a later, larger array cannot reuse.
+TEST(HugePageArray, MidSizedArraysHaveTheirOwnPages) {
+    HugePageArray<Record> a((std::size_t{1} << 20) / sizeof(Record));  // 1 MB
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.get()) % 4096, 0u);
+}
 #endif
 
 TEST(HugePageArray, MoveTransfersOwnershipAndEmptiesTheSource) {
