@@ -8,10 +8,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <sstream>
 #include <string>
 
+#include "cli_options.hpp"
 #include "dem/insertion.hpp"
 #include "dem/system.hpp"
 
@@ -25,17 +25,35 @@ struct Options {
     double fines_diameter = 0.0017;
 };
 
+[[noreturn]] void usage(const std::string& why) {
+    std::fprintf(stderr, "bench_settled_bed: %s\nusage: bench_settled_bed [--particles N] [--steps S] [--fines-diameter D_m]\n",
+                 why.c_str());
+    std::exit(why == "help" ? 0 : 2);
+}
+
 Options parse(int argc, char** argv) {
     Options o;
-    for (int i = 1; i + 1 < argc; i += 2) {
-        if (!std::strcmp(argv[i], "--particles")) o.particles = std::atoll(argv[i + 1]);
-        else if (!std::strcmp(argv[i], "--steps")) o.steps = std::atoll(argv[i + 1]);
-        else if (!std::strcmp(argv[i], "--fines-diameter")) o.fines_diameter = std::atof(argv[i + 1]);
-        else {
-            std::fprintf(stderr, "unknown option %s\n", argv[i]);
-            std::exit(2);
+    try {  // a malformed number names its option
+        for (int i = 1; i < argc; ++i) {
+            const std::string a = argv[i];
+            auto next = [&]() -> std::string {
+                if (i + 1 >= argc) usage(a + " needs a value");
+                return argv[++i];
+            };
+            if (a == "--particles") o.particles = granary::bench::option_integer(a, next());
+            else if (a == "--steps") o.steps = granary::bench::option_integer(a, next());
+            else if (a == "--fines-diameter") o.fines_diameter = granary::bench::option_number(a, next());
+            else if (a == "-h" || a == "--help") usage("help");
+            else usage("unknown option " + a);
         }
+    } catch (const std::invalid_argument& e) {
+        usage(e.what());
     }
+    // (At most 10 million: the bed's box grows with the count, and 1 KB each must fit in memory.)
+    if (o.particles < 100 || o.particles > 10000000) usage("--particles must be between 100 and 10000000");
+    if (o.steps < 1) usage("--steps must be >= 1");
+    if (!(o.fines_diameter > 0.0 && o.fines_diameter <= 0.00368))
+        usage("--fines-diameter must be > 0 and at most the coarse diameter, 0.00368 m");
     return o;
 }
 

@@ -1,7 +1,6 @@
 #pragma once
 // Shared by the bench programs: a study file read as JSON, changed by --set /pointer=value
-// overrides (value parsed as JSON, else taken as a string), then parsed and validated; and
-// numeric command-line values checked whole ("--seeds 2x" is refused, naming the option).
+// overrides (value parsed as JSON, else taken as a string), then parsed and validated.
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -10,34 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_options.hpp"
+
 #include "silo/study.hpp"
 
 namespace granary::bench {
-
-// Throws std::invalid_argument naming `option` unless all of `text` is a number of that kind.
-inline long long option_integer(const std::string& option, const std::string& text) {
-    std::size_t used = 0;
-    long long v = 0;
-    try {
-        v = std::stoll(text, &used);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (used == 0 || used != text.size()) throw std::invalid_argument(option + ": '" + text + "' is not an integer");
-    return v;
-}
-
-inline double option_number(const std::string& option, const std::string& text) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-        v = std::stod(text, &used);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (used == 0 || used != text.size()) throw std::invalid_argument(option + ": '" + text + "' is not a number");
-    return v;
-}
 
 inline nlohmann::json parse_set_value(const std::string& text) {
     try {

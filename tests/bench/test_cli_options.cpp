@@ -1,0 +1,52 @@
+#include "cli_options.hpp"
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace granary::bench {
+namespace {
+
+TEST(CliOptions, AcceptsWholeNumbersOnly) {
+    EXPECT_EQ(option_integer("--seeds", "12"), 12);
+    EXPECT_DOUBLE_EQ(option_number("--fines-diameter", "0.0017"), 0.0017);
+    EXPECT_THROW(option_integer("--seeds", "2x"), std::invalid_argument);
+    EXPECT_THROW(option_integer("--seeds", ""), std::invalid_argument);
+    EXPECT_THROW(option_integer("--seeds", "1.5"), std::invalid_argument);
+    EXPECT_THROW(option_number("--fines-diameter", "abc"), std::invalid_argument);
+}
+
+TEST(CliOptions, TheErrorNamesTheOptionAndTheValue) {
+    try {
+        option_integer("--particles", "4k");
+        FAIL() << "no exception";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("--particles"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("'4k'"), std::string::npos) << e.what();
+    }
+}
+
+int exit_status_of(const std::string& args) {
+    const std::string command = std::string(GRANARY_BINARY_DIR) + "/bench/bench_settled_bed " + args + " 2>/dev/null";
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Refused before any bed is built: a lone unknown option used to be skipped (argc 2) and the
+// default 20 000-particle bed run, and "--particles 4k" read as 4.
+TEST(BenchSettledBedOptions, BadArgumentsAreRefusedWithExitStatus2) {
+    EXPECT_EQ(exit_status_of("--threads"), 2);
+    EXPECT_EQ(exit_status_of("--threads 2"), 2);
+    EXPECT_EQ(exit_status_of("--particles 4k"), 2);
+    EXPECT_EQ(exit_status_of("--steps"), 2);
+    EXPECT_EQ(exit_status_of("--particles 99999999999"), 2);
+    EXPECT_EQ(exit_status_of("--fines-diameter 0"), 2);
+    EXPECT_EQ(exit_status_of("--help"), 0);
+}
+
+}  // namespace
+}  // namespace granary::bench
