@@ -27,12 +27,11 @@ ensure_mpirun() {
 }
 
 ensure_build() {
-    # Builds run_case and write_silo_stl if missing (or if FORCE_BUILD=1).
-    if [ "${FORCE_BUILD:-0}" = 1 ] || [ ! -x "$BUILD_DIR/bench/run_case" ] || [ ! -x "$BUILD_DIR/bench/write_silo_stl" ]; then
-        log "building Granary in $BUILD_DIR"
-        [ -f "$BUILD_DIR/CMakeCache.txt" ] || $NICE cmake -S "$REPO_DIR" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
-        $NICE cmake --build "$BUILD_DIR" --target run_case write_silo_stl -j "$(nproc)" >/dev/null
-    fi
+    # Builds run_case and write_silo_stl, or brings them up to date with the source tree (a
+    # no-op when they are): a binary left from an older commit would be timed otherwise.
+    log "building Granary in $BUILD_DIR (up to date with the source tree)"
+    [ -f "$BUILD_DIR/CMakeCache.txt" ] || $NICE cmake -S "$REPO_DIR" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+    $NICE cmake --build "$BUILD_DIR" --target run_case write_silo_stl -j "$(nproc)" >/dev/null
     RUN_CASE=$BUILD_DIR/bench/run_case
     WRITE_STL=$BUILD_DIR/bench/write_silo_stl
 }
