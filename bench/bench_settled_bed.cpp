@@ -33,22 +33,13 @@ struct Options {
 
 Options parse(int argc, char** argv) {
     Options o;
-    try {  // a malformed number names its option
-        for (int i = 1; i < argc; ++i) {
-            const std::string a = argv[i];
-            auto next = [&]() -> std::string {
-                if (i + 1 >= argc) usage(a + " needs a value");
-                return argv[++i];
-            };
-            if (a == "--particles") o.particles = granary::bench::option_integer(a, next());
-            else if (a == "--steps") o.steps = granary::bench::option_integer(a, next());
-            else if (a == "--fines-diameter") o.fines_diameter = granary::bench::option_number(a, next());
-            else if (a == "-h" || a == "--help") usage("help");
-            else usage("unknown option " + a);
-        }
-    } catch (const std::invalid_argument& e) {
-        usage(e.what());
-    }
+    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
+        if (a == "--particles") o.particles = granary::bench::option_integer(a, next());
+        else if (a == "--steps") o.steps = granary::bench::option_integer(a, next());
+        else if (a == "--fines-diameter") o.fines_diameter = granary::bench::option_number(a, next());
+        else if (a == "-h" || a == "--help") usage("help");
+        else usage("unknown option " + a);
+    });
     // (At most 10 million: the bed's box grows with the count, and 1 KB each must fit in memory.)
     if (o.particles < 100 || o.particles > 10000000) usage("--particles must be between 100 and 10000000");
     if (o.steps < 1) usage("--steps must be >= 1");

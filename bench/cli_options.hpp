@@ -1,6 +1,7 @@
 #pragma once
-// Numeric command-line values of the bench programs, checked whole: "--seeds 2x" or
-// "--particles abc" is refused, naming the option, instead of read as 2 or 0.
+// The command lines of the bench programs: numeric values checked whole ("--seeds 2x" or
+// "--particles abc" is refused, naming the option, instead of read as 2 or 0), and the walk over
+// the arguments.
 #include <stdexcept>
 #include <string>
 
@@ -29,6 +30,25 @@ inline double option_number(const std::string& option, const std::string& text) 
     }
     if (used == 0 || used != text.size()) throw std::invalid_argument(option + ": '" + text + "' is not a number");
     return v;
+}
+
+// Calls handle(argument, value) for each argument in turn; value() takes the next argument as the
+// option's value. A missing value, or a std::invalid_argument thrown by handle (a malformed
+// number), goes to usage(why), which does not return.
+template <class Usage, class Handle>
+void parse_arguments(int argc, char** argv, Usage&& usage, Handle&& handle) {
+    try {
+        for (int i = 1; i < argc; ++i) {
+            const std::string a = argv[i];
+            auto value = [&]() -> std::string {
+                if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+                return argv[++i];
+            };
+            handle(a, value);
+        }
+    } catch (const std::invalid_argument& e) {
+        usage(e.what());
+    }
 }
 
 }  // namespace granary::bench

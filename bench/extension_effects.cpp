@@ -101,34 +101,25 @@ int main(int argc, char** argv) {
     std::vector<std::string> case_names, sets, models;   // models: empty = the baseline and every candidate
     int seeds = 2, jobs = 2;
     std::map<std::string, std::vector<double>> values = default_values();
-    try {  // a malformed number names its option
-        for (int i = 1; i < argc; ++i) {
-            const std::string a = argv[i];
-            auto next = [&]() -> std::string {
-                if (i + 1 >= argc) usage(a + " needs a value");
-                return argv[++i];
-            };
-            if (a == "--cases") case_names = split(next(), ',');
-            else if (a == "--seeds") seeds = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--jobs") jobs = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--set") sets.push_back(next());
-            else if (a == "--out") out_path = next();
-            else if (a == "--models") models = split(next(), ',');
-            else if (a == "--value") {
-                const std::string v = next();
-                const auto eq = v.find('=');
-                if (eq == std::string::npos) usage("--value wants candidate=v1[,v2], got " + v);
-                std::vector<double> parsed;
-                for (const std::string& x : split(v.substr(eq + 1), ',')) parsed.push_back(granary::bench::option_number("--value " + v.substr(0, eq), x));
-                values[v.substr(0, eq)] = parsed;
-            } else if (a == "-h" || a == "--help") usage("help");
-            else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
-            else if (study_path.empty()) study_path = a;
-            else usage("too many arguments");
-        }
-    } catch (const std::invalid_argument& e) {
-        usage(e.what());
-    }
+    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
+        if (a == "--cases") case_names = split(next(), ',');
+        else if (a == "--seeds") seeds = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--jobs") jobs = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--set") sets.push_back(next());
+        else if (a == "--out") out_path = next();
+        else if (a == "--models") models = split(next(), ',');
+        else if (a == "--value") {
+            const std::string v = next();
+            const auto eq = v.find('=');
+            if (eq == std::string::npos) usage("--value wants candidate=v1[,v2], got " + v);
+            std::vector<double> parsed;
+            for (const std::string& x : split(v.substr(eq + 1), ',')) parsed.push_back(granary::bench::option_number("--value " + v.substr(0, eq), x));
+            values[v.substr(0, eq)] = parsed;
+        } else if (a == "-h" || a == "--help") usage("help");
+        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
+        else if (study_path.empty()) study_path = a;
+        else usage("too many arguments");
+    });
     if (study_path.empty() || case_names.empty()) usage("STUDY.json and --cases are needed");
     if (seeds < 1 || jobs < 1) usage("--seeds and --jobs must be >= 1");
     for (const auto& [name, v] : values) {

@@ -57,31 +57,22 @@ int main(int argc, char** argv) {
     int index = -1, replicate = -1, threads = 0;
     bool print_case = false, stop_at_discharge = false, no_series = false;
     std::vector<std::string> sets;
-    try {  // a malformed number names its option
-        for (int i = 1; i < argc; ++i) {
-            const std::string a = argv[i];
-            auto next = [&]() -> std::string {
-                if (i + 1 >= argc) usage(a + " needs a value");
-                return argv[++i];
-            };
-            if (a == "--case") case_name = next();
-            else if (a == "--index") index = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--replicate") replicate = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--threads") threads = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--set") sets.push_back(next());
-            else if (a == "--print-case") print_case = true;
-            else if (a == "--checkpoint") checkpoint = next();
-            else if (a == "--stop-at-discharge") stop_at_discharge = true;
-            else if (a == "--out") out_path = next();
-            else if (a == "--no-series") no_series = true;
-            else if (a == "-h" || a == "--help") usage("help");
-            else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
-            else if (study_path.empty()) study_path = a;
-            else usage("too many arguments");
-        }
-    } catch (const std::invalid_argument& e) {
-        usage(e.what());
-    }
+    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
+        if (a == "--case") case_name = next();
+        else if (a == "--index") index = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--replicate") replicate = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--threads") threads = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--set") sets.push_back(next());
+        else if (a == "--print-case") print_case = true;
+        else if (a == "--checkpoint") checkpoint = next();
+        else if (a == "--stop-at-discharge") stop_at_discharge = true;
+        else if (a == "--out") out_path = next();
+        else if (a == "--no-series") no_series = true;
+        else if (a == "-h" || a == "--help") usage("help");
+        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
+        else if (study_path.empty()) study_path = a;
+        else usage("too many arguments");
+    });
     if (study_path.empty()) usage("STUDY.json missing");
     if (stop_at_discharge && checkpoint.empty()) usage("--stop-at-discharge needs --checkpoint");
 

@@ -42,26 +42,17 @@ int main(int argc, char** argv) {
     std::string outdir, study_path, case_name;
     int index = -1, facets = 96;
     std::vector<std::string> sets;
-    try {  // a malformed number names its option
-        for (int i = 1; i < argc; ++i) {
-            const std::string a = argv[i];
-            auto next = [&]() -> std::string {
-                if (i + 1 >= argc) usage(a + " needs a value");
-                return argv[++i];
-            };
-            if (a == "--case") case_name = next();
-            else if (a == "--index") index = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--facets") facets = static_cast<int>(granary::bench::option_integer(a, next()));
-            else if (a == "--set") sets.push_back(next());
-            else if (a == "-h" || a == "--help") usage("help");
-            else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
-            else if (outdir.empty()) outdir = a;
-            else if (study_path.empty()) study_path = a;
-            else usage("too many arguments");
-        }
-    } catch (const std::invalid_argument& e) {
-        usage(e.what());
-    }
+    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
+        if (a == "--case") case_name = next();
+        else if (a == "--index") index = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--facets") facets = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--set") sets.push_back(next());
+        else if (a == "-h" || a == "--help") usage("help");
+        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
+        else if (outdir.empty()) outdir = a;
+        else if (study_path.empty()) study_path = a;
+        else usage("too many arguments");
+    });
     if (outdir.empty()) usage("OUTDIR missing");
     if (facets < 3) usage("--facets must be >= 3");
 
