@@ -140,7 +140,10 @@ void System::find_lane_reach() {
 #pragma omp parallel for schedule(static, 1) num_threads(active_threads_)
         for (int lane = 0; lane < lanes; ++lane) {
             std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
-            for (std::int32_t k = neighbors_.first[lo]; k < neighbors_.first[hi]; ++k) {
+            // (The lane's entries are fixed first: hi grows in the loop. Bounded by it, the loop
+            // ran on into the next lanes' entries, and lane 0's reach took in almost every particle.)
+            const std::int32_t entries_begin = neighbors_.first[lo], entries_end = neighbors_.first[hi];
+            for (std::int32_t k = entries_begin; k < entries_end; ++k) {
                 lo = std::min(lo, neighbors_.partner[k]);
                 hi = std::max(hi, neighbors_.partner[k] + 1);
             }
@@ -530,6 +533,7 @@ bool System::kick_drift() {
     bool moved = false;
     size_kinematics(n);
     particle_chunks_.reset(n, kParticleChunk);
+    for (StepHook* hook : hooks_) hook->before_drift(*this);
 #pragma omp parallel reduction(|| : moved) num_threads(active_threads_)
     {
         const std::int64_t own_begin = particle_block(omp_get_thread_num(), omp_get_num_threads()).first;
@@ -542,6 +546,7 @@ bool System::kick_drift() {
                                      copy_kinematics(i);
                                      moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
                                  }
+                                 for (StepHook* hook : hooks_) hook->after_drift_chunk(*this, begin, end);
                              });
     }
     kinematics_fresh_ = clumps.empty();

@@ -45,6 +45,16 @@ class System;
 class StepHook {
 public:
     virtual ~StepHook() = default;
+    // Serial, before the drift.
+    virtual void before_drift(System&) {}
+    // Inside the parallel drift, right after particles [begin, end) moved (rigid-clump members
+    // excepted: their clumps place them after the drift). Called concurrently for disjoint
+    // ranges, so it may only write what belongs to those particles. A per-particle check
+    // belongs here rather than in after_drift: a serial pass over every particle pulls the
+    // records the other threads just wrote into one core's cache, and their next drift pays for
+    // it (at 2 threads, the outlet counter's serial scan doubled the other thread's drift).
+    virtual void after_drift_chunk(const System&, std::int64_t /*begin*/, std::int64_t /*end*/) {}
+    // Serial, after the drift (and the clumps' placing of their members) and the clock's advance.
     virtual void after_drift(System&) {}
     // At each neighbour rebuild: set flags[i] to remove particle i (e.g. far below the outlet).
     virtual void select_removals(const System&, std::vector<char>& /*flags*/) {}
@@ -83,6 +93,13 @@ public:
     Rng& rng() { return rng_; }
     double kinetic_energy() const { return particles.kinetic_energy() + clumps.kinetic_energy(); }
     int contact_count() const;                        // pairs currently overlapping (members of one clump excepted)
+    // Force lane `lane` (after a rebuild): its owners, and the particles whose sums it writes.
+    struct LaneExtent {
+        std::int32_t owners_begin, owners_end, reach_begin, reach_end;
+    };
+    LaneExtent lane_extent(int lane) const {
+        return {lane_begin_.at(lane), lane_begin_.at(lane + 1), lane_reach_begin_.at(lane), lane_reach_end_.at(lane)};
+    }
 
     // Whole dynamic state: particles, forces, histories, neighbour list, wall flags, RNG,
     // clock. Materials and wall geometry are set up again by the caller before load().

@@ -1,28 +1,52 @@
 #include "silo/outlet_counter.hpp"
 
+#include <algorithm>
+
 #include "dem/binary_io.hpp"
 
 namespace granary::silo {
 
+void OutletCounter::before_drift(dem::System& s) {
+    const std::int64_t ids = s.particles.next_id;
+    if (seen_above_.size() < static_cast<std::size_t>(ids)) {
+        seen_above_.resize(ids, 0);
+        counted_.resize(ids, 0);
+    }
+}
+
+// Called for disjoint particle ranges at once: each grain writes only its own id's flags, and
+// the rare crossings are queued under the lock.
+void OutletCounter::see(std::int64_t i, std::int64_t id, double z) {
+    if (z >= outlet_z_) {
+        seen_above_[id] = 1;
+    } else if (counting_ && seen_above_[id] && !counted_[id]) {
+        counted_[id] = 1;
+        const std::lock_guard<std::mutex> lock(crossings_mutex_);
+        crossings_.push_back(i);
+    }
+}
+
+void OutletCounter::after_drift_chunk(const dem::System& s, std::int64_t begin, std::int64_t end) {
+    const dem::ParticleStore& p = s.particles;
+    for (std::int64_t i = begin; i < end; ++i)
+        if (!p.is_member(i)) see(i, p.id[i], p.position[i].z());
+}
+
 void OutletCounter::after_drift(dem::System& s) {
     const dem::ParticleStore& p = s.particles;
-    if (seen_above_.size() < static_cast<std::size_t>(p.next_id)) {
-        seen_above_.resize(p.next_id, 0);
-        counted_.resize(p.next_id, 0);
-    }
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        // A clump is followed through its first member's id, at its centre of mass.
-        if (p.is_member(i) && p.member[i] != 0) continue;
+    // A clump is followed through its first member's id, at its centre of mass (placed after the
+    // drift, so seen here).
+    if (!s.clumps.empty())
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.is_member(i) && p.member[i] == 0) see(static_cast<std::int64_t>(i), p.id[i], s.clumps.position[p.clump[i]].z());
+    // In particle order, whichever thread saw them: the events, and so the sums over them, do
+    // not depend on the thread count.
+    std::sort(crossings_.begin(), crossings_.end());
+    for (const std::int64_t i : crossings_) {
         const bool clump = p.is_member(i);
-        const double z = clump ? s.clumps.position[p.clump[i]].z() : p.position[i].z();
-        const std::int64_t id = p.id[i];
-        if (z >= outlet_z_) {
-            seen_above_[id] = 1;
-        } else if (counting_ && seen_above_[id] && !counted_[id]) {
-            counted_[id] = 1;
-            events_.push_back({s.time(), species_of_type_.at(p.type[i]), clump ? s.clumps.mass[p.clump[i]] : p.mass[i]});
-        }
+        events_.push_back({s.time(), species_of_type_.at(p.type[i]), clump ? s.clumps.mass[p.clump[i]] : p.mass[i]});
     }
+    crossings_.clear();
 }
 
 void OutletCounter::select_removals(const dem::System& s, std::vector<char>& flags) {

@@ -3,6 +3,7 @@
 // outlet plane after having been seen above it (LIGGGHTS fix massflow/mesh ... count once), and
 // removes particles that have fallen well clear of the silo (a clump goes whole: System).
 #include <cstdint>
+#include <mutex>
 #include <vector>
 
 #include "dem/system.hpp"
@@ -21,6 +22,8 @@ public:
         : outlet_z_(outlet_z_m), removal_z_(removal_z_m), species_of_type_(std::move(species_of_type)) {}
 
     void set_counting(bool on) { counting_ = on; }
+    void before_drift(dem::System& s) override;
+    void after_drift_chunk(const dem::System& s, std::int64_t begin, std::int64_t end) override;
     void after_drift(dem::System& s) override;
     void select_removals(const dem::System& s, std::vector<char>& flags) override;
 
@@ -35,7 +38,11 @@ private:
     double outlet_z_, removal_z_;
     std::vector<int> species_of_type_;
     bool counting_ = false;
+    void see(std::int64_t i, std::int64_t id, double z);  // grain i (id), its centre at height z
+
     std::vector<char> seen_above_, counted_;  // by particle id
+    std::vector<std::int64_t> crossings_;     // this step's, by particle index (see after_drift)
+    std::mutex crossings_mutex_;
     std::vector<OutletEvent> events_;
 };
 
