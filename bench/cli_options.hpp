@@ -7,29 +7,27 @@
 
 namespace granary::bench {
 
-// Throws std::invalid_argument naming `option` unless all of `text` is a number of that kind.
-inline long long option_integer(const std::string& option, const std::string& text) {
+// parse(text, &used) as std::stoll or std::stod; throws std::invalid_argument naming `option`
+// unless all of `text` was read, as a `kind` ("integer", "number").
+template <class Parse>
+auto option_value(const std::string& option, const std::string& text, const char* kind, Parse&& parse) {
     std::size_t used = 0;
-    long long v = 0;
+    decltype(parse(text, &used)) v{};
     try {
-        v = std::stoll(text, &used);
+        v = parse(text, &used);
     } catch (const std::exception&) {
         used = 0;
     }
-    if (used == 0 || used != text.size()) throw std::invalid_argument(option + ": '" + text + "' is not an integer");
+    if (used == 0 || used != text.size()) throw std::invalid_argument(option + ": '" + text + "' is not " + kind);
     return v;
 }
 
+inline long long option_integer(const std::string& option, const std::string& text) {
+    return option_value(option, text, "an integer", [](const std::string& t, std::size_t* used) { return std::stoll(t, used); });
+}
+
 inline double option_number(const std::string& option, const std::string& text) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-        v = std::stod(text, &used);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (used == 0 || used != text.size()) throw std::invalid_argument(option + ": '" + text + "' is not a number");
-    return v;
+    return option_value(option, text, "a number", [](const std::string& t, std::size_t* used) { return std::stod(t, used); });
 }
 
 // Calls handle(argument, value) for each argument in turn; value() takes the next argument as the

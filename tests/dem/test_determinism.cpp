@@ -19,9 +19,7 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
 }
 
 std::unique_ptr<System> box_pour(int threads, int lanes, bool adapt_threads = false) {
-    test::BoxSpec box;
-    box.count = 400;
-    box.side = 0.04;
+    const test::BoxSpec box{.count = 400, .side = 0.04};
     SystemSettings s = test::box_settings();
     s.threads = threads;
     s.force_lanes = lanes;

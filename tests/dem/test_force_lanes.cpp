@@ -12,9 +12,7 @@ namespace granary::dem {
 namespace {
 
 TEST(ForceLanes, EachLaneReachesExactlyItsOwnersAndTheirPartners) {
-    test::BoxSpec box;
-    box.count = 3000;
-    box.side = 0.06;
+    const test::BoxSpec box{.count = 3000, .side = 0.06};
     SystemSettings s = test::box_settings();
     s.force_lanes = 3;
     System sys(s);

@@ -220,9 +220,7 @@ struct AddParticleOnce : StepHook {
 // neighbour rebuild forced mid-step by an insertion that also re-sorts the store (the new
 // particle, below the floor and out of reach, moves the grid origin).
 TEST(NeighborList, RestingContactsKeepTheirShearDisplacementAcrossAForcedRebuild) {
-    test::BoxSpec box;
-    box.count = 200;
-    box.side = 0.03;
+    const test::BoxSpec box{.count = 200, .side = 0.03};
     SystemSettings s = test::box_settings();
     s.threads = 1;
     auto make = [&] {

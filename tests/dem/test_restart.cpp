@@ -29,9 +29,7 @@ int wall_touching(const System& sys, double side) {
 }
 
 TEST(Restart, SaveLoadIntoAFreshSystemContinuesBitIdentically) {
-    test::BoxSpec box;
-    box.count = 400;
-    box.side = 0.04;
+    const test::BoxSpec box{.count = 400, .side = 0.04};
     SystemSettings s = test::box_settings();
     s.threads = 1;
     const long long half = 3000, total = 6000;  // 0.06 s and 0.12 s into the pour
