@@ -2,10 +2,13 @@
 // The command lines of the bench programs: numeric values checked whole ("--seeds 2x" or
 // "--particles abc" is refused, naming the option, instead of read as 2 or 0), and the walk over
 // the arguments.
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 namespace granary::bench {
+
+constexpr int kMaxInt = std::numeric_limits<int>::max();
 
 // parse(text, &used) as std::stoll or std::stod; throws std::invalid_argument naming `option`
 // unless all of `text` was read, as a `kind` ("integer", "number").
@@ -28,6 +31,15 @@ inline long long option_integer(const std::string& option, const std::string& te
 
 inline double option_number(const std::string& option, const std::string& text) {
     return option_value(option, text, "a number", [](const std::string& t, std::size_t* used) { return std::stod(t, used); });
+}
+
+// An integer option that must lie in [lo, hi] (a count or an index; out of range, it would wrap
+// when narrowed to int).
+inline int option_int(const std::string& option, const std::string& text, int lo, int hi) {
+    const long long v = option_integer(option, text);
+    if (v < lo || v > hi)
+        throw std::invalid_argument(option + ": " + text + " is out of range, " + std::to_string(lo) + " to " + std::to_string(hi));
+    return static_cast<int>(v);
 }
 
 // Calls handle(argument, value) for each argument in turn; value() takes the next argument as the

@@ -103,8 +103,8 @@ int main(int argc, char** argv) {
     std::map<std::string, std::vector<double>> values = default_values();
     granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
         if (a == "--cases") case_names = split(next(), ',');
-        else if (a == "--seeds") seeds = static_cast<int>(granary::bench::option_integer(a, next()));
-        else if (a == "--jobs") jobs = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--seeds") seeds = granary::bench::option_int(a, next(), 1, 10000);
+        else if (a == "--jobs") jobs = granary::bench::option_int(a, next(), 1, 1024);
         else if (a == "--set") sets.push_back(next());
         else if (a == "--out") out_path = next();
         else if (a == "--models") models = split(next(), ',');
@@ -121,7 +121,6 @@ int main(int argc, char** argv) {
         else usage("too many arguments");
     });
     if (study_path.empty() || case_names.empty()) usage("STUDY.json and --cases are needed");
-    if (seeds < 1 || jobs < 1) usage("--seeds and --jobs must be >= 1");
     for (const auto& [name, v] : values) {
         const CandidateEffect* e = find_candidate(name);
         if (!e || !e->available) usage("--value: no available candidate named " + name);

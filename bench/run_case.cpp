@@ -59,9 +59,9 @@ int main(int argc, char** argv) {
     std::vector<std::string> sets;
     granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
         if (a == "--case") case_name = next();
-        else if (a == "--index") index = static_cast<int>(granary::bench::option_integer(a, next()));
-        else if (a == "--replicate") replicate = static_cast<int>(granary::bench::option_integer(a, next()));
-        else if (a == "--threads") threads = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--index") index = granary::bench::option_int(a, next(), 0, granary::bench::kMaxInt);
+        else if (a == "--replicate") replicate = granary::bench::option_int(a, next(), 0, granary::bench::kMaxInt);
+        else if (a == "--threads") threads = granary::bench::option_int(a, next(), 1, 1024);
         else if (a == "--set") sets.push_back(next());
         else if (a == "--print-case") print_case = true;
         else if (a == "--checkpoint") checkpoint = next();

@@ -44,8 +44,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> sets;
     granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
         if (a == "--case") case_name = next();
-        else if (a == "--index") index = static_cast<int>(granary::bench::option_integer(a, next()));
-        else if (a == "--facets") facets = static_cast<int>(granary::bench::option_integer(a, next()));
+        else if (a == "--index") index = granary::bench::option_int(a, next(), 0, granary::bench::kMaxInt);
+        else if (a == "--facets") facets = granary::bench::option_int(a, next(), 3, 100000);
         else if (a == "--set") sets.push_back(next());
         else if (a == "-h" || a == "--help") usage("help");
         else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
@@ -54,7 +54,6 @@ int main(int argc, char** argv) {
         else usage("too many arguments");
     });
     if (outdir.empty()) usage("OUTDIR missing");
-    if (facets < 3) usage("--facets must be >= 3");
 
     granary::silo::SiloGeometry g;  // the thesis rig
     std::string name = "thesis";

@@ -30,6 +30,20 @@ TEST(CliOptions, TheErrorNamesTheOptionAndTheValue) {
     }
 }
 
+// Narrowed to int, 4294967297 read as 1 and 99999999999 as a negative thread count.
+TEST(CliOptions, IntOptionsOutsideTheirRangeAreRefusedNamingTheRange) {
+    EXPECT_EQ(option_int("--threads", "2", 1, 1024), 2);
+    EXPECT_THROW(option_int("--threads", "0", 1, 1024), std::invalid_argument);
+    EXPECT_THROW(option_int("--threads", "99999999999", 1, 1024), std::invalid_argument);
+    EXPECT_THROW(option_int("--seeds", "4294967297", 1, 10000), std::invalid_argument);
+    try {
+        option_int("--threads", "-3", 1, 1024);
+        FAIL() << "no exception";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()), "--threads: -3 is out of range, 1 to 1024");
+    }
+}
+
 int exit_status_of(const std::string& args) {
     const std::string command = std::string(GRANARY_BINARY_DIR) + "/bench/bench_settled_bed " + args + " 2>/dev/null";
     const int status = std::system(command.c_str());
