@@ -3,6 +3,7 @@
 // "--particles abc" is refused, naming the option, instead of read as 2 or 0), and the walk over
 // the arguments.
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -40,6 +41,20 @@ inline int option_int(const std::string& option, const std::string& text, int lo
     if (v < lo || v > hi)
         throw std::invalid_argument(option + ": " + text + " is out of range, " + std::to_string(lo) + " to " + std::to_string(hi));
     return static_cast<int>(v);
+}
+
+inline std::string shortest(double v) {  // 1e+06, 0.5: as %g prints it
+    std::ostringstream out;
+    out << v;
+    return out.str();
+}
+
+// A number option that must lie in [lo, hi] (NaN is refused too).
+inline double option_number(const std::string& option, const std::string& text, double lo, double hi) {
+    const double v = option_number(option, text);
+    if (!(v >= lo && v <= hi))
+        throw std::invalid_argument(option + ": " + text + " is out of range, " + shortest(lo) + " to " + shortest(hi));
+    return v;
 }
 
 // Calls handle(argument, value) for each argument in turn; value() takes the next argument as the

@@ -3,7 +3,8 @@
 //
 // usage: run_case STUDY.json [--case NAME [--replicate R] | --index K] [--threads N]
 //                 [--set /json/pointer=value ...] [--print-case]
-//                 [--checkpoint PATH] [--stop-at-discharge] [--out FILE] [--no-series]
+//                 [--checkpoint PATH] [--stop-at-discharge | --stop-after-discharge-s S]
+//                 [--out FILE] [--no-series]
 //
 //   --set P=V            change the study file before it is parsed (V is JSON, else a string),
 //                        e.g. --set /run/scale=0.2 --set /particles/fill_mass_kg=0.5
@@ -12,12 +13,17 @@
 //   --stop-at-discharge  run fill and settle, checkpoint the settled bed at the moment the
 //                        stopper is removed (needs --checkpoint) and exit; a later run with the
 //                        same --checkpoint times the discharge only
+//   --stop-after-discharge-s S  run on until S simulated seconds after the stopper went,
+//                        checkpoint the flowing bed there (needs --checkpoint) and exit; a later
+//                        run with the same --checkpoint times steady flow, past the start-up
 //   --out FILE           write the JSON there instead of stdout
 //   --no-series          drop result.series from the printed JSON (smaller output)
 //
 // Output: {"case": ..., "result": result_to_json(...), "wall_seconds", "steps",
 //          "particle_steps", "particle_steps_per_s", "discharge": {"wall_seconds", "steps",
-//          "particle_steps", "particle_steps_per_s", "particles_at_start"}}.
+//          "particle_steps", "particle_steps_per_s", "particles_at_start",
+//          "particles_simulated_at_start"}} (at start: the first progress report of the
+//          discharge; simulated: with the grains that are below the outlet but not yet removed).
 // Particle-steps are summed over the run: particles present x steps, between progress
 // reports (every chunk of at most 1000 steps).
 #include <atomic>
@@ -44,7 +50,7 @@ namespace {
     std::cerr << "run_case: " << why << "\n"
               << "usage: run_case STUDY.json [--case NAME [--replicate R] | --index K] [--threads N]\n"
                  "                [--set /json/pointer=value ...] [--print-case] [--checkpoint PATH]\n"
-                 "                [--stop-at-discharge] [--out FILE] [--no-series]\n";
+                 "                [--stop-at-discharge | --stop-after-discharge-s S] [--out FILE] [--no-series]\n";
     std::exit(2);
 }
 
@@ -56,6 +62,7 @@ int main(int argc, char** argv) {
     std::string study_path, case_name, checkpoint, out_path;
     int index = -1, replicate = -1, threads = 0;
     bool print_case = false, stop_at_discharge = false, no_series = false;
+    double stop_after_discharge_s = -1.0;  // < 0: not asked
     std::vector<std::string> sets;
     granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
         if (a == "--case") case_name = next();
@@ -66,6 +73,8 @@ int main(int argc, char** argv) {
         else if (a == "--print-case") print_case = true;
         else if (a == "--checkpoint") checkpoint = next();
         else if (a == "--stop-at-discharge") stop_at_discharge = true;
+        else if (a == "--stop-after-discharge-s")
+            stop_after_discharge_s = granary::bench::option_number(a, next(), 0.0, 1e6);
         else if (a == "--out") out_path = next();
         else if (a == "--no-series") no_series = true;
         else if (a == "-h" || a == "--help") usage("help");
@@ -75,6 +84,9 @@ int main(int argc, char** argv) {
     });
     if (study_path.empty()) usage("STUDY.json missing");
     if (stop_at_discharge && checkpoint.empty()) usage("--stop-at-discharge needs --checkpoint");
+    if (stop_after_discharge_s >= 0.0 && checkpoint.empty()) usage("--stop-after-discharge-s needs --checkpoint");
+    if (stop_after_discharge_s >= 0.0 && stop_at_discharge)
+        usage("--stop-at-discharge and --stop-after-discharge-s exclude each other");
 
     SiloCase c;
     try {
@@ -110,7 +122,7 @@ int main(int argc, char** argv) {
     bool in_discharge = false;
     Clock::time_point discharge_wall_start{}, discharge_wall_end{};
     double discharge_sim_start = 0.0, discharge_sim_end = 0.0;
-    long long discharge_particles_start = 0;
+    long long discharge_particles_start = 0, discharge_simulated_start = 0;
     std::string last_phase;
 
     RunHooks hooks;
@@ -133,8 +145,12 @@ int main(int argc, char** argv) {
             discharge_wall_start = Clock::now();
             discharge_sim_start = p.simulated_time_s;
             discharge_particles_start = p.particles_inside;
+            discharge_simulated_start = p.particles_simulated;
             if (stop_at_discharge) stop = true;
         }
+        // (Half a step of slack: the discharge time is a sum of steps.)
+        if (p.phase == "discharge" && stop_after_discharge_s >= 0.0 && p.discharge_time_s >= stop_after_discharge_s - 0.5 * dt)
+            stop = true;
         if (in_discharge) {
             discharge_sim_end = p.simulated_time_s;
             discharge_wall_end = Clock::now();
@@ -155,11 +171,12 @@ int main(int argc, char** argv) {
         r = run_silo_case(c, hooks);
     } catch (const RunInterrupted&) {
         const double wall = seconds_since(start);
-        j["stopped_at_discharge"] = true;
+        j["stopped_at_discharge"] = stop_at_discharge;
+        if (stop_after_discharge_s >= 0.0) j["stopped_after_discharge_s"] = stop_after_discharge_s;
         j["checkpoint"] = checkpoint;
         j["wall_seconds"] = wall;
-        j["simulated_time_s"] = discharge_sim_start;
-        j["particles"] = discharge_particles_start;
+        j["simulated_time_s"] = last_sim_t;  // where the checkpoint was taken
+        j["particles"] = last_inside;
         j["particle_steps"] = particle_steps;
         j["particle_steps_per_s"] = particle_steps / wall;
         out << j.dump(2) << "\n";
@@ -183,6 +200,7 @@ int main(int argc, char** argv) {
                       {"steps", dsteps},
                       {"simulated_s", discharge_sim_end - discharge_sim_start},
                       {"particles_at_start", discharge_particles_start},
+                      {"particles_simulated_at_start", discharge_simulated_start},
                       {"particle_steps", discharge_particle_steps},
                       {"particle_steps_per_s", discharge_wall > 0 ? discharge_particle_steps / discharge_wall : 0.0},
                       {"start_particle_steps_per_s",

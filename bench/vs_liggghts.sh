@@ -1,27 +1,36 @@
 #!/usr/bin/env bash
 # Granary vs LIGGGHTS 3.8.0: speed of the same silo discharge, on 1 core and on 2.
 #
-# usage: bench/vs_liggghts.sh [--quick] [--dr3] [--repeats N] [--stretch S] [--configs "1 2"]
-#                             [--out DIR] [--case NAME] [--report-only]
+# usage: bench/vs_liggghts.sh [--quick] [--dr3] [--repeats N] [--stretch S] [--preflow S]
+#                             [--configs "1 2"] [--out DIR] [--case NAME] [--report-only]
 #   default   case `perf` of bench/liggghts/cases.json: thesis rig (STL meshes, 96 facets
 #             around, the same file in both codes), Test 15, dt 1e-5 s, DR 2.16, 30 % fines,
-#             0.3 kg (about 31 800 particles); 0.2 s of discharge timed; 3 repeats; median
+#             0.3 kg (about 31 800 particles); 0.2 s of discharge timed, from 0.2 s after the
+#             stopper went; 3 repeats; median
+#   --preflow S  seconds of discharge run once, untimed, before the timed stretches (default
+#             0.2; 0: time from the settled bed, the stopper's start-up included)
 #   --dr3     also case `perf_dr3`: DR 3 (1.227 mm fines), 30 % fines, 0.15 kg (about 37 500)
 #   --quick   smoke invocation: case `tiny` (full rig, 0.02 kg, about 2 100 particles), 0.05 s, 1 repeat
-#   --out     work directory (default bench/liggghts/runs/vs); the settled beds are kept there
-#             and reused by later invocations (delete the directory to fill again)
+#   --out     work directory (default bench/liggghts/runs/vs); the settled and the flowing beds
+#             are kept there and reused by later invocations (delete the directory to fill again)
 #   --report-only  print the report of the runs already in --out
 #
 # Method (symmetrical): each code fills and settles the case once from the same insertion
 # settings (thesis section 5.2) and keeps the settled bed (Granary: run_case --stop-at-discharge
-# checkpoint; LIGGGHTS: write_restart). Each timing then starts from that bed, removes the stopper
-# and runs the stretch:
+# checkpoint; LIGGGHTS: write_restart). Each then removes the stopper and runs --preflow seconds
+# of discharge from its bed, once, and keeps that flowing bed (run_case --stop-after-discharge-s;
+# a stretch deck with write_restart). Each timing starts from the flowing bed and runs the stretch:
 #   LIGGGHTS  `run N` of the stretch in one deck; its "Loop time of T ... for N steps" is the time
 #   Granary   run_case resumed from the checkpoint; the discharge phase's wall time between its
 #             first and last progress reports (all but the first 100-step chunk of the stretch)
-# particle-steps/s = particles in the settled bed x steps / wall seconds (same definition for
-# both). Wall seconds are given per full stretch (Granary's scaled by N / steps it timed).
-# W_kg_s: slope of the discharged mass over the second half of the stretch.
+# particle-steps/s = particles in the system at the start of the stretch (those falling below the
+# outlet included) x steps / wall seconds (same definition for both). Wall seconds are given per
+# full stretch (Granary's scaled by N / steps it timed).
+# W_kg_s: least-squares slope of the discharged mass over the stretch, the flow rate in the same
+# run as the timing (from the settled bed, --preflow 0: over the stretch's second half, past the
+# start-up). Why the pre-flow: in the first 0.1 s after the stopper goes the flow is still
+# starting, differently in each code (6-12 % apart over 0.05-0.1 s), while steady flow agrees
+# within 1 % over whole discharges (bench/liggghts/README.md).
 # cpu_s / proc_s: CPU seconds (user + system, all processes) and wall seconds of the whole timed
 # invocation (start-up and restart/checkpoint loading included); cpu_s well below P x proc_s
 # means the run was starved by other load on the machine; p-steps/cpu = particles x steps /
@@ -38,18 +47,19 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/liggghts/common.sh"
 
-CASES="perf"; REPEATS=3; STRETCH=0.2; CONFIGS="1 2"; OUT=""; REPORT_ONLY=0
+CASES="perf"; REPEATS=3; STRETCH=0.2; PREFLOW=0.2; CONFIGS="1 2"; OUT=""; REPORT_ONLY=0
 while [ $# -gt 0 ]; do
     case $1 in
-        --quick) CASES="tiny"; REPEATS=1; STRETCH=0.05; shift ;;
+        --quick) CASES="tiny"; REPEATS=1; STRETCH=0.05; PREFLOW=0.02; shift ;;
         --dr3) CASES="$CASES perf_dr3"; shift ;;
         --case) CASES=$2; shift 2 ;;
         --repeats) REPEATS=$2; shift 2 ;;
         --stretch) STRETCH=$2; shift 2 ;;
+        --preflow) PREFLOW=$2; shift 2 ;;
         --configs) CONFIGS=$2; shift 2 ;;
         --out) OUT=$2; shift 2 ;;
         --report-only) REPORT_ONLY=1; shift ;;
-        -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,46p' "$0"; exit 0 ;;
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -113,12 +123,45 @@ for CASE in $CASES; do
         [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS settle failed: $W/liggghts_settle/log.liggghts"; exit 1; }
         grep -h GRANARY_SETTLED "$W/liggghts_settle/log.liggghts" | tail -1 >&2 || true
 
+        # --- the flowing beds: --preflow s of discharge, once per code (side by side, one core each) ---
+        GSTART=$W/granary_settled.ckpt; LSTART=$W/liggghts_settled.restart
+        if [ "$PREFLOW" != 0 ]; then
+            GSTART=$W/granary_flowing_$PREFLOW.ckpt; LSTART=$W/liggghts_flowing_$PREFLOW.restart
+            gpid=""; lpid=""
+            if [ ! -s "$GSTART" ]; then
+                log "Granary: $PREFLOW s of discharge from the settled $CASE bed"
+                cp "$W/granary_settled.ckpt" "$GSTART.part"
+                GRANARY_FIXED_THREADS=1 $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads 1 \
+                    --checkpoint "$GSTART.part" --stop-after-discharge-s "$PREFLOW" --set "/cases/$K/run/jam_time_s=100" \
+                    --out "$W/granary_preflow.json" 2> "$W/granary_preflow.stderr" &
+                gpid=$!
+            fi
+            if [ ! -s "$LSTART" ]; then
+                log "LIGGGHTS: $PREFLOW s of discharge from the settled $CASE bed"
+                python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$W/liggghts_preflow" stretch \
+                    --restart "$W/liggghts_settled.restart" --stretch-s "$PREFLOW" --write-restart "$LSTART.part" >/dev/null
+                liggghts_argv 1
+                (cd "$W/liggghts_preflow" && "${LCMD[@]}" > screen.txt 2>&1) &
+                lpid=$!
+            fi
+            # (Renamed once complete: an interrupted pre-flow is not taken for a flowing bed.)
+            if [ -n "$gpid" ]; then
+                wait "$gpid" && grep -q stopped_after_discharge_s "$W/granary_preflow.json" ||
+                    { log "Granary pre-flow failed (or the bed ran out first): $W/granary_preflow.stderr"; exit 1; }
+                mv "$GSTART.part" "$GSTART"
+            fi
+            if [ -n "$lpid" ]; then
+                wait "$lpid" && [ -s "$LSTART.part" ] || { log "LIGGGHTS pre-flow failed: $W/liggghts_preflow/log.liggghts"; exit 1; }
+                mv "$LSTART.part" "$LSTART"
+            fi
+        fi
+
         # --- timed stretches, one at a time ---
         for np in $CONFIGS; do
             for r in $(seq 1 "$REPEATS"); do
                 d=$W/liggghts_np${np}_r$r
                 python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch \
-                    --restart "$W/liggghts_settled.restart" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
+                    --restart "$LSTART" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
                 cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
                 log "LIGGGHTS $CASE np $np repeat $r (load $(cat "$d/loadavg"))"
                 liggghts_argv "$np"
@@ -126,11 +169,12 @@ for CASE in $CASES; do
 
                 d=$W/granary_t${np}_r$r
                 mkdir -p "$d"
-                cp "$W/granary_settled.ckpt" "$d/ckpt"
+                cp "$GSTART" "$d/ckpt"
                 cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
                 log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
                 GRANARY_FIXED_THREADS=1 $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
-                    --checkpoint "$d/ckpt" --set "/cases/$K/run/max_discharge_time_s=$STRETCH" --set "/cases/$K/run/jam_time_s=100" \
+                    --checkpoint "$d/ckpt" --set "/cases/$K/run/max_discharge_time_s=$(python3 -c "print($PREFLOW + $STRETCH)")" \
+                    --set "/cases/$K/run/jam_time_s=100" \
                     --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
                 rm -f "$d/ckpt"
             done
@@ -138,16 +182,19 @@ for CASE in $CASES; do
     fi
 
     # --- report ---
-    python3 - "$W" "$STRETCH" "$CONFIGS" "$REPEATS" <<'PY' | tee "$W/report.txt"
+    python3 - "$W" "$STRETCH" "$CONFIGS" "$REPEATS" "$PREFLOW" <<'PY' | tee "$W/report.txt"
 import json, os, re, statistics, sys
 W, stretch, configs, repeats = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), int(sys.argv[4])
+preflow = float(sys.argv[5])
 case = json.load(open(os.path.join(W, "case.json")))
 dt = case["run"]["time_step_s"]
 nsteps = int(round(stretch / dt))
 
 def fit(t, m):
-    # slope of discharged mass over the second half of the stretch (past the start-up)
-    pts = [(a, b) for a, b in zip(t, m) if a >= 0.5 * stretch]
+    # slope of the discharged mass over the stretch (t from its start); from the settled bed,
+    # over its second half only (past the start-up)
+    skip = 0.0 if preflow > 0 else 0.5 * stretch
+    pts = [(a, b) for a, b in zip(t, m) if skip - 1e-9 <= a <= stretch + 1e-9]
     if len(pts) < 3: return float("nan")
     n = len(pts); mx = sum(p[0] for p in pts) / n; my = sum(p[1] for p in pts) / n
     sxx = sum((p[0] - mx) ** 2 for p in pts)
@@ -174,20 +221,22 @@ def granary(np_, r):
     d = os.path.join(W, "granary_t%s_r%d" % (np_, r))
     j = json.load(open(os.path.join(d, "run.json")))
     dis = j["discharge"]
-    t = [s["time_s"] for s in j["result"]["series"]]
+    t = [s["time_s"] - preflow for s in j["result"]["series"]]   # (the series starts at the stopper)
     mm = [sum(s["discharged_kg"]) for s in j["result"]["series"]]
     peak = json.load(open(os.path.join(d, "peak.json")))
     if dis["steps"] > nsteps:
         raise ValueError("Granary ran %d discharge steps, more than the stretch" % dis["steps"])
     wall = dis["wall_seconds"] * nsteps / dis["steps"]     # per full stretch
-    return dict(wall=wall, steps=nsteps, atoms=dis["particles_at_start"], flow=fit(t, mm),
+    return dict(wall=wall, steps=nsteps, atoms=dis.get("particles_simulated_at_start", dis["particles_at_start"]), flow=fit(t, mm),
                 rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
                 timed_steps=dis["steps"], cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
 
-print("== %s: %d steps (%.3g s) of discharge from the settled bed, %d repeat(s), median" % (case["name"], nsteps, stretch, repeats))
+print("== %s: %d steps (%.3g s) of discharge from %s, %d repeat(s), median" % (
+    case["name"], nsteps, stretch, "%.3g s after the stopper went" % preflow if preflow > 0 else "the settled bed", repeats))
 print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %12s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "p-steps/cpu", "wall_s of repeats (load)"))
+summary = {}
 for np_ in configs:
-    res = {}
+    res = summary[np_] = {}
     for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
         runs = []
         for r in range(1, repeats + 1):
@@ -202,16 +251,37 @@ for np_ in configs:
         atoms = runs[0]["atoms"]
         rate = atoms * nsteps / wall
         res[code + "_rate"] = rate
+        rss = statistics.median(x["rss"] for x in runs)
+        res[code + "_flow"] = statistics.median(x["flow"] for x in runs)
+        res[code + "_kb"] = rss / atoms
         ratio = ""
         if code == "Granary" and "LIGGGHTS_rate" in res:
             ratio = "%.2f" % (rate / res["LIGGGHTS_rate"])
-        rss = statistics.median(x["rss"] for x in runs)
         cpus = [x["cpu"] for x in runs if x["cpu"] == x["cpu"]]
         cpu = statistics.median(cpus) if cpus else float("nan")
         print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %8.1f %8.1f %12.3g %s" % (
-            np_, code, atoms, wall, rate, ratio, statistics.median(x["flow"] for x in runs),
+            np_, code, atoms, wall, rate, ratio, res[code + "_flow"],
             rss / atoms, rss / 1024.0, cpu,
             statistics.median(x["pwall"] for x in runs), atoms * nsteps / cpu,
             " ".join("%.2f(%.1f)" % (x["wall"], x["load"]) for x in runs)))
+
+# The issue-5 targets, from the table above (one invocation).
+def have(np_, key): return np_ in summary and key in summary[np_]
+print("-- against the targets")
+for np_ in configs:
+    if have(np_, "Granary_rate") and have(np_, "LIGGGHTS_rate"):
+        ratio = summary[np_]["Granary_rate"] / summary[np_]["LIGGGHTS_rate"]
+        print("P=%s  Granary / LIGGGHTS p-steps/s %.2f (>= 2.5: %s)" % (np_, ratio, "yes" if ratio >= 2.5 else "no"))
+    if have(np_, "Granary_flow") and have(np_, "LIGGGHTS_flow"):
+        g, l = summary[np_]["Granary_flow"], summary[np_]["LIGGGHTS_flow"]
+        print("P=%s  flow rates %.4f vs %.4f kg/s, %+.1f %% (within 5 %%: %s)" % (np_, g, l, 100 * (g / l - 1), "yes" if abs(g / l - 1) <= 0.05 else "no"))
+    if have(np_, "Granary_kb"):
+        kb = summary[np_]["Granary_kb"]
+        print("P=%s  Granary peak memory %.2f KB per particle (<= 1: %s)" % (np_, kb, "yes" if kb <= 1.0 else "no"))
+if "1" in configs and "2" in configs:
+    for code, target in (("Granary", 1.7), ("LIGGGHTS", None)):
+        if have("1", code + "_rate") and have("2", code + "_rate"):
+            up = summary["2"][code + "_rate"] / summary["1"][code + "_rate"]
+            print("%s 1 -> 2 speed-up %.2f%s" % (code, up, " (>= %.1f: %s)" % (target, "yes" if up >= target else "no") if target else ""))
 PY
 done

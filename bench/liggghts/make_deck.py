@@ -2,7 +2,7 @@
 """Writes a LIGGGHTS 3.8.0 input deck for one Granary case (stdlib only).
 
 usage: make_deck.py CASE.json GEOMETRY.json OUTDIR MODE [--procs PX PY PZ] [--skin M]
-                    [--stretch-s S] [--restart FILE] [--seed-offset K]
+                    [--stretch-s S] [--restart FILE] [--write-restart FILE] [--seed-offset K]
 
 CASE.json      `run_case STUDY --print-case` (the expanded SiloCase, case_to_json)
 GEOMETRY.json  what `write_silo_stl OUTDIR ...` printed (STL paths, outlet z)
@@ -11,7 +11,9 @@ MODE
               run.max_discharge_time_s; writes OUTDIR/discharge.dat (every 100 steps)
   fill        fill and settle, then write_restart --restart FILE (default OUTDIR/settled.restart)
   stretch     read --restart FILE, remove the stopper, run one `run N` of --stretch-s seconds
-              (its "Loop time" is the timed stretch); writes OUTDIR/discharge.dat
+              (its "Loop time" is the timed stretch); writes OUTDIR/discharge.dat, and with
+              --write-restart FILE the state at the end (a flowing bed: later stretches read
+              it, and as they define no stopper they go on discharging)
 
 The model is the thesis one (section 5.2): pair_style gran model hertz tangential history
 rolling_friction epsd2 for particles and walls, STL meshes for bin and hopper, a primitive zplane
@@ -45,7 +47,7 @@ def matrix(vals):
 
 def main(argv):
     args = list(argv[1:])
-    opts = {"procs": None, "skin": None, "stretch": 0.2, "restart": None, "seed_offset": 0}
+    opts = {"procs": None, "skin": None, "stretch": 0.2, "restart": None, "write_restart": None, "seed_offset": 0}
     pos = []
     i = 0
     while i < len(args):
@@ -59,6 +61,8 @@ def main(argv):
             opts["stretch"] = float(args[i + 1]); i += 2
         elif a == "--restart":
             opts["restart"] = args[i + 1]; i += 2
+        elif a == "--write-restart":
+            opts["write_restart"] = args[i + 1]; i += 2
         elif a == "--seed-offset":
             opts["seed_offset"] = int(args[i + 1]); i += 2
         else:
@@ -222,6 +226,8 @@ def main(argv):
     if mode == "stretch":
         add("reset_timestep 0")   # after a restart it must come right before run
         add("run %d" % int(round(opts["stretch"] / dt)))
+        if opts["write_restart"]:
+            add("write_restart %s" % opts["write_restart"])
         return finish(L, outdir)
     # discharge until empty, jammed (nothing out for jam_time_s) or max_discharge_time_s
     chunk = 1000

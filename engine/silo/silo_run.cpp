@@ -308,6 +308,9 @@ void SiloRun::report_progress(Clock::time_point start) {
         case Phase::done: pr.fraction_done = 1.0; break;
     }
     pr.particles_inside = inside;
+    pr.particles_simulated = static_cast<long long>(sys_.particles.size());
+    if (state_.phase == Phase::discharge || state_.phase == Phase::done)
+        pr.discharge_time_s = sys_.time() - state_.discharge_start_s;
     const double wall = std::chrono::duration<double>(Clock::now() - start).count();
     if (pr.fraction_done > 0.01) pr.eta_s = wall * (1.0 - pr.fraction_done) / pr.fraction_done;
     hooks_.on_progress(pr);

@@ -13,7 +13,9 @@ struct RunProgress {
     std::string phase;              // "fill", "settle", "discharge", "done"
     double fraction_done = 0.0;     // 0..1 over the whole run (estimate)
     double simulated_time_s = 0.0;
-    long long particles_inside = 0;
+    long long particles_inside = 0; // above the outlet (not yet counted out)
+    long long particles_simulated = 0;  // in the system: also those falling below the outlet
+    double discharge_time_s = 0.0;  // simulated seconds since the stopper went (0 before)
     double eta_s = -1.0;            // wall seconds left, -1 unknown
 };
 

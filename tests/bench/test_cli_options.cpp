@@ -44,6 +44,18 @@ TEST(CliOptions, IntOptionsOutsideTheirRangeAreRefusedNamingTheRange) {
     }
 }
 
+TEST(CliOptions, NumberOptionsOutsideTheirRangeAreRefusedNamingTheRange) {
+    EXPECT_DOUBLE_EQ(option_number("--stop-after-discharge-s", "0.2", 0.0, 1e6), 0.2);
+    EXPECT_THROW(option_number("--stop-after-discharge-s", "nan", 0.0, 1e6), std::invalid_argument);
+    EXPECT_THROW(option_number("--stop-after-discharge-s", "1e7", 0.0, 1e6), std::invalid_argument);
+    try {
+        option_number("--stop-after-discharge-s", "-0.1", 0.0, 1e6);
+        FAIL() << "no exception";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()), "--stop-after-discharge-s: -0.1 is out of range, 0 to 1e+06");
+    }
+}
+
 int exit_status_of(const std::string& args) {
     const std::string command = std::string(GRANARY_BINARY_DIR) + "/bench/bench_settled_bed " + args + " 2>/dev/null";
     const int status = std::system(command.c_str());
