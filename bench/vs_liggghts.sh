@@ -5,10 +5,10 @@
 #                             [--configs "1 2"] [--out DIR] [--case NAME] [--report-only]
 #   default   case `perf` of bench/liggghts/cases.json: thesis rig (STL meshes, 96 facets
 #             around, the same file in both codes), Test 15, dt 1e-5 s, DR 2.16, 30 % fines,
-#             0.3 kg (about 31 800 particles); 0.2 s of discharge timed, from 0.2 s after the
-#             stopper went; 3 repeats; median
-#   --preflow S  seconds of discharge run once, untimed, before the timed stretches (default
-#             0.2; 0: time from the settled bed, the stopper's start-up included)
+#             0.3 kg (about 31 800 particles); 0.2 s of discharge timed, 3 repeats, the first
+#             from 0.2 s after the stopper went and each from where the one before ended
+#   --preflow S  seconds of discharge before the first timed stretch (default 0.2; 0: the first
+#             starts from the settled bed, the stopper's start-up included)
 #   --dr3     also case `perf_dr3`: DR 3 (1.227 mm fines), 30 % fines, 0.15 kg (about 37 500)
 #   --quick   smoke invocation: case `tiny` (full rig, 0.02 kg, about 2 100 particles), 0.05 s, 1 repeat
 #   --out     work directory (default bench/liggghts/runs/vs); the settled and the flowing beds
@@ -17,20 +17,24 @@
 #
 # Method (symmetrical): each code fills and settles the case once from the same insertion
 # settings (thesis section 5.2) and keeps the settled bed (Granary: run_case --stop-at-discharge
-# checkpoint; LIGGGHTS: write_restart). Each then removes the stopper and runs --preflow seconds
-# of discharge from its bed, once, and keeps that flowing bed (run_case --stop-after-discharge-s;
-# a stretch deck with write_restart). Each timing starts from the flowing bed and runs the stretch:
+# checkpoint; LIGGGHTS: write_restart). Each then removes the stopper and runs on, untimed and
+# once, to the start of every repeat (PREFLOW, PREFLOW + STRETCH, ...), keeping a flowing bed there
+# (run_case --stop-after-discharge-s; a stretch deck with write_restart). Repeat r of every
+# configuration starts from bed r and runs the stretch, so the repeats together cover
+# REPEATS x STRETCH s of steady flow:
 #   LIGGGHTS  `run N` of the stretch in one deck; its "Loop time of T ... for N steps" is the time
 #   Granary   run_case resumed from the checkpoint; the discharge phase's wall time between its
 #             first and last progress reports (all but the first 100-step chunk of the stretch)
 # particle-steps/s = particles in the system at the start of the stretch (those falling below the
 # outlet included) x steps / wall seconds (same definition for both). Wall seconds are given per
 # full stretch (Granary's scaled by N / steps it timed).
-# W_kg_s: least-squares slope of the discharged mass over the stretch, the flow rate in the same
-# run as the timing (from the settled bed, --preflow 0: over the stretch's second half, past the
-# start-up). Why the pre-flow: in the first 0.1 s after the stopper goes the flow is still
-# starting, differently in each code (6-12 % apart over 0.05-0.1 s), while steady flow agrees
-# within 1 % over whole discharges (bench/liggghts/README.md).
+# W_kg_s: least-squares slope of the discharged mass over each timed stretch (from the settled bed,
+# over its second half only, past the start-up), and the mean of the repeats: the flow rate over
+# REPEATS x STRETCH s, in the very runs that are timed. Why the chain: in the first 0.1 s after
+# the stopper goes the flow is still starting, differently in each code (6-12 % apart over
+# 0.05-0.1 s), and a single 0.2 s window of steady flow scatters by a few per cent in either code
+# (session 11: 0.1167 against 0.1228 and 0.1265 kg/s), while whole discharges agree within 1 %
+# (bench/liggghts/README.md).
 # cpu_s / proc_s: CPU seconds (user + system, all processes) and wall seconds of the whole timed
 # invocation (start-up and restart/checkpoint loading included); cpu_s well below P x proc_s
 # means the run was starved by other load on the machine; p-steps/cpu = particles x steps /
@@ -59,7 +63,7 @@ while [ $# -gt 0 ]; do
         --configs) CONFIGS=$2; shift 2 ;;
         --out) OUT=$2; shift 2 ;;
         --report-only) REPORT_ONLY=1; shift ;;
-        -h|--help) sed -n '2,46p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,50p' "$0"; exit 0 ;;
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -89,6 +93,51 @@ liggghts_argv() {  # NP: sets LCMD, the command that runs in.silo of the current
     else
         LCMD=($NICE "${MPIRUN[@]}" -np "$1" liggghts -in in.silo -log log.liggghts)
     fi
+}
+
+# The chain of flowing beds (seconds after the stopper went, as %.9g): repeat r starts at
+# start_of r; bed CODE T is the bed a stretch starting at T reads (T = 0: the settled one).
+add_s() { python3 -c "print('%.9g' % ($1 + $2))"; }
+start_of() { python3 -c "print('%.9g' % ($PREFLOW + ($1 - 1) * $STRETCH))"; }
+chain_starts() { for r in $(seq 1 "$REPEATS"); do start_of "$r"; done | tr '\n' ' '; }
+bed() {
+    if [ "$2" = 0 ]; then
+        [ "$1" = granary ] && echo "$W/granary_settled.ckpt" || echo "$W/liggghts_settled.restart"
+    else
+        [ "$1" = granary ] && echo "$W/granary_flowing_$2.ckpt" || echo "$W/liggghts_flowing_$2.restart"
+    fi
+}
+needs_chain() { local t; for t in $(chain_starts); do [ -s "$(bed "$1" "$t")" ] || return 0; done; return 1; }
+# Each bed is run on from the one before (checkpoint / restart), on one core, and renamed only
+# once complete: an interrupted chain is not taken for a flowing bed.
+run_granary_chain() {
+    local prev=0 t out
+    for t in $(chain_starts); do
+        if [ "$t" != 0 ] && [ ! -s "$(bed granary "$t")" ]; then
+            out=$W/granary_chain_$t.json
+            cp "$(bed granary "$prev")" "$(bed granary "$t").part"
+            GRANARY_FIXED_THREADS=1 $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads 1 \
+                --checkpoint "$(bed granary "$t").part" --stop-after-discharge-s "$t" --set "/cases/$K/run/jam_time_s=100" \
+                --out "$out" || return 1
+            grep -q stopped_after_discharge_s "$out" || { echo "the bed ran out before $t s" >&2; return 1; }
+            mv "$(bed granary "$t").part" "$(bed granary "$t")"
+        fi
+        prev=$t
+    done
+}
+run_liggghts_chain() {
+    local prev=0 t d
+    for t in $(chain_starts); do
+        if [ "$t" != 0 ] && [ ! -s "$(bed liggghts "$t")" ]; then
+            d=$W/liggghts_chain_$t
+            python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch --restart "$(bed liggghts "$prev")" \
+                --stretch-s "$(python3 -c "print('%.9g' % ($t - $prev))")" --write-restart "$(bed liggghts "$t").part" >/dev/null
+            liggghts_argv 1
+            (cd "$d" && "${LCMD[@]}" > screen.txt 2>&1) && [ -s "$(bed liggghts "$t").part" ] || return 1
+            mv "$(bed liggghts "$t").part" "$(bed liggghts "$t")"
+        fi
+        prev=$t
+    done
 }
 
 for CASE in $CASES; do
@@ -123,57 +172,41 @@ for CASE in $CASES; do
         [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS settle failed: $W/liggghts_settle/log.liggghts"; exit 1; }
         grep -h GRANARY_SETTLED "$W/liggghts_settle/log.liggghts" | tail -1 >&2 || true
 
-        # --- the flowing beds: --preflow s of discharge, once per code (side by side, one core each) ---
-        GSTART=$W/granary_settled.ckpt; LSTART=$W/liggghts_settled.restart
-        if [ "$PREFLOW" != 0 ]; then
-            GSTART=$W/granary_flowing_$PREFLOW.ckpt; LSTART=$W/liggghts_flowing_$PREFLOW.restart
-            gpid=""; lpid=""
-            if [ ! -s "$GSTART" ]; then
-                log "Granary: $PREFLOW s of discharge from the settled $CASE bed"
-                cp "$W/granary_settled.ckpt" "$GSTART.part"
-                GRANARY_FIXED_THREADS=1 $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads 1 \
-                    --checkpoint "$GSTART.part" --stop-after-discharge-s "$PREFLOW" --set "/cases/$K/run/jam_time_s=100" \
-                    --out "$W/granary_preflow.json" 2> "$W/granary_preflow.stderr" &
-                gpid=$!
-            fi
-            if [ ! -s "$LSTART" ]; then
-                log "LIGGGHTS: $PREFLOW s of discharge from the settled $CASE bed"
-                python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$W/liggghts_preflow" stretch \
-                    --restart "$W/liggghts_settled.restart" --stretch-s "$PREFLOW" --write-restart "$LSTART.part" >/dev/null
-                liggghts_argv 1
-                (cd "$W/liggghts_preflow" && "${LCMD[@]}" > screen.txt 2>&1) &
-                lpid=$!
-            fi
-            # (Renamed once complete: an interrupted pre-flow is not taken for a flowing bed.)
-            if [ -n "$gpid" ]; then
-                wait "$gpid" && grep -q stopped_after_discharge_s "$W/granary_preflow.json" ||
-                    { log "Granary pre-flow failed (or the bed ran out first): $W/granary_preflow.stderr"; exit 1; }
-                mv "$GSTART.part" "$GSTART"
-            fi
-            if [ -n "$lpid" ]; then
-                wait "$lpid" && [ -s "$LSTART.part" ] || { log "LIGGGHTS pre-flow failed: $W/liggghts_preflow/log.liggghts"; exit 1; }
-                mv "$LSTART.part" "$LSTART"
-            fi
+        # --- the flowing beds: repeat r starts PREFLOW + (r - 1) x STRETCH s after the stopper went,
+        #     from a bed of its own; each code makes its chain once (side by side, one core each) ---
+        gpid=""; lpid=""
+        if needs_chain granary; then
+            log "Granary: flowing $CASE beds at $(chain_starts) s"
+            run_granary_chain > "$W/granary_chain.log" 2>&1 &
+            gpid=$!
         fi
+        if needs_chain liggghts; then
+            log "LIGGGHTS: flowing $CASE beds at $(chain_starts) s"
+            run_liggghts_chain > "$W/liggghts_chain.log" 2>&1 &
+            lpid=$!
+        fi
+        [ -z "$gpid" ] || wait "$gpid" || { log "Granary flowing beds failed: $W/granary_chain.log"; exit 1; }
+        [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS flowing beds failed: $W/liggghts_chain.log"; exit 1; }
 
         # --- timed stretches, one at a time ---
         for np in $CONFIGS; do
             for r in $(seq 1 "$REPEATS"); do
+                t0=$(start_of "$r")
                 d=$W/liggghts_np${np}_r$r
                 python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch \
-                    --restart "$LSTART" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
+                    --restart "$(bed liggghts "$t0")" --stretch-s "$STRETCH" --procs $(procs_for "$np") >/dev/null
                 cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
-                log "LIGGGHTS $CASE np $np repeat $r (load $(cat "$d/loadavg"))"
+                log "LIGGGHTS $CASE np $np repeat $r from t = $t0 s (load $(cat "$d/loadavg"))"
                 liggghts_argv "$np"
                 (cd "$d" && $PEAK "$d/peak.json" -- "${LCMD[@]}" > screen.txt 2>&1) || log "LIGGGHTS failed: $d/log.liggghts"
 
                 d=$W/granary_t${np}_r$r
                 mkdir -p "$d"
-                cp "$GSTART" "$d/ckpt"
+                cp "$(bed granary "$t0")" "$d/ckpt"
                 cut -d' ' -f1 /proc/loadavg > "$d/loadavg"
-                log "Granary $CASE threads $np repeat $r (load $(cat "$d/loadavg"))"
+                log "Granary $CASE threads $np repeat $r from t = $t0 s (load $(cat "$d/loadavg"))"
                 GRANARY_FIXED_THREADS=1 $PEAK "$d/peak.json" -- $NICE "$RUN_CASE" "$CASES_JSON" --case "$CASE" "${GSETS[@]}" --threads "$np" \
-                    --checkpoint "$d/ckpt" --set "/cases/$K/run/max_discharge_time_s=$(python3 -c "print($PREFLOW + $STRETCH)")" \
+                    --checkpoint "$d/ckpt" --set "/cases/$K/run/max_discharge_time_s=$(add_s "$t0" "$STRETCH")" \
                     --set "/cases/$K/run/jam_time_s=100" \
                     --out "$d/run.json" 2> "$d/stderr.txt" || log "Granary failed: $d/stderr.txt"
                 rm -f "$d/ckpt"
@@ -186,14 +219,15 @@ for CASE in $CASES; do
 import json, os, re, statistics, sys
 W, stretch, configs, repeats = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), int(sys.argv[4])
 preflow = float(sys.argv[5])
+start_of = lambda r: preflow + (r - 1) * stretch   # repeat r's stretch, in s after the stopper went
 case = json.load(open(os.path.join(W, "case.json")))
 dt = case["run"]["time_step_s"]
 nsteps = int(round(stretch / dt))
 
-def fit(t, m):
+def fit(t, m, start):
     # slope of the discharged mass over the stretch (t from its start); from the settled bed,
     # over its second half only (past the start-up)
-    skip = 0.0 if preflow > 0 else 0.5 * stretch
+    skip = 0.0 if start > 0 else 0.5 * stretch
     pts = [(a, b) for a, b in zip(t, m) if skip - 1e-9 <= a <= stretch + 1e-9]
     if len(pts) < 3: return float("nan")
     n = len(pts); mx = sum(p[0] for p in pts) / n; my = sum(p[1] for p in pts) / n
@@ -213,7 +247,7 @@ def liggghts(np_, r):
         if s and not s[0].startswith(("#", "t_s")):
             t.append(float(s[0])); mm.append(float(s[1]) + float(s[2]))
     peak = json.load(open(os.path.join(d, "peak.json")))
-    return dict(wall=float(wall), steps=int(steps), atoms=atoms, flow=fit(t, mm),
+    return dict(wall=float(wall), steps=int(steps), atoms=atoms, flow=fit(t, mm, start_of(r)),
                 rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
                 cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
 
@@ -221,19 +255,20 @@ def granary(np_, r):
     d = os.path.join(W, "granary_t%s_r%d" % (np_, r))
     j = json.load(open(os.path.join(d, "run.json")))
     dis = j["discharge"]
-    t = [s["time_s"] - preflow for s in j["result"]["series"]]   # (the series starts at the stopper)
+    t = [s["time_s"] - start_of(r) for s in j["result"]["series"]]   # (the series starts at the stopper)
     mm = [sum(s["discharged_kg"]) for s in j["result"]["series"]]
     peak = json.load(open(os.path.join(d, "peak.json")))
     if dis["steps"] > nsteps:
         raise ValueError("Granary ran %d discharge steps, more than the stretch" % dis["steps"])
     wall = dis["wall_seconds"] * nsteps / dis["steps"]     # per full stretch
-    return dict(wall=wall, steps=nsteps, atoms=dis.get("particles_simulated_at_start", dis["particles_at_start"]), flow=fit(t, mm),
+    return dict(wall=wall, steps=nsteps, atoms=dis.get("particles_simulated_at_start", dis["particles_at_start"]), flow=fit(t, mm, start_of(r)),
                 rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
                 timed_steps=dis["steps"], cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
 
-print("== %s: %d steps (%.3g s) of discharge from %s, %d repeat(s), median" % (
-    case["name"], nsteps, stretch, "%.3g s after the stopper went" % preflow if preflow > 0 else "the settled bed", repeats))
-print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %12s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "p-steps/cpu", "wall_s of repeats (load)"))
+print("== %s: %d steps (%.3g s) of discharge, %d repeat(s) from %s s after the stopper went (one bed each); "
+      "p-steps/s: median; W_kg_s: mean of the repeats, the flow over %.3g s" % (
+    case["name"], nsteps, stretch, repeats, ", ".join("%.3g" % start_of(r) for r in range(1, repeats + 1)), repeats * stretch))
+print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %12s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "p-steps/cpu", "repeats: wall_s(load)W_kg_s"))
 summary = {}
 for np_ in configs:
     res = summary[np_] = {}
@@ -247,12 +282,13 @@ for np_ in configs:
     for code in ("LIGGGHTS", "Granary"):
         if code not in res: continue
         runs = res[code]
+        for x in runs: x["rate"] = x["atoms"] * nsteps / x["wall"]
+        rate = statistics.median(x["rate"] for x in runs)
         wall = statistics.median(x["wall"] for x in runs)
-        atoms = runs[0]["atoms"]
-        rate = atoms * nsteps / wall
+        atoms = int(statistics.median(x["atoms"] for x in runs))
         res[code + "_rate"] = rate
-        rss = statistics.median(x["rss"] for x in runs)
-        res[code + "_flow"] = statistics.median(x["flow"] for x in runs)
+        rss = statistics.median(x["rss"] / x["atoms"] for x in runs) * atoms
+        res[code + "_flow"] = statistics.mean(x["flow"] for x in runs)
         res[code + "_kb"] = rss / atoms
         ratio = ""
         if code == "Granary" and "LIGGGHTS_rate" in res:
@@ -263,7 +299,7 @@ for np_ in configs:
             np_, code, atoms, wall, rate, ratio, res[code + "_flow"],
             rss / atoms, rss / 1024.0, cpu,
             statistics.median(x["pwall"] for x in runs), atoms * nsteps / cpu,
-            " ".join("%.2f(%.1f)" % (x["wall"], x["load"]) for x in runs)))
+            " ".join("%.2f(%.1f)%.4f" % (x["wall"], x["load"], x["flow"]) for x in runs)))
 
 # The issue-5 targets, from the table above (one invocation).
 def have(np_, key): return np_ in summary and key in summary[np_]

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <omp.h>
 #if defined(__GLIBC__)
@@ -31,6 +32,13 @@ const bool kFixedMmapThreshold = mallopt(M_MMAP_THRESHOLD, 2 << 20) == 1;
 const bool kTrimThreshold = mallopt(M_TRIM_THRESHOLD, 32 << 20) == 1;
 }  // namespace
 #endif
+
+void NeighborList::set_speed_skin(double time_s, double max_factor) {
+    if (!(time_s >= 0.0 && std::isfinite(time_s))) throw std::invalid_argument("speed skin: time must be >= 0 s");
+    if (!(max_factor >= 1.0 && std::isfinite(max_factor))) throw std::invalid_argument("speed skin: max factor must be >= 1");
+    speed_skin_time_s_ = time_s;
+    speed_skin_max_factor_ = max_factor;
+}
 
 bool NeighborList::needs_rebuild(const ParticleStore& p) const {
     if (position_at_build.size() != p.size()) return true;
@@ -93,10 +101,13 @@ void reserve_with_headroom(std::vector<T>& v, std::size_t n) {
     if (n > v.capacity()) v.reserve(n + n / 8);
 }
 
-// Pair owner rule: the larger particle, ties broken by the lower id (stable under sorting).
+// Pair owner rule: the larger r + h, ties broken by the lower id (stable under sorting). Written
+// as r_i - r_j against h_j - h_i: with equal half-skins that is exactly "the larger particle"
+// (a difference of doubles is 0 only when they are equal), whatever the rounding of r + h.
 // (Bitwise operators: evaluated without branches, see build().)
-inline bool owns(const ParticleStore& p, std::int32_t i, std::int32_t j) {
-    return (p.radius[i] > p.radius[j]) | ((p.radius[i] == p.radius[j]) & (p.id[i] < p.id[j]));
+inline bool owns(const ParticleStore& p, const double* half_skin, std::int32_t i, std::int32_t j) {
+    const double dr = p.radius[i] - p.radius[j], dh = half_skin[j] - half_skin[i];
+    return (dr > dh) | ((dr == dh) & (p.id[i] < p.id[j]));
 }
 
 }  // namespace
@@ -122,6 +133,14 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     }
     p.permute(order);
 
+    // 1b. Half-skins from the speeds, in the new order. (T = 0 or max factor 1: all skin/2.)
+    const double base_half_skin = 0.5 * skin_, max_half_skin = speed_skin_max_factor_ * base_half_skin;
+    half_skin.resize(n);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+        half_skin[i] = std::min(max_half_skin, std::max(base_half_skin, speed_skin_time_s_ * p.velocity[i].norm()));
+    const double* h = half_skin.data();
+
     // 2. The live histories of the old list (still intact: it is indexed by the old order and
     //    ids_at_build), copied out compactly, bucketed by the owner's new index; then the old
     //    history array is released before the new one is allocated (peak memory).
@@ -131,40 +150,79 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) index_of_id[p.id[i]] = static_cast<std::int32_t>(i);
     const std::size_t old_n = first.empty() ? 0 : first.size() - 1;
-    auto new_index_of_old = [&](std::size_t i_old) -> std::int32_t {
-        const std::int64_t id = ids_at_build[i_old];
-        return id < max_id ? index_of_id[id] : -1;
-    };
+    auto new_index_of_id = [&](std::int64_t id) -> std::int32_t { return id < max_id ? index_of_id[id] : -1; };
+    auto new_index_of_old = [&](std::size_t i_old) { return new_index_of_id(ids_at_build[i_old]); };
     std::vector<std::int32_t>& bucket_start = scratch_bucket_start_;
     bucket_start.assign(n + 1, 0);
     sync_live();  // live[k] == 0 spares reading history[k] (most entries are not touching)
     auto has_history = [&](std::int32_t k) { return live[k] && !history[k].empty(); };
+    // A live contact stays with its owner, unless its partner is gone or now owns the pair
+    // (speed skins: the owners' r + h changed); the latter are carried over apart, below.
+    auto new_partner = [&](std::int32_t k) { return new_index_of_id(ids_at_build[partner[k]]); };
+    auto stays = [&](std::int32_t owner, std::int32_t j) { return j >= 0 && owns(p, h, owner, j); };
     // Old owners map one to one onto new ones, so each old owner writes only its own bucket.
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < old_n; ++i) {
-        std::int32_t live_count = 0;
-        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) live_count += has_history(k);
-        if (live_count == 0) continue;
-        const std::int32_t owner = new_index_of_old(i);
-        if (owner >= 0) bucket_start[owner + 1] += live_count;
-    }
-    for (std::size_t i = 0; i < n; ++i) bucket_start[i + 1] += bucket_start[i];
-    // (Default-initialised, not zeroed; released at the end: no resident memory between builds.)
-    HugePageArray<OldContact> old_contacts(bucket_start.back());
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < old_n; ++i) {
         const std::int32_t owner = new_index_of_old(i);
         if (owner < 0) continue;
-        std::int32_t b = bucket_start[owner];
-        for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
-            if (has_history(k)) {
-                OldContact& c = old_contacts[b++];
-                c.partner_id = ids_at_build[partner[k]];
-                for (int d = 0; d < 3; ++d) {
-                    c.shear_displacement[d] = history[k].shear_displacement[d];
-                    c.rolling_torque[d] = history[k].rolling_torque[d];
+        std::int32_t live_count = 0;
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) live_count += has_history(k) && stays(owner, new_partner(k));
+        bucket_start[owner + 1] += live_count;
+    }
+    for (std::size_t i = 0; i < n; ++i) bucket_start[i + 1] += bucket_start[i];
+    auto copy_out = [&](std::int32_t k, std::int64_t partner_id, double sign, OldContact& c) {
+        c.partner_id = partner_id;
+        for (int d = 0; d < 3; ++d) {
+            c.shear_displacement[d] = sign * history[k].shear_displacement[d];
+            c.rolling_torque[d] = sign * history[k].rolling_torque[d];
+        }
+    };
+    // (Default-initialised, not zeroed; released at the end: no resident memory between builds.)
+    HugePageArray<OldContact> old_contacts(bucket_start.back());
+    // Contacts that changed owner: seen from the new owner, the displacement and the rolling
+    // torque change sign (the relative velocity and the rolling rate do).
+    struct FlippedContact {
+        std::int32_t new_owner;
+        OldContact c;
+    };
+    std::vector<std::vector<FlippedContact>> flipped_by_thread;
+#pragma omp parallel
+    {
+#pragma omp single
+        flipped_by_thread.resize(omp_get_num_threads());
+        std::vector<FlippedContact> flipped;  // private while it grows (false sharing)
+#pragma omp for schedule(static)
+        for (std::size_t i = 0; i < old_n; ++i) {
+            const std::int32_t owner = new_index_of_old(i);
+            if (owner < 0) continue;
+            std::int32_t b = bucket_start[owner];
+            for (std::int32_t k = first[i]; k < first[i + 1]; ++k) {
+                if (!has_history(k)) continue;
+                const std::int32_t j = new_partner(k);
+                if (stays(owner, j)) {
+                    copy_out(k, ids_at_build[partner[k]], 1.0, old_contacts[b++]);
+                } else if (j >= 0) {  // (j < 0: the partner is gone)
+                    flipped.push_back({j, {}});
+                    copy_out(k, ids_at_build[i], -1.0, flipped.back().c);
                 }
             }
+        }
+        flipped_by_thread[omp_get_thread_num()] = std::move(flipped);
+    }
+    // Bucketed by new owner (few: the order within a bucket does not matter, each contact has
+    // one entry to go to).
+    std::size_t flipped_count = 0;
+    for (const auto& f : flipped_by_thread) flipped_count += f.size();
+    std::vector<std::int32_t>& flipped_start = scratch_flipped_start_;
+    std::vector<OldContact> flipped_contacts(flipped_count);
+    if (flipped_count > 0) {
+        flipped_start.assign(n + 1, 0);
+        for (const auto& f : flipped_by_thread)
+            for (const FlippedContact& c : f) ++flipped_start[c.new_owner + 1];
+        for (std::size_t i = 0; i < n; ++i) flipped_start[i + 1] += flipped_start[i];
+        std::vector<std::int32_t> fill(flipped_start.begin(), flipped_start.end() - 1);
+        for (const auto& f : flipped_by_thread)
+            for (const FlippedContact& c : f) flipped_contacts[fill[c.new_owner]++] = c.c;
     }
 
     // 3. Pair lists: each thread scans a contiguous block of owners into its own buffer;
@@ -186,7 +244,9 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             const Vec3& xi = p.position[i];
             const double ri = p.radius[i];
             const std::int32_t clump_i = p.clump[i];  // members of one clump never touch
-            const std::int64_t reach = static_cast<std::int64_t>(std::ceil((2.0 * ri + skin_) / grid.cell));
+            const double hi = h[i];
+            // Partners have r_j + h_j <= r_i + h_i (owner rule), so pairs lie within 2 (r_i + h_i).
+            const std::int64_t reach = static_cast<std::int64_t>(std::ceil((2.0 * ri + 2.0 * hi) / grid.cell));
             const std::int64_t cx = grid.coord(xi.x(), grid.origin.x(), grid.nx);
             const std::int64_t cy = grid.coord(xi.y(), grid.origin.y(), grid.ny);
             const std::int64_t cz = grid.coord(xi.z(), grid.origin.z(), grid.nz);
@@ -205,10 +265,10 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
                     // tests go either way in no pattern (owner rule about half the time).
                     for (std::int32_t j = j0; j < j1; ++j) {
                         const bool other_body = (clump_i < 0) | (p.clump[j] != clump_i);
-                        const double cut = ri + p.radius[j] + skin_;
+                        const double cut = ri + p.radius[j] + (hi + h[j]);
                         const bool near = (p.position[j] - xi).squaredNorm() < cut * cut;
                         slot[m] = j;
-                        m += owns(p, static_cast<std::int32_t>(i), j) & other_body & near;
+                        m += owns(p, h, static_cast<std::int32_t>(i), j) & other_body & near;
                     }
                 }
             out.resize(m);
@@ -232,8 +292,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         std::fill(history.begin() + first[i], history.begin() + first[i + 1], ContactHistory{});
         std::fill(live.begin() + first[i], live.begin() + first[i + 1], 0);
         // Carry over histories: few contacts per owner, so a linear search is cheapest.
-        for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) {
-            const OldContact& old = old_contacts[b];
+        auto carry_over = [&](const OldContact& old) {
             for (std::int32_t k = first[i]; k < first[i + 1]; ++k)
                 if (p.id[partner[k]] == old.partner_id) {
                     history[k].shear_displacement = Vec3(old.shear_displacement);
@@ -241,7 +300,10 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
                     live[k] = 1;
                     break;
                 }
-        }
+        };
+        for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) carry_over(old_contacts[b]);
+        if (flipped_count > 0)
+            for (std::int32_t b = flipped_start[i]; b < flipped_start[i + 1]; ++b) carry_over(flipped_contacts[b]);
     }
     old_contacts.reset();
     position_at_build = p.position;

@@ -10,6 +10,16 @@
 //
 // A build also sorts the particles by cell (cache locality) and carries contact histories
 // over by particle id, so histories survive both rebuilds and reordering.
+//
+// Speed-adapted skins (set_speed_skin): each particle gets its own half-skin h_i, from its speed
+// at the build (h_i = v_i T, at least skin/2, at most max_factor skin/2), pairs are listed within
+// r_i + r_j + h_i + h_j and a rebuild is due when some particle has moved more than its own h_i.
+// Why: the particles that trigger the rebuilds are few and fast (in a silo, those falling below
+// the outlet, 30-40 steps per half-skin at dt 1e-5 s), while the bed creeps. The owner rule
+// becomes "the larger r + h" (ties: the lower id), so that a particle's stencil covers all its
+// partners; a pair can then change owner between builds, and its history is carried over to the
+// new owner, seen from its side (negated). With max_factor 1 (or T = 0) every h_i is skin/2 and
+// the list, the owners and the results are those of a single skin, bit for bit.
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -25,10 +35,12 @@ public:
 
     double skin() const { return skin_; }
     void set_skin(double s) { skin_ = s; }
+    // time_s: T above (0: one skin for all); max_factor >= 1.
+    void set_speed_skin(double time_s, double max_factor);
 
-    // The rebuild criterion: particle i has moved more than half the skin since the build.
+    // The rebuild criterion: particle i has moved more than its half-skin since the build.
     bool moved_too_far(std::size_t i, const Vec3& x) const {
-        return (x - position_at_build[i]).squaredNorm() > 0.25 * skin_ * skin_;
+        return (x - position_at_build[i]).squaredNorm() > half_skin[i] * half_skin[i];
     }
     // True when the particle count changed or some particle moved too far.
     bool needs_rebuild(const ParticleStore& p) const;
@@ -50,7 +62,10 @@ public:
         for (std::size_t k = 0; k < history.size(); ++k) live[k] = !history[k].empty();
     }
     std::vector<Vec3> position_at_build;
+    std::vector<double> half_skin;           // h_i [m] of the build, in its order
     std::vector<std::int64_t> ids_at_build;  // maps the list's indices to ids until the next build
+    // A list loaded without half-skins (an older checkpoint): all of them skin/2, as it was built.
+    void set_uniform_half_skins() { half_skin.assign(position_at_build.size(), 0.5 * skin_); }
 
     std::size_t pair_count() const { return partner.size(); }
     long long builds() const { return builds_; }
@@ -58,6 +73,7 @@ public:
 
 private:
     double skin_;
+    double speed_skin_time_s_ = 0.0, speed_skin_max_factor_ = 1.0;
     long long builds_ = 0;
     // A live history of the old list, copied out during build(). Trivially constructible: the
     // buffer, allocated per build and released after it, is not zeroed before being filled.
@@ -68,7 +84,7 @@ private:
     // Scratch buffers of build(), kept so that a rebuild allocates nothing new (no heap growth
     // from buffers of changing sizes between rebuilds).
     std::vector<std::int64_t> scratch_cell_of_;
-    std::vector<std::int32_t> scratch_index_of_id_, scratch_bucket_start_;
+    std::vector<std::int32_t> scratch_index_of_id_, scratch_bucket_start_, scratch_flipped_start_;
     std::vector<std::vector<std::int32_t>> scratch_block_partners_;
 };
 

@@ -19,6 +19,7 @@ System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
     if (s.force_lanes < 1) throw std::invalid_argument("force_lanes must be >= 1");
     lane_done_ = std::make_unique<std::atomic<std::uint8_t>[]>(s.force_lanes);
     if (s.skin_m < 0) throw std::invalid_argument("skin_m must be >= 0");
+    neighbors_.set_speed_skin(s.skin_speed_time_s, s.skin_max_factor);
     // Benchmarking switch: GRANARY_FIXED_THREADS=1 turns the thread governor off (the requested
     // count is used throughout), e.g. to measure the 2-thread speed-up of a silo run.
     if (const char* e = std::getenv("GRANARY_FIXED_THREADS"); e && *e == '1') settings_.adapt_threads = false;
@@ -89,7 +90,7 @@ void System::rebuild() {
         if (!clumps.empty()) clumps.remove_flagged(clump_gone, particles);
     }
     neighbors_.build(particles);
-    wall_contacts_.build(particles, walls_, settings_.skin_m);
+    wall_contacts_.build(particles, walls_, neighbors_.half_skin);
     refresh_pair_table();
 
     // Lane boundaries balance the pair entries, not the particle count.
@@ -628,8 +629,10 @@ void load_clumps(BinaryReader& r, RigidClumps& c) {
 }  // namespace
 
 // Bumped whenever the layout below changes, so that a checkpoint of another build is refused
-// by name instead of misread (2: rigid clumps).
-constexpr std::uint32_t kCheckpointFormat = 2;
+// by name instead of misread (2: rigid clumps; 3: per-particle half-skins, after the list).
+// Format 2 is still read: its lists were built with one skin.
+constexpr std::uint32_t kCheckpointFormat = 3;
+constexpr std::uint32_t kOldestCheckpointFormat = 2;
 
 void System::save(std::ostream& out) const {
     BinaryWriter w(out);
@@ -653,6 +656,7 @@ void System::save(std::ostream& out) const {
     w.value(neighbors_.builds());
     w.vector(neighbors_.first); w.vector(neighbors_.partner); w.vector(neighbors_.history);
     w.vector(neighbors_.position_at_build); w.vector(neighbors_.ids_at_build);
+    w.vector(neighbors_.half_skin);
     w.tag("WALL");
     std::vector<char> active;
     for (const auto& wall : walls_) active.push_back(wall->active());
@@ -667,9 +671,10 @@ void System::load(std::istream& in) {
     BinaryReader r(in);
     r.tag("GSYS");
     const auto format = r.value<std::uint32_t>();
-    if (format != kCheckpointFormat)
-        throw std::runtime_error("checkpoint: format " + std::to_string(format) + " was written by another build; this one reads format " +
-                                 std::to_string(kCheckpointFormat) + " (run the case again from the start)");
+    if (format < kOldestCheckpointFormat || format > kCheckpointFormat)
+        throw std::runtime_error("checkpoint: format " + std::to_string(format) + " was written by another build; this one reads formats " +
+                                 std::to_string(kOldestCheckpointFormat) + " to " + std::to_string(kCheckpointFormat) +
+                                 " (run the case again from the start)");
     r.value(step_);
     r.value(time_s_);
     r.value(rebuild_pending_);
@@ -689,6 +694,13 @@ void System::load(std::istream& in) {
     neighbors_.set_builds(r.value<long long>());
     r.vector(neighbors_.first); r.vector(neighbors_.partner); r.vector(neighbors_.history);
     r.vector(neighbors_.position_at_build); r.vector(neighbors_.ids_at_build);
+    if (format >= 3) {
+        r.vector(neighbors_.half_skin);
+        if (neighbors_.half_skin.size() != neighbors_.position_at_build.size())
+            throw std::runtime_error("checkpoint: corrupt neighbour list (half-skins)");
+    } else {
+        neighbors_.set_uniform_half_skins();
+    }
     neighbors_.live.clear();  // recomputed from the histories by sync_live()
     r.tag("WALL");
     std::vector<char> active;

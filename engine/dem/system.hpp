@@ -31,7 +31,11 @@ namespace granary::dem {
 struct SystemSettings {
     double time_step_s = 1e-5;
     Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
-    double skin_m = 5e-4;
+    double skin_m = 5e-4;      // neighbour skin of a particle at rest
+    // Speed-adapted skins (NeighborList): a particle moving at v gets a half-skin of
+    // v x skin_speed_time_s, within [skin_m / 2, skin_max_factor x skin_m / 2]. 0: one skin.
+    double skin_speed_time_s = 0.0;
+    double skin_max_factor = 1.0;
     RollingModel rolling = RollingModel::epsd2;
     RollingParameters rolling_parameters{};
     int threads = 1;           // at most this many OpenMP threads

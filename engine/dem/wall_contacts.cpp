@@ -5,7 +5,7 @@
 namespace granary::dem {
 
 void WallContactList::build(const ParticleStore& p, const std::vector<std::unique_ptr<Wall>>& walls,
-                            double skin) {
+                            std::span<const double> half_skin) {
     // Live histories by particle id.
     struct Old {
         std::int64_t id;
@@ -38,7 +38,7 @@ void WallContactList::build(const ParticleStore& p, const std::vector<std::uniqu
                 for (std::size_t w = 0; w < walls.size(); ++w) {
                     if (!walls[w]->active()) continue;
                     found.clear();
-                    walls[w]->candidates(p.position[i], p.radius[i] + skin, found);
+                    walls[w]->candidates(p.position[i], p.radius[i] + 2.0 * half_skin[i], found);
                     for (int prim : found) {
                         bw.push_back(static_cast<std::int32_t>(w));
                         bp.push_back(prim);

@@ -3,6 +3,7 @@
 // and history slots per particle, keyed by (wall, feature). Histories reset on separation.
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "dem/contact_law.hpp"
@@ -19,8 +20,9 @@ struct WallSlot {
 
 class WallContactList {
 public:
-    // Rebuilds candidates for the (already sorted) particles; carries histories over by id.
-    void build(const ParticleStore& p, const std::vector<std::unique_ptr<Wall>>& walls, double skin);
+    // Rebuilds candidates for the (already sorted) particles, within r_i + 2 h_i of each (h_i:
+    // its half-skin, NeighborList::half_skin); carries histories over by id.
+    void build(const ParticleStore& p, const std::vector<std::unique_ptr<Wall>>& walls, std::span<const double> half_skin);
 
     // CSR over particles: candidates and slots of particle i are first[i] .. first[i+1]-1.
     std::vector<std::int32_t> first;

@@ -18,9 +18,13 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
 }
 
-std::unique_ptr<System> box_pour(int threads, int lanes, bool adapt_threads = false) {
+std::unique_ptr<System> box_pour(int threads, int lanes, bool adapt_threads = false, bool speed_skins = false) {
     const test::BoxSpec box{.count = 400, .side = 0.04};
     SystemSettings s = test::box_settings();
+    if (speed_skins) {
+        s.skin_speed_time_s = 100 * s.time_step_s;
+        s.skin_max_factor = 4.0;
+    }
     s.threads = threads;
     s.force_lanes = lanes;
     s.adapt_threads = adapt_threads;
@@ -30,8 +34,8 @@ std::unique_ptr<System> box_pour(int threads, int lanes, bool adapt_threads = fa
     return sys;
 }
 
-std::unique_ptr<System> pour(int threads, int lanes, long long steps, bool adapt_threads = false) {
-    auto sys = box_pour(threads, lanes, adapt_threads);
+std::unique_ptr<System> pour(int threads, int lanes, long long steps, bool adapt_threads = false, bool speed_skins = false) {
+    auto sys = box_pour(threads, lanes, adapt_threads, speed_skins);
     sys->run(steps);
     return sys;
 }
@@ -51,6 +55,17 @@ TEST(Determinism, TwoForceLanesGiveBitIdenticalResultsOnOneAndTwoThreads) {
     const auto one = pour(1, 2, 4000);
     const auto two = pour(2, 2, 4000);
     EXPECT_GT(one->contact_count(), 100);
+    expect_bit_identical(*one, *two);
+}
+
+// Pairs change owner between builds (the faster grain owns): the histories carried over to
+// the new owners are bucketed per thread, and must come out the same on any thread count.
+TEST(Determinism, SpeedSkinsGiveBitIdenticalResultsOnOneAndTwoThreads) {
+    const auto one = pour(1, 2, 4000, false, true);
+    const auto two = pour(2, 2, 4000, false, true);
+    const auto plain = pour(1, 2, 4000);
+    EXPECT_GT(one->contact_count(), 100);
+    EXPECT_LT(one->rebuild_count(), plain->rebuild_count()) << "fast grains no longer force the rebuilds";
     expect_bit_identical(*one, *two);
 }
 

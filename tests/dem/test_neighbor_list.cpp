@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -281,6 +283,134 @@ TEST(NeighborList, RestingContactsKeepTheirShearDisplacementAcrossAForcedRebuild
     EXPECT_GT(max_shear, 1e-7);
     EXPECT_LT(max_change, 1e-3 * max_shear);
     EXPECT_EQ(after_forced.size(), before.size());
+}
+
+// ---- Speed-adapted skins -------------------------------------------------------------------
+
+// The half-skin rule of NeighborList::set_speed_skin, written out.
+double expected_half_skin(const Vec3& v, double skin, double time_s, double max_factor) {
+    return std::min(max_factor * 0.5 * skin, std::max(0.5 * skin, time_s * v.norm()));
+}
+
+// A cloud whose grains move at speeds from 0 to 2 m/s in random directions.
+ParticleStore moving_cloud(int n, double r_min, double box, std::uint64_t seed) {
+    ParticleStore p = random_cloud(n, r_min, 4.0, box, false, seed);
+    Rng rng(seed + 1);
+    for (Vec3& v : p.velocity) {
+        const Vec3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+        v = rng.uniform(0.0, 2.0) * d.normalized();
+    }
+    return p;
+}
+
+TEST(NeighborList, SpeedSkinsListEveryPairWithinItsOwnCutoffOnceOwnedByTheLargerRadiusPlusSkin) {
+    const double r_min = 1e-3, skin = 0.4e-3, time_s = 1e-3, max_factor = 4.0;
+    ParticleStore p = moving_cloud(3000, r_min, 0.045, 21);
+    NeighborList nl(skin);
+    nl.set_speed_skin(time_s, max_factor);
+    nl.build(p);
+
+    std::set<IdPair> within;
+    int base = 0, capped = 0;
+    ASSERT_EQ(nl.half_skin.size(), p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const double h = expected_half_skin(p.velocity[i], skin, time_s, max_factor);
+        ASSERT_EQ(nl.half_skin[i], h);
+        base += h == 0.5 * skin;
+        capped += h == max_factor * 0.5 * skin;
+        for (std::size_t j = i + 1; j < p.size(); ++j) {
+            const double cut = p.radius[i] + p.radius[j] + (nl.half_skin[i] + nl.half_skin[j]);
+            if ((p.position[i] - p.position[j]).squaredNorm() < cut * cut) within.insert(key(p.id[i], p.id[j]));
+        }
+    }
+    const std::multiset<IdPair> got = listed(nl, p);
+    EXPECT_EQ(got.size(), std::set<IdPair>(got.begin(), got.end()).size()) << "a pair is listed twice";
+    EXPECT_EQ(std::set<IdPair>(got.begin(), got.end()), within);
+    EXPECT_GT(within.size(), brute_force(p, skin).size()) << "faster grains reach further";
+    int owned_by_smaller = 0;
+    for (std::size_t i = 0; i + 1 < nl.first.size(); ++i)
+        for (std::int32_t k = nl.first[i]; k < nl.first[i + 1]; ++k) {
+            const std::int32_t j = nl.partner[k];
+            const double a_i = p.radius[i] + nl.half_skin[i], a_j = p.radius[j] + nl.half_skin[j];
+            EXPECT_GE(a_i, a_j);
+            owned_by_smaller += p.radius[i] < p.radius[j];
+        }
+    std::printf("[neighbour list] speed skins: %zu pairs, %d grains at the base half-skin, %d at the cap,"
+                " %d pairs owned by the smaller grain\n",
+                within.size(), base, capped, owned_by_smaller);
+    EXPECT_GT(base, 100);
+    EXPECT_GT(capped, 100);
+    EXPECT_GT(owned_by_smaller, 10);
+}
+
+TEST(NeighborList, WithSpeedSkinsEachGrainMayMoveItsOwnHalfSkinBeforeARebuild) {
+    const double r_min = 1e-3, skin = 0.4e-3, time_s = 1e-3, max_factor = 4.0;
+    ParticleStore p = moving_cloud(2000, r_min, 0.04, 7);
+    NeighborList nl(skin);
+    nl.set_speed_skin(time_s, max_factor);
+    nl.build(p);
+    // Every grain moves just under its own half-skin: no rebuild, every overlap listed.
+    Rng rng(3);
+    const std::vector<Vec3> at_build = p.position;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+        p.position[i] += 0.999 * nl.half_skin[i] * d.normalized();
+    }
+    EXPECT_FALSE(nl.needs_rebuild(p));
+    const std::multiset<IdPair> got = listed(nl, p);
+    for (const IdPair& q : brute_force(p, 0.0)) EXPECT_EQ(got.count(q), 1u);
+    // A capped grain past skin/2 but within its own half-skin: still none; past it: due.
+    const auto fast = static_cast<std::size_t>(
+        std::find(nl.half_skin.begin(), nl.half_skin.end(), max_factor * 0.5 * skin) - nl.half_skin.begin());
+    ASSERT_LT(fast, p.size());
+    p.position[fast] = at_build[fast] + Vec3(3.0 * 0.5 * skin, 0, 0);
+    EXPECT_FALSE(nl.needs_rebuild(p));
+    p.position[fast] = at_build[fast] + Vec3(1.01 * max_factor * 0.5 * skin, 0, 0);
+    EXPECT_TRUE(nl.needs_rebuild(p));
+}
+
+// Two equal grains in contact: the faster owns the pair. When the other becomes the faster,
+// the pair changes owner at the next build and its history follows, seen from the new owner.
+TEST(NeighborList, AContactThatChangesOwnerKeepsItsHistoryNegated) {
+    const double r = 1e-3, skin = 0.4e-3;
+    ParticleStore p;
+    p.add(Vec3(0, 0, 0), Vec3(0.0, 0.0, 0.0), r, 0, 2500);
+    p.add(Vec3(1.9e-3, 0, 0), Vec3(0.0, 0.5, 0.0), r, 0, 2500);  // id 1, the faster
+    NeighborList nl(skin);
+    nl.set_speed_skin(1e-3, 4.0);
+    nl.build(p);
+    ASSERT_EQ(nl.pair_count(), 1u);
+    const std::size_t owner = nl.partner[0] == 0 ? 1 : 0;
+    ASSERT_EQ(nl.first[owner + 1] - nl.first[owner], 1);
+    EXPECT_EQ(p.id[owner], 1);
+    ContactHistory h;
+    h.shear_displacement = Vec3(1e-6, -2e-6, 3e-7);
+    h.rolling_torque = Vec3(4e-5, 0.0, -5e-5);
+    nl.history[0] = h;
+    nl.live[0] = 1;
+
+    for (std::size_t i = 0; i < p.size(); ++i) p.velocity[i] = p.id[i] == 0 ? Vec3(0.0, 0.0, 0.7) : Vec3::Zero();
+    nl.build(p);
+    ASSERT_EQ(nl.pair_count(), 1u);
+    const std::size_t new_owner = nl.partner[0] == 0 ? 1 : 0;
+    EXPECT_EQ(p.id[new_owner], 0);
+    EXPECT_EQ(nl.history[0].shear_displacement, Vec3(-1e-6, 2e-6, -3e-7));
+    EXPECT_EQ(nl.history[0].rolling_torque, Vec3(-4e-5, -0.0, 5e-5));
+    EXPECT_EQ(nl.live[0], 1);
+
+    // And back, with a third build: the original history again, bit for bit.
+    for (std::size_t i = 0; i < p.size(); ++i) p.velocity[i] = p.id[i] == 1 ? Vec3(0.0, 0.5, 0.0) : Vec3::Zero();
+    nl.build(p);
+    EXPECT_EQ(nl.history[0].shear_displacement, h.shear_displacement);
+    EXPECT_EQ(nl.history[0].rolling_torque, h.rolling_torque);
+}
+
+TEST(NeighborList, SpeedSkinSettingsOutsideTheirRangeAreRefused) {
+    NeighborList nl(1e-3);
+    EXPECT_THROW(nl.set_speed_skin(-1e-3, 4.0), std::invalid_argument);
+    EXPECT_THROW(nl.set_speed_skin(1e-3, 0.5), std::invalid_argument);
+    EXPECT_THROW(nl.set_speed_skin(std::nan(""), 4.0), std::invalid_argument);
+    EXPECT_NO_THROW(nl.set_speed_skin(0.0, 1.0));
 }
 
 }  // namespace

@@ -28,10 +28,8 @@ int wall_touching(const System& sys, double side) {
     return n;
 }
 
-TEST(Restart, SaveLoadIntoAFreshSystemContinuesBitIdentically) {
+void expect_restart_continues_bit_identically(const SystemSettings& s) {
     const test::BoxSpec box{.count = 400, .side = 0.04};
-    SystemSettings s = test::box_settings();
-    s.threads = 1;
     const long long half = 3000, total = 6000;  // 0.06 s and 0.12 s into the pour
 
     System reference(s);
@@ -78,6 +76,22 @@ TEST(Restart, SaveLoadIntoAFreshSystemContinuesBitIdentically) {
     reference.save(a);
     restarted.save(b);
     EXPECT_TRUE(a.str() == b.str());
+}
+
+TEST(Restart, SaveLoadIntoAFreshSystemContinuesBitIdentically) {
+    SystemSettings s = test::box_settings();
+    s.threads = 1;
+    expect_restart_continues_bit_identically(s);
+}
+
+// The half-skins of the list in force are part of the checkpoint: resumed, the rebuilds come at
+// the same steps.
+TEST(Restart, SaveLoadContinuesBitIdenticallyWithSpeedSkins) {
+    SystemSettings s = test::box_settings();
+    s.threads = 1;
+    s.skin_speed_time_s = 100 * s.time_step_s;
+    s.skin_max_factor = 4.0;
+    expect_restart_continues_bit_identically(s);
 }
 
 // The checkpoint of a box of ten particles after `steps` steps, and the box it was made in.

@@ -13,13 +13,14 @@ namespace {
 
 using nlohmann::json;
 
-// One coarse species, 0.5 % of the thesis fill (about 320 grains) in the full-size rig:
-// seconds of wall time, long enough to interrupt.
+// One coarse species, 2 % of the thesis fill (about 1 300 grains) in the full-size rig: seconds of
+// wall time, long enough to interrupt. (0.5 % ran in 0.5 s once rebuilds were fewer (speed
+// skins, session 11): the job was over before it could be killed.)
 const char* const kTinyStudy = R"({
   "format_version": 1,
   "name": "tiny",
   "particles": {"fill_mass_kg": 2.28},
-  "run": {"scale": 0.005, "scale_geometry": false, "max_fill_time_s": 0.3, "max_settle_time_s": 0.2,
+  "run": {"scale": 0.02, "scale_geometry": false, "max_fill_time_s": 0.3, "max_settle_time_s": 0.2,
           "max_discharge_time_s": 1.5, "jam_time_s": 0.3, "seed": 7, "replicates": 1, "threads": 2}
 })";
 
@@ -72,12 +73,15 @@ TEST(RealEngine, GranaryRunEndToEndAndAKilledWorkerResumesToTheSameResult) {
                                   "--progress-every", "0.1", "--poll", "0.1"};
     Child victim(argv, dir.file("victim.log"));
     const std::string checkpoints = server::checkpoint_dir_for(db);
+    bool finished = false;  // (then there is nothing left to kill: fail now, not at the hang guard)
     bool interruptible = wait_until(
         [&] {
-            return db_count(db, "SELECT COUNT(*) FROM progress WHERE fraction_done >= 0.2 AND phase <> 'done'") > 0 &&
-                   fs::exists(checkpoints) && !fs::is_empty(checkpoints);
+            finished = db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'") > 0;
+            return finished ||
+                   (db_count(db, "SELECT COUNT(*) FROM progress WHERE fraction_done >= 0.2 AND phase <> 'done'") > 0 &&
+                    fs::exists(checkpoints) && !fs::is_empty(checkpoints));
         },
-        1000, 0.05);
+        1000, 0.05) && !finished;
     ASSERT_TRUE(interruptible) << "the job finished (or never checkpointed) before it could be killed:\n"
                                << victim.log();
     victim.signal(SIGKILL);

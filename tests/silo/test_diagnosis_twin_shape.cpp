@@ -34,6 +34,11 @@ TEST(ParticleShape, RodsArchAndSlowTheTinySiloThroughItsOutlet) {
     for (std::uint64_t seed : {101u, 102u, 103u, 104u}) {
         SiloCase c = tiny_case("f0.10", 0.1);
         c.run.seed = seed;
+        // The rods' fines members (0.75 mm) have a Rayleigh time of 33 us: at the tiny case's
+        // 20 us (60 %, above the 50 % the engine warns at) a rod squeezed at the stopper during
+        // the fill now and then spun up to 5e4 rad/s and flew out of the silo (1 run in 12 seeds
+        // with the lists of session 10, 2 with speed skins of cap 4). At 10 us (30 %) none did.
+        c.run.time_step_s = 1e-5;
         spheres.push_back(c);
         c = find_candidate("particle_shape")->apply(c, {2.6, 2.0});
         rods.push_back(c);
