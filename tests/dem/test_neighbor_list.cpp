@@ -303,12 +303,19 @@ ParticleStore moving_cloud(int n, double r_min, double box, std::uint64_t seed) 
     return p;
 }
 
-TEST(NeighborList, SpeedSkinsListEveryPairWithinItsOwnCutoffOnceOwnedByTheLargerRadiusPlusSkin) {
-    const double r_min = 1e-3, skin = 0.4e-3, time_s = 1e-3, max_factor = 4.0;
-    ParticleStore p = moving_cloud(3000, r_min, 0.045, 21);
-    NeighborList nl(skin);
-    nl.set_speed_skin(time_s, max_factor);
+// The speed-skin list of the tests below: skin 0.4 mm, T = 1 ms, cap 4 (a grain at 0.8 m/s or more).
+constexpr double kSkin = 0.4e-3, kSkinTime = 1e-3, kMaxFactor = 4.0;
+NeighborList built_with_speed_skins(ParticleStore& p) {
+    NeighborList nl(kSkin);
+    nl.set_speed_skin(kSkinTime, kMaxFactor);
     nl.build(p);
+    return nl;
+}
+
+TEST(NeighborList, SpeedSkinsListEveryPairWithinItsOwnCutoffOnceOwnedByTheLargerRadiusPlusSkin) {
+    const double r_min = 1e-3, skin = kSkin, time_s = kSkinTime, max_factor = kMaxFactor;
+    ParticleStore p = moving_cloud(3000, r_min, 0.045, 21);
+    const NeighborList nl = built_with_speed_skins(p);
 
     std::set<IdPair> within;
     int base = 0, capped = 0;
@@ -344,11 +351,9 @@ TEST(NeighborList, SpeedSkinsListEveryPairWithinItsOwnCutoffOnceOwnedByTheLarger
 }
 
 TEST(NeighborList, WithSpeedSkinsEachGrainMayMoveItsOwnHalfSkinBeforeARebuild) {
-    const double r_min = 1e-3, skin = 0.4e-3, time_s = 1e-3, max_factor = 4.0;
+    const double r_min = 1e-3, skin = kSkin, max_factor = kMaxFactor;
     ParticleStore p = moving_cloud(2000, r_min, 0.04, 7);
-    NeighborList nl(skin);
-    nl.set_speed_skin(time_s, max_factor);
-    nl.build(p);
+    const NeighborList nl = built_with_speed_skins(p);
     // Every grain moves just under its own half-skin: no rebuild, every overlap listed.
     Rng rng(3);
     const std::vector<Vec3> at_build = p.position;
@@ -372,13 +377,11 @@ TEST(NeighborList, WithSpeedSkinsEachGrainMayMoveItsOwnHalfSkinBeforeARebuild) {
 // Two equal grains in contact: the faster owns the pair. When the other becomes the faster,
 // the pair changes owner at the next build and its history follows, seen from the new owner.
 TEST(NeighborList, AContactThatChangesOwnerKeepsItsHistoryNegated) {
-    const double r = 1e-3, skin = 0.4e-3;
+    const double r = 1e-3;
     ParticleStore p;
     p.add(Vec3(0, 0, 0), Vec3(0.0, 0.0, 0.0), r, 0, 2500);
     p.add(Vec3(1.9e-3, 0, 0), Vec3(0.0, 0.5, 0.0), r, 0, 2500);  // id 1, the faster
-    NeighborList nl(skin);
-    nl.set_speed_skin(1e-3, 4.0);
-    nl.build(p);
+    NeighborList nl = built_with_speed_skins(p);
     ASSERT_EQ(nl.pair_count(), 1u);
     const std::size_t owner = nl.partner[0] == 0 ? 1 : 0;
     ASSERT_EQ(nl.first[owner + 1] - nl.first[owner], 1);
