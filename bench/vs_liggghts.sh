@@ -67,6 +67,15 @@ while [ $# -gt 0 ]; do
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
 done
+# (Checked before anything runs: the chain's start times are computed from them.)
+number_at_least() {  # NAME VALUE LOW: VALUE a number >= LOW (> LOW when STRICT=1)
+    python3 -c "import math, sys; v = float(sys.argv[1]); lo = float(sys.argv[2])
+sys.exit(0 if math.isfinite(v) and (v > lo if sys.argv[3] == '1' else v >= lo) else 1)" "$2" "$3" "${STRICT:-0}" 2>/dev/null ||
+        { echo "$1: '$2' is not a number $([ "${STRICT:-0}" = 1 ] && echo '>' || echo '>=') $3" >&2; exit 2; }
+}
+number_at_least --preflow "$PREFLOW" 0
+STRICT=1 number_at_least --stretch "$STRETCH" 0
+[[ "$REPEATS" =~ ^[1-9][0-9]{0,2}$ ]] || { echo "--repeats: '$REPEATS' is not a whole number from 1 to 999" >&2; exit 2; }
 OUT=${OUT:-$BENCH_LIGGGHTS_DIR/runs/vs}
 mkdir -p "$OUT"; OUT=$(cd "$OUT" && pwd)
 
