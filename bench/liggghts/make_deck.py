@@ -49,22 +49,29 @@ def main(argv):
     args = list(argv[1:])
     opts = {"procs": None, "skin": None, "stretch": 0.2, "restart": None, "write_restart": None, "seed_offset": 0}
     pos = []
+
+    def value(i, convert=str, count=1):
+        """The option args[i]'s value(s), converted; a missing or malformed one exits naming it."""
+        vals = args[i + 1:i + 1 + count]
+        try:
+            if len(vals) != count:
+                raise ValueError("missing")
+            out = [convert(v) for v in vals]
+        except ValueError:
+            sys.exit("make_deck: %s needs %d %s value(s), got %s" % (args[i], count, convert.__name__, vals))
+        return out if count > 1 else out[0]
+
     i = 0
     while i < len(args):
         a = args[i]
         if a == "--procs":
-            opts["procs"] = args[i + 1:i + 4]
-            i += 4
-        elif a == "--skin":
-            opts["skin"] = float(args[i + 1]); i += 2
-        elif a == "--stretch-s":
-            opts["stretch"] = float(args[i + 1]); i += 2
-        elif a == "--restart":
-            opts["restart"] = args[i + 1]; i += 2
-        elif a == "--write-restart":
-            opts["write_restart"] = args[i + 1]; i += 2
+            opts["procs"] = [str(v) for v in value(i, int, 3)]; i += 4
+        elif a in ("--skin", "--stretch-s"):
+            opts["skin" if a == "--skin" else "stretch"] = value(i, float); i += 2
+        elif a in ("--restart", "--write-restart"):
+            opts[a[2:].replace("-", "_")] = value(i); i += 2
         elif a == "--seed-offset":
-            opts["seed_offset"] = int(args[i + 1]); i += 2
+            opts["seed_offset"] = value(i, int); i += 2
         else:
             pos.append(a); i += 1
     if len(pos) != 4 or pos[3] not in ("full", "fill", "stretch"):

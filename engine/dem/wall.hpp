@@ -21,7 +21,7 @@ public:
     Wall(int material_type, std::string label) : material_type_(material_type), label_(std::move(label)) {}
     virtual ~Wall() = default;
 
-    // At neighbour rebuilds: the candidate primitives within `range` of x (range = radius + the particle's skin).
+    // At neighbour rebuilds: the candidate primitives within `range` of x (radius + 2 half-skins).
     virtual void candidates(const Vec3& x, double range, std::vector<int>& out) const = 0;
     // Every step: the contacts of a sphere (centre x, radius r) among its candidates.
     virtual void touches(const Vec3& x, double radius, std::span<const int> candidates,
