@@ -46,8 +46,10 @@
 # (GRANARY_FIXED_THREADS=1: the thread governor of silo runs, which drops to one thread while
 # that is faster on a loaded machine, is off, as LIGGGHTS's rank count is fixed). Waiting ranks
 # yield and waiting OpenMP threads sleep (OMP_WAIT_POLICY=PASSIVE); POLITE=0 makes both spin.
-# Runs are sequential, each with `nice`; the machine may be shared: the 1-minute load average
-# before each timing is printed with it.
+# Runs are sequential, each with `nice`, repeat by repeat (repeat 1 of every configuration, then
+# repeat 2, ...: the machine's speed drifts by tens of per cent within minutes, and timing all of
+# one configuration before the next biased the 1 -> 2 speed-up); the machine may be shared: the
+# 1-minute load average before each timing is printed with it.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/liggghts/common.sh"
 
@@ -197,9 +199,10 @@ for CASE in $CASES; do
         [ -z "$gpid" ] || wait "$gpid" || { log "Granary flowing beds failed: $W/granary_chain.log"; exit 1; }
         [ -z "$lpid" ] || wait "$lpid" || { log "LIGGGHTS flowing beds failed: $W/liggghts_chain.log"; exit 1; }
 
-        # --- timed stretches, one at a time ---
-        for np in $CONFIGS; do
-            for r in $(seq 1 "$REPEATS"); do
+        # --- timed stretches, one at a time; repeat by repeat, every configuration of a repeat
+        #     in turn, so that a slow spell of the machine hits all of them alike ---
+        for r in $(seq 1 "$REPEATS"); do
+            for np in $CONFIGS; do
                 t0=$(start_of "$r")
                 d=$W/liggghts_np${np}_r$r
                 python3 "$BENCH_LIGGGHTS_DIR/make_deck.py" "$W/case.json" "$W/geo.json" "$d" stretch \

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <exception>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -422,7 +423,7 @@ void System::wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::in
     const double* const inv_mass = p.inv_mass.data();
     const double* const inv_inertia = p.inv_inertia.data();
     const std::int32_t* const wall_first = wall_contacts_.first.data();
-    // Called inside compute_forces_with's parallel region, for chunks of particles. Each
+    // Called inside force_pass, by the threads of its region, for chunks of particles. Each
     // particle's sum is its own, so any split gives the same bits.
     for (std::int64_t i = begin; i < end; ++i) {
         if (i >= lane_reach_end_[0]) {  // lane 0 (these very arrays) zeroed only its reach
@@ -451,112 +452,139 @@ System::LaneSums System::lane_sums(int lane) {
     return {lane_force_[lane - 1].data(), lane_torque_[lane - 1].data(), lane_reach_begin_[lane]};
 }
 
-template <class Rolling>
-void System::compute_forces_with(bool kick) {
-    ParticleStore& p = particles;
-    const std::size_t n = p.size();
-    const int lanes = settings_.force_lanes;
+void System::prepare_forces() {
+    const std::size_t n = particles.size();
     neighbors_.sync_live();
-    // One parallel region: the lanes (one thread each), then walls, gravity and the kick.
     size_kinematics(n);
-    const bool copy_kinematics_here = !kinematics_fresh_;
+    copy_kinematics_first_ = !kinematics_fresh_;
     kinematics_fresh_ = false;
-    for (int lane = 0; lane < lanes; ++lane) lane_done_[lane].store(0, std::memory_order_relaxed);
+    for (int lane = 0; lane < settings_.force_lanes; ++lane) lane_done_[lane].store(0, std::memory_order_relaxed);
     particle_chunks_.reset(static_cast<std::int64_t>(n), kParticleChunk);
-#pragma omp parallel num_threads(active_threads_)
-    {
-        const auto [own_begin, own_end] = particle_block(omp_get_thread_num(), omp_get_num_threads());
-        if (copy_kinematics_here) {
-            for (std::int64_t i = own_begin; i < own_end; ++i) copy_kinematics(i);
+}
+
+// Thread `thread` of the region's `threads`: the lanes (one thread each), then walls, gravity
+// and the kick.
+template <class Rolling>
+void System::force_pass(bool kick, int thread, int threads) {
+    const int lanes = settings_.force_lanes;
+    const auto [own_begin, own_end] = particle_block(thread, threads);
+    if (copy_kinematics_first_) {
+        for (std::int64_t i = own_begin; i < own_end; ++i) copy_kinematics(i);
 #pragma omp barrier
-        }
-        // No barrier right after the lanes: see below.
-#pragma omp for schedule(static, 1) nowait
-        for (int lane = 0; lane < lanes; ++lane) {
-            // Each lane zeroes its own sums, in parallel, over its reach (beyond lane 0's, the
-            // wall pass zeroes particles.force, the totals).
-            const LaneSums sums = lane_sums(lane);
-            const std::int32_t from = lane_reach_begin_[lane] - sums.first, to = lane_reach_end_[lane] - sums.first;
-            std::fill(sums.force + from, sums.force + to, Vec3::Zero());
-            std::fill(sums.torque + from, sums.torque + to, Vec3::Zero());
-            pair_forces_lane<Rolling>(lane, sums);
-            lane_done_[lane].store(1, std::memory_order_release);
-        }
-        // A chunk of the wall pass is ready once the lanes that write its particles are done: a
-        // thread done with its lane takes those (its own lane's, mostly) while the others run.
-        // With nothing ready it yields, as MPI ranks polling with mpi_yield_when_idle do,
-        // rather than sleeping at a barrier: waking costs 30-50 us here (measured, 2 threads,
-        // OMP_WAIT_POLICY=PASSIVE), and the 2-thread `perf` stretch ran 1.07x faster so.
-        auto lanes_done_over = [&](std::int64_t begin, std::int64_t end) {
-            for (int lane = 0; lane < lanes; ++lane)
-                if (begin < lane_reach_end_[lane] && end > lane_reach_begin_[lane] &&
-                    !lane_done_[lane].load(std::memory_order_acquire))
-                    return false;
-            return true;
-        };
-        auto all_lanes_done = [&] {
-            for (int lane = 0; lane < lanes; ++lane)
-                if (!lane_done_[lane].load(std::memory_order_acquire)) return false;
-            return true;
-        };
-        WallScratch scratch;
-        auto wall_pass = [&](std::int64_t begin, std::int64_t end) {
-            wall_forces_gravity_and_kick<Rolling>(kick, begin, end, scratch);
-        };
-        for (;;) {
-            particle_chunks_.take_ready(own_begin, lanes_done_over, wall_pass);
-            if (all_lanes_done()) break;
-            std::this_thread::yield();
-        }
-        particle_chunks_.take_ready(own_begin, [](std::int64_t, std::int64_t) { return true; }, wall_pass);
     }
-    if (!clumps.empty()) {
-        clumps.collect_forces(p);
-        if (kick) clumps.kick(p, 0.5 * settings_.time_step_s);
+    // No barrier right after the lanes: see below.
+#pragma omp for schedule(static, 1) nowait
+    for (int lane = 0; lane < lanes; ++lane) {
+        // Each lane zeroes its own sums, in parallel, over its reach (beyond lane 0's, the
+        // wall pass zeroes particles.force, the totals).
+        const LaneSums sums = lane_sums(lane);
+        const std::int32_t from = lane_reach_begin_[lane] - sums.first, to = lane_reach_end_[lane] - sums.first;
+        std::fill(sums.force + from, sums.force + to, Vec3::Zero());
+        std::fill(sums.torque + from, sums.torque + to, Vec3::Zero());
+        pair_forces_lane<Rolling>(lane, sums);
+        lane_done_[lane].store(1, std::memory_order_release);
+    }
+    // A chunk of the wall pass is ready once the lanes that write its particles are done: a
+    // thread done with its lane takes those (its own lane's, mostly) while the others run.
+    // With nothing ready it yields, as MPI ranks polling with mpi_yield_when_idle do,
+    // rather than sleeping at a barrier: waking costs 30-50 us here (measured, 2 threads,
+    // OMP_WAIT_POLICY=PASSIVE), and the 2-thread `perf` stretch ran 1.07x faster so.
+    auto lanes_done_over = [&](std::int64_t begin, std::int64_t end) {
+        for (int lane = 0; lane < lanes; ++lane)
+            if (begin < lane_reach_end_[lane] && end > lane_reach_begin_[lane] &&
+                !lane_done_[lane].load(std::memory_order_acquire))
+                return false;
+        return true;
+    };
+    auto all_lanes_done = [&] {
+        for (int lane = 0; lane < lanes; ++lane)
+            if (!lane_done_[lane].load(std::memory_order_acquire)) return false;
+        return true;
+    };
+    WallScratch scratch;
+    auto wall_pass = [&](std::int64_t begin, std::int64_t end) {
+        wall_forces_gravity_and_kick<Rolling>(kick, begin, end, scratch);
+    };
+    for (;;) {
+        particle_chunks_.take_ready(own_begin, lanes_done_over, wall_pass);
+        if (all_lanes_done()) break;
+        std::this_thread::yield();
+    }
+    particle_chunks_.take_ready(own_begin, [](std::int64_t, std::int64_t) { return true; }, wall_pass);
+}
+
+void System::force_pass(bool kick, int thread, int threads) {
+    switch (settings_.rolling) {
+        case RollingModel::none: force_pass<NoRolling>(kick, thread, threads); break;
+        case RollingModel::epsd2: force_pass<Epsd2Rolling>(kick, thread, threads); break;
+        case RollingModel::cdt: force_pass<CdtRolling>(kick, thread, threads); break;
+        case RollingModel::epsd: force_pass<EpsdRolling>(kick, thread, threads); break;
     }
 }
 
-void System::compute_forces(bool kick) {
-    switch (settings_.rolling) {
-        case RollingModel::none: compute_forces_with<NoRolling>(kick); break;
-        case RollingModel::epsd2: compute_forces_with<Epsd2Rolling>(kick); break;
-        case RollingModel::cdt: compute_forces_with<CdtRolling>(kick); break;
-        case RollingModel::epsd: compute_forces_with<EpsdRolling>(kick); break;
+void System::finish_forces(bool kick) {
+    if (!clumps.empty()) {
+        clumps.collect_forces(particles);
+        if (kick) clumps.kick(particles, 0.5 * settings_.time_step_s);
     }
     forces_current_ = true;
 }
 
-bool System::kick_drift() {
+void System::compute_forces(bool kick) {
+    prepare_forces();
+#pragma omp parallel num_threads(active_threads_)
+    force_pass(kick, omp_get_thread_num(), omp_get_num_threads());
+    finish_forces(kick);
+}
+
+void System::prepare_drift() {
+    size_kinematics(particles.size());
+    particle_chunks_.reset(static_cast<std::int64_t>(particles.size()), kParticleChunk);
+    for (StepHook* hook : hooks_) hook->before_drift(*this);
+}
+
+bool System::lists_outgrown() const { return neighbors_.position_at_build.size() != particles.size(); }
+
+bool System::drift_pass(int thread, int threads) {
     ParticleStore& p = particles;
     const double dt = settings_.time_step_s, h = 0.5 * dt;
-    const std::int64_t n = static_cast<std::int64_t>(p.size());
-    const bool resized = neighbors_.position_at_build.size() != p.size();
+    const bool resized = lists_outgrown();
     bool moved = false;
-    size_kinematics(n);
-    particle_chunks_.reset(n, kParticleChunk);
-    for (StepHook* hook : hooks_) hook->before_drift(*this);
-#pragma omp parallel reduction(|| : moved) num_threads(active_threads_)
-    {
-        const std::int64_t own_begin = particle_block(omp_get_thread_num(), omp_get_num_threads()).first;
-        particle_chunks_.take_ready(own_begin, [](std::int64_t, std::int64_t) { return true; },
-                             [&](std::int64_t begin, std::int64_t end) {
-                                 for (std::int64_t i = begin; i < end; ++i) {
-                                     p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
-                                     p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
-                                     p.position[i] += dt * p.velocity[i];
-                                     copy_kinematics(i);
-                                     moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
-                                 }
-                                 for (StepHook* hook : hooks_) hook->after_drift_chunk(*this, begin, end);
-                             });
-    }
+    const std::int64_t own_begin = particle_block(thread, threads).first;
+    particle_chunks_.take_ready(own_begin, [](std::int64_t, std::int64_t) { return true; },
+                                [&](std::int64_t begin, std::int64_t end) {
+                                    for (std::int64_t i = begin; i < end; ++i) {
+                                        p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
+                                        p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
+                                        p.position[i] += dt * p.velocity[i];
+                                        copy_kinematics(i);
+                                        moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
+                                    }
+                                    for (StepHook* hook : hooks_) hook->after_drift_chunk(*this, begin, end);
+                                });
+    return moved;
+}
+
+bool System::finish_drift(bool moved) {
+    ParticleStore& p = particles;
+    const bool resized = lists_outgrown();
     kinematics_fresh_ = clumps.empty();
     if (!clumps.empty()) {  // members (drifted straight above, unkicked) are placed by their clumps
-        clumps.kick_drift(p, dt);
-        for (std::int64_t i = 0; i < n && !moved && !resized; ++i)
+        clumps.kick_drift(p, settings_.time_step_s);
+        for (std::size_t i = 0; i < p.size() && !moved && !resized; ++i)
             moved = p.is_member(i) && neighbors_.moved_too_far(i, p.position[i]);
     }
+    time_s_ = static_cast<double>(++step_) * settings_.time_step_s;
+    for (StepHook* h : hooks_) h->after_drift(*this);
     return moved || resized;
+}
+
+bool System::kick_drift() {
+    prepare_drift();
+    bool moved = false;
+#pragma omp parallel reduction(|| : moved) num_threads(active_threads_)
+    moved = drift_pass(omp_get_thread_num(), omp_get_num_threads());
+    return finish_drift(moved);
 }
 
 void System::step() {
@@ -570,23 +598,88 @@ void System::step() {
         compute_forces(false);
         advance_histories_ = true;
     }
-    const bool moved = kick_drift();  // half kick + drift, and the skin check
-    time_s_ = static_cast<double>(++step_) * settings_.time_step_s;
-    for (StepHook* h : hooks_) h->after_drift(*this);
+    const bool moved = kick_drift();  // half kick + drift, the clock, the hooks, the skin check
     if (rebuild_pending_ || moved) rebuild();
     compute_forces(true);  // forces, then the second half kick
 }
 
+long long System::run_team(long long steps, bool governed) {
+    using Clock = std::chrono::steady_clock;
+    long long done = 0;
+    bool rebuild_due = false, stop = false;
+    std::atomic<bool> moved{false};
+    auto step_start = Clock::now();
+    auto step_ended = [&] {
+        ++done;
+        if (!governed) return;
+        const auto now = Clock::now();
+        governor_.step_took(std::chrono::duration<double>(now - step_start).count());
+        step_start = now;
+    };
+    // The serial parts (hooks among them) run on thread 0. An exception there must not leave
+    // the region (that would terminate the program): it ends the region and is rethrown after.
+    std::exception_ptr failure;
+    auto serially = [&](auto&& part) {
+        try {
+            part();
+        } catch (...) {
+            failure = std::current_exception();
+            stop = true;
+        }
+    };
+    prepare_drift();
+#pragma omp parallel num_threads(active_threads_)
+    {
+#pragma omp single
+        team_barrier_.reset(omp_get_num_threads());
+        const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+        for (;;) {
+            if (drift_pass(t, threads)) moved.store(true, std::memory_order_relaxed);
+            team_barrier_.wait();
+            if (t == 0)
+                serially([&] {
+                    rebuild_due = finish_drift(moved.load(std::memory_order_relaxed)) || rebuild_pending_;
+                    if (!rebuild_due) prepare_forces();
+                });
+            team_barrier_.wait();
+            if (stop || rebuild_due) break;
+            force_pass(true, t, threads);
+            team_barrier_.wait();
+            if (t == 0)
+                serially([&] {
+                    finish_forces(true);
+                    step_ended();
+                    stop = done == steps || (governed && governor_.threads() != active_threads_);
+                    if (!stop) {
+                        moved.store(false, std::memory_order_relaxed);
+                        prepare_drift();
+                    }
+                });
+            team_barrier_.wait();
+            if (stop) break;
+        }
+    }
+    if (failure) std::rethrow_exception(failure);
+    if (rebuild_due) {  // out of the region: the rebuild's passes have parallel regions of their own
+        rebuild();
+        compute_forces(true);
+        step_ended();
+    }
+    return done;
+}
+
 void System::run(long long steps) {
-    for (long long s = 0; s < steps; ++s) {
-        if (!settings_.adapt_threads || settings_.threads == 1) {
-            step();
+    const bool governed = settings_.adapt_threads && settings_.threads > 1;
+    for (long long s = 0; s < steps;) {
+        if (governed && governor_.threads() != active_threads_) use_threads(governor_.threads());
+        if (active_threads_ > 1 && !rebuild_pending_ && forces_current_ && !omp_in_parallel()) {
+            s += run_team(steps - s, governed);
             continue;
         }
-        if (governor_.threads() != active_threads_) use_threads(governor_.threads());
         const auto start = std::chrono::steady_clock::now();
         step();
-        governor_.step_took(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        ++s;
+        if (governed) governor_.step_took(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
 }
 

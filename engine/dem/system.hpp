@@ -25,6 +25,7 @@
 #include "dem/thread_governor.hpp"
 #include "dem/wall.hpp"
 #include "dem/wall_contacts.hpp"
+#include "dem/yielding_barrier.hpp"
 
 namespace granary::dem {
 
@@ -144,8 +145,26 @@ private:
     void wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::int64_t end, WallScratch& scratch);
     template <class Rolling>
     void add_wall_forces(std::int32_t i, std::vector<WallTouch>& touches, std::vector<char>& used);
-    template <class Rolling> void compute_forces_with(bool kick);
-    bool kick_drift();  // returns true when some particle moved more than half the skin
+    // The two passes of a step, each as a serial set-up, the part each thread of a parallel
+    // region runs, and a serial wrap-up: run in a region of their own by compute_forces() and
+    // kick_drift(), or by run_team() in one region for many steps.
+    void prepare_forces();
+    void force_pass(bool kick, int thread, int threads);
+    template <class Rolling> void force_pass(bool kick, int thread, int threads);
+    void finish_forces(bool kick);
+    bool copy_kinematics_first_ = false;  // this force pass copies the kinematics itself
+    void prepare_drift();                 // (and the hooks' before_drift)
+    bool drift_pass(int thread, int threads);  // true: a particle it moved went beyond its skin
+    bool finish_drift(bool moved);        // clumps, the clock, the hooks' after_drift: rebuild due?
+    bool lists_outgrown() const;          // particles were added since the lists were built
+    bool kick_drift();                    // half kick + drift + finish_drift, in a region of its own
+    // Steps in one parallel region whose threads meet at yielding barriers (no sleeping vCPU
+    // to wake at each of a step's passes), until `steps` are done, a step needs a rebuild (then
+    // finished out of the region: the rebuild's passes have regions of their own), or the
+    // governor asks for another thread count. The same passes in the same order as step().
+    // Returns the steps done (>= 1).
+    long long run_team(long long steps, bool governed);
+    YieldingBarrier team_barrier_;
 
     SystemSettings settings_;
     std::vector<std::unique_ptr<Wall>> walls_;
