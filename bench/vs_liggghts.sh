@@ -287,7 +287,7 @@ for np_ in configs:
     for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
         runs = []
         for r in range(1, repeats + 1):
-            try: runs.append(fn(np_, r))
+            try: runs.append(dict(fn(np_, r), repeat=r))
             except (OSError, KeyError, IndexError, ValueError, ZeroDivisionError) as e:
                 print("  %s P=%s repeat %d: no result (%s)" % (code, np_, r, e))
         if runs: res[code] = runs
@@ -331,5 +331,21 @@ if "1" in configs and "2" in configs:
         if have("1", code + "_rate") and have("2", code + "_rate"):
             up = summary["2"][code + "_rate"] / summary["1"][code + "_rate"]
             print("%s 1 -> 2 speed-up %.2f%s" % (code, up, " (>= %.1f: %s)" % (target, "yes" if up >= target else "no") if target else ""))
+# The same ratios repeat by repeat: the runs of one repeat follow each other within minutes,
+# while the machine's speed drifts by tens of per cent between repeats (a median of each
+# configuration's runs may pair a fast spell with a slow one).
+def rate_of(np_, code, r):
+    runs = summary.get(np_, {}).get(code, [])
+    return next((x["rate"] for x in runs if x["repeat"] == r), None)
+def paired(label, num, den):
+    ratios = [n / d for n, d in ((num(r), den(r)) for r in range(1, repeats + 1)) if n and d]
+    if ratios:
+        print("%-34s %s (median %.2f)" % (label, " ".join("%.2f" % x for x in ratios), statistics.median(ratios)))
+print("-- paired within each repeat (repeats 1..%d)" % repeats)
+for np_ in configs:
+    paired("P=%s  Granary / LIGGGHTS" % np_, lambda r: rate_of(np_, "Granary", r), lambda r: rate_of(np_, "LIGGGHTS", r))
+if "1" in configs and "2" in configs:
+    for code in ("Granary", "LIGGGHTS"):
+        paired("%s 1 -> 2 speed-up" % code, lambda r: rate_of("2", code, r), lambda r: rate_of("1", code, r))
 PY
 done
