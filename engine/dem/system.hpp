@@ -156,7 +156,7 @@ private:
     void prepare_drift();                 // (and the hooks' before_drift)
     bool drift_pass(int thread, int threads);  // true: a particle it moved went beyond its skin
     bool finish_drift(bool moved);        // clumps, the clock, the hooks' after_drift: rebuild due?
-    bool lists_outgrown() const;          // particles were added since the lists were built
+    bool lists_outgrown() const;          // the particle count changed since the lists were built
     bool kick_drift();                    // half kick + drift + finish_drift, in a region of its own
     // Steps in one parallel region whose threads meet at yielding barriers (no sleeping vCPU
     // to wake at each of a step's passes), until `steps` are done, a step needs a rebuild (then
