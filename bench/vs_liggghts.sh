@@ -45,7 +45,8 @@
 # so both halves hold the same number of particles); Granary with --threads P, held fixed
 # (GRANARY_FIXED_THREADS=1: the thread governor of silo runs, which drops to one thread while
 # that is faster on a loaded machine, is off, as LIGGGHTS's rank count is fixed). Waiting ranks
-# yield and waiting OpenMP threads sleep (OMP_WAIT_POLICY=PASSIVE); POLITE=0 makes both spin.
+# yield; Granary's threads yield at the barriers of its run between rebuilds and sleep at the
+# ends of OpenMP regions (OMP_WAIT_POLICY=PASSIVE: around each rebuild); POLITE=0 makes both spin.
 # Runs are sequential, each with `nice`, repeat by repeat (repeat 1 of every configuration, then
 # repeat 2, ...: the machine's speed drifts by tens of per cent within minutes, and timing all of
 # one configuration before the next biased the 1 -> 2 speed-up); the machine may be shared: the
