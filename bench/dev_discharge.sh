@@ -5,13 +5,18 @@
 # particle-steps/s per binary and thread count, the CPU seconds of the whole process (start-up
 # included; robust to other load for 1 thread) and the discharged mass (a bit-identity smoke check).
 #
-# usage: bench/dev_discharge.sh [--stretch S] [--threads "1 2"] [--repeats N] RUN_CASE...
+# --bed T starts instead from the flowing bed that vs_liggghts.sh keeps at T s after the stopper
+# went (granary_flowing_T.ckpt; steady flow, as the benchmark's timed stretches). W=DIR points at
+# another --out of vs_liggghts.sh (its case folder, e.g. W=/work/vsruns/perf).
+#
+# usage: bench/dev_discharge.sh [--stretch S] [--bed T] [--threads "1 2"] [--repeats N] RUN_CASE...
 set -euo pipefail
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-STRETCH=0.02; THREADS="1 2"; REPEATS=1; CASE=${CASE:-perf}
+STRETCH=0.02; BED=""; THREADS="1 2"; REPEATS=1; CASE=${CASE:-perf}
 while [ $# -gt 0 ]; do
     case $1 in
         --stretch) STRETCH=$2; shift 2 ;;
+        --bed) BED=$2; shift 2 ;;
         --threads) THREADS=$2; shift 2 ;;
         --repeats) REPEATS=$2; shift 2 ;;
         *) break ;;
@@ -20,15 +25,21 @@ done
 W=${W:-$HERE/liggghts/runs/vs/$CASE}
 CASES_JSON=$HERE/liggghts/cases.json
 K=$(python3 -c 'import json,sys; print([c.get("name") for c in json.load(open(sys.argv[1]))["cases"]].index(sys.argv[2]))' "$CASES_JSON" "$CASE")
+BED_FILE=$W/granary_settled.ckpt; UNTIL=$STRETCH  # (the run's clock starts when the stopper goes)
+if [ -n "$BED" ]; then
+    BED_FILE=$W/granary_flowing_$BED.ckpt
+    UNTIL=$(python3 -c 'import sys; print(float(sys.argv[1]) + float(sys.argv[2]))' "$BED" "$STRETCH")
+fi
+[ -f "$BED_FILE" ] || { echo "dev_discharge.sh: no bed $BED_FILE (run bench/vs_liggghts.sh first)" >&2; exit 2; }
 TMP=$(mktemp -d "$W/dev.XXXX")
 trap 'rm -rf "$TMP"' EXIT
 for r in $(seq 1 "$REPEATS"); do
   for t in $THREADS; do
     for b in "$@"; do
-        cp "$W/granary_settled.ckpt" "$TMP/ckpt"
+        cp "$BED_FILE" "$TMP/ckpt"
         OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE} /usr/bin/time -f "%M %U %S" -o "$TMP/time.txt" nice -n 10 "$b" "$CASES_JSON" --case "$CASE" --set /run/seed=1 \
             --set "/cases/$K/geometry/bin_stl=$W/geo/bin.stl" --set "/cases/$K/geometry/hopper_stl=$W/geo/hopper.stl" \
-            --threads "$t" --checkpoint "$TMP/ckpt" --set "/cases/$K/run/max_discharge_time_s=$STRETCH" \
+            --threads "$t" --checkpoint "$TMP/ckpt" --set "/cases/$K/run/max_discharge_time_s=$UNTIL" \
             --set "/cases/$K/run/jam_time_s=100" --out "$TMP/run.json" 2> "$TMP/stderr.txt" || { cat "$TMP/stderr.txt"; exit 1; }
         python3 - "$TMP/run.json" "$b" "$t" "$(cut -d' ' -f1 /proc/loadavg)" "$TMP/time.txt" <<'PY'
 import json, sys
