@@ -25,12 +25,12 @@ done
 W=${W:-$HERE/liggghts/runs/vs/$CASE}
 CASES_JSON=$HERE/liggghts/cases.json
 K=$(python3 -c 'import json,sys; print([c.get("name") for c in json.load(open(sys.argv[1]))["cases"]].index(sys.argv[2]))' "$CASES_JSON" "$CASE")
-BED_FILE=$W/granary_settled.ckpt; UNTIL=$STRETCH  # (the run's clock starts when the stopper goes)
-if [ -n "$BED" ]; then
-    BED_FILE=$W/granary_flowing_$BED.ckpt
-    UNTIL=$(python3 -c 'import sys; print(float(sys.argv[1]) + float(sys.argv[2]))' "$BED" "$STRETCH")
-fi
+BED_FILE=$W/granary_settled.ckpt
+[ -z "$BED" ] || BED_FILE=$W/granary_flowing_$BED.ckpt
 [ -f "$BED_FILE" ] || { echo "dev_discharge.sh: no bed $BED_FILE (run bench/vs_liggghts.sh first)" >&2; exit 2; }
+# The run's clock starts when the stopper goes: a stretch from a flowing bed ends at BED + STRETCH.
+UNTIL=$(python3 -c 'import sys; print(float(sys.argv[1] or 0) + float(sys.argv[2]))' "$BED" "$STRETCH" 2>/dev/null) ||
+    { echo "dev_discharge.sh: --stretch must be a number (seconds): $STRETCH" >&2; exit 2; }
 TMP=$(mktemp -d "$W/dev.XXXX")
 trap 'rm -rf "$TMP"' EXIT
 for r in $(seq 1 "$REPEATS"); do
