@@ -485,10 +485,11 @@ void System::force_pass(bool kick, int thread, int threads) {
         lane_done_[lane].store(1, std::memory_order_release);
     }
     // A chunk of the wall pass is ready once the lanes that write its particles are done: a
-    // thread done with its lane takes those (its own lane's, mostly) while the others run.
-    // With nothing ready it yields, as MPI ranks polling with mpi_yield_when_idle do,
-    // rather than sleeping at a barrier: waking costs 30-50 us here (measured, 2 threads,
-    // OMP_WAIT_POLICY=PASSIVE), and the 2-thread `perf` stretch ran 1.07x faster so.
+    // thread done with its lane does those of its block that no running lane writes, then the
+    // rest as their lanes finish. Waiting, it yields, as MPI ranks polling with
+    // mpi_yield_when_idle do, rather than sleeping at a barrier: waking costs 30-50 us here
+    // (measured, 2 threads, OMP_WAIT_POLICY=PASSIVE), and the 2-thread `perf` stretch ran 1.07x
+    // faster so.
     auto lanes_done_over = [&](std::int64_t begin, std::int64_t end) {
         for (int lane = 0; lane < lanes; ++lane)
             if (begin < lane_reach_end_[lane] && end > lane_reach_begin_[lane] &&
@@ -496,21 +497,11 @@ void System::force_pass(bool kick, int thread, int threads) {
                 return false;
         return true;
     };
-    auto all_lanes_done = [&] {
-        for (int lane = 0; lane < lanes; ++lane)
-            if (!lane_done_[lane].load(std::memory_order_acquire)) return false;
-        return true;
-    };
     WallScratch scratch;
     auto wall_pass = [&](std::int64_t begin, std::int64_t end) {
         wall_forces_gravity_and_kick<Rolling>(kick, begin, end, scratch);
     };
-    for (;;) {
-        particle_chunks_.take_ready(own_begin, lanes_done_over, wall_pass);
-        if (all_lanes_done()) break;
-        std::this_thread::yield();
-    }
-    particle_chunks_.take_ready(own_begin, [](std::int64_t, std::int64_t) { return true; }, wall_pass);
+    while (particle_chunks_.take_ready(own_begin, own_end, lanes_done_over, wall_pass)) std::this_thread::yield();
 }
 
 void System::force_pass(bool kick, int thread, int threads) {
@@ -550,8 +541,8 @@ bool System::drift_pass(int thread, int threads) {
     const double dt = settings_.time_step_s, h = 0.5 * dt;
     const bool resized = lists_outgrown();
     bool moved = false;
-    const std::int64_t own_begin = particle_block(thread, threads).first;
-    particle_chunks_.take_ready(own_begin, [](std::int64_t, std::int64_t) { return true; },
+    const auto [own_begin, own_end] = particle_block(thread, threads);
+    particle_chunks_.take_ready(own_begin, own_end, [](std::int64_t, std::int64_t) { return true; },
                                 [&](std::int64_t begin, std::int64_t end) {
                                     for (std::int64_t i = begin; i < end; ++i) {
                                         p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];

@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "dem/chunk_claims.hpp"
+#include "dem/block_chunks.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/huge_page_array.hpp"
 #include "dem/material.hpp"
@@ -116,15 +116,13 @@ private:
     void rebuild();
     void refresh_pair_table();
     void find_lane_reach();
-    // The particles thread t of `threads` starts with in every per-particle pass (drift,
-    // kinematics copy, walls and kick): its lane's owners when each thread has one lane, else an
-    // equal block. The same particles every pass and every step keep their records in the cache
-    // of the core that wrote them (measured at 2 threads: 1.09x the speed of a static drift with
-    // a dynamically split wall pass). The drift and the wall pass then share what is left in
-    // chunks (ChunkClaims), so that a slower core does less.
+    // The particles thread t of `threads` does in every per-particle pass (drift, kinematics
+    // copy, walls and kick), in chunks (BlockChunks): its lane's owners when each thread has one
+    // lane, else an equal block. The same particles every pass and every step keep their records
+    // in the cache of the core that wrote them (see block_chunks.hpp).
     std::pair<std::int64_t, std::int64_t> particle_block(int t, int threads) const;
     static constexpr std::int64_t kParticleChunk = 1024;
-    ChunkClaims particle_chunks_;
+    BlockChunks particle_chunks_;
     std::unique_ptr<std::atomic<std::uint8_t>[]> lane_done_;  // per lane: its pair forces are in
     struct WallScratch {  // per thread, reused over its chunks
         std::vector<WallTouch> touches;
