@@ -465,7 +465,7 @@ void System::prepare_forces() {
 // Thread `thread` of the region's `threads`: the lanes (one thread each), then walls, gravity
 // and the kick.
 template <class Rolling>
-void System::force_pass(bool kick, int thread, int threads) {
+bool System::force_pass(bool kick, bool drift_next, int thread, int threads) {
     const int lanes = settings_.force_lanes;
     const auto [own_begin, own_end] = particle_block(thread, threads);
     if (copy_kinematics_first_) {
@@ -497,20 +497,26 @@ void System::force_pass(bool kick, int thread, int threads) {
                 return false;
         return true;
     };
+    // (The same readiness lets a chunk drift: no running lane reads its kinematics either.)
     WallScratch scratch;
+    const bool resized = lists_outgrown();
+    bool moved = false;
     auto wall_pass = [&](std::int64_t begin, std::int64_t end) {
         wall_forces_gravity_and_kick<Rolling>(kick, begin, end, scratch);
+        if (drift_next) moved = drift_chunk(begin, end, resized) || moved;
     };
     while (particle_chunks_.take_ready(own_begin, own_end, lanes_done_over, wall_pass)) std::this_thread::yield();
+    return moved;
 }
 
-void System::force_pass(bool kick, int thread, int threads) {
+bool System::force_pass(bool kick, bool drift_next, int thread, int threads) {
     switch (settings_.rolling) {
-        case RollingModel::none: force_pass<NoRolling>(kick, thread, threads); break;
-        case RollingModel::epsd2: force_pass<Epsd2Rolling>(kick, thread, threads); break;
-        case RollingModel::cdt: force_pass<CdtRolling>(kick, thread, threads); break;
-        case RollingModel::epsd: force_pass<EpsdRolling>(kick, thread, threads); break;
+        case RollingModel::none: return force_pass<NoRolling>(kick, drift_next, thread, threads);
+        case RollingModel::epsd2: return force_pass<Epsd2Rolling>(kick, drift_next, thread, threads);
+        case RollingModel::cdt: return force_pass<CdtRolling>(kick, drift_next, thread, threads);
+        case RollingModel::epsd: return force_pass<EpsdRolling>(kick, drift_next, thread, threads);
     }
+    return false;
 }
 
 void System::finish_forces(bool kick) {
@@ -524,35 +530,43 @@ void System::finish_forces(bool kick) {
 void System::compute_forces(bool kick) {
     prepare_forces();
 #pragma omp parallel num_threads(active_threads_)
-    force_pass(kick, omp_get_thread_num(), omp_get_num_threads());
+    force_pass(kick, false, omp_get_thread_num(), omp_get_num_threads());
     finish_forces(kick);
 }
 
 void System::prepare_drift() {
     size_kinematics(particles.size());
     particle_chunks_.reset(static_cast<std::int64_t>(particles.size()), kParticleChunk);
+    drift_hooks_before();
+}
+
+void System::drift_hooks_before() {
     for (StepHook* hook : hooks_) hook->before_drift(*this);
 }
 
 bool System::lists_outgrown() const { return neighbors_.position_at_build.size() != particles.size(); }
 
 bool System::drift_pass(int thread, int threads) {
-    ParticleStore& p = particles;
-    const double dt = settings_.time_step_s, h = 0.5 * dt;
     const bool resized = lists_outgrown();
     bool moved = false;
     const auto [own_begin, own_end] = particle_block(thread, threads);
     particle_chunks_.take_ready(own_begin, own_end, [](std::int64_t, std::int64_t) { return true; },
-                                [&](std::int64_t begin, std::int64_t end) {
-                                    for (std::int64_t i = begin; i < end; ++i) {
-                                        p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
-                                        p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
-                                        p.position[i] += dt * p.velocity[i];
-                                        copy_kinematics(i);
-                                        moved = moved || (!resized && neighbors_.moved_too_far(i, p.position[i]));
-                                    }
-                                    for (StepHook* hook : hooks_) hook->after_drift_chunk(*this, begin, end);
-                                });
+                                [&](std::int64_t begin, std::int64_t end) { moved = drift_chunk(begin, end, resized) || moved; });
+    return moved;
+}
+
+bool System::drift_chunk(std::int64_t begin, std::int64_t end, bool lists_outgrown) {
+    ParticleStore& p = particles;
+    const double dt = settings_.time_step_s, h = 0.5 * dt;
+    bool moved = false;
+    for (std::int64_t i = begin; i < end; ++i) {
+        p.velocity[i] += (h * p.inv_mass[i]) * p.force[i];
+        p.angular_velocity[i] += (h * p.inv_inertia[i]) * p.torque[i];
+        p.position[i] += dt * p.velocity[i];
+        copy_kinematics(i);
+        moved = moved || (!lists_outgrown && neighbors_.moved_too_far(i, p.position[i]));
+    }
+    for (StepHook* hook : hooks_) hook->after_drift_chunk(*this, begin, end);
     return moved;
 }
 
@@ -618,36 +632,46 @@ long long System::run_team(long long steps, bool governed) {
             stop = true;
         }
     };
+    auto end_step = [&] {
+        finish_forces(true);
+        step_ended();
+    };
+    auto threads_change = [&] { return governed && governor_.threads() != active_threads_; };
+    const bool fuse = clumps.empty();
+    bool drift_fused = false;  // the last force pass drifted the step after it too
     prepare_drift();
 #pragma omp parallel num_threads(active_threads_)
     {
 #pragma omp single
         team_barrier_.reset(omp_get_num_threads());
         const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-        for (;;) {
-            if (drift_pass(t, threads)) moved.store(true, std::memory_order_relaxed);
+        if (drift_pass(t, threads)) moved.store(true, std::memory_order_relaxed);
+        for (;;) {  // a drift is done (by drift_pass, or fused into the last force pass)
             team_barrier_.wait();
             if (t == 0)
                 serially([&] {
+                    if (drift_fused) end_step();
                     rebuild_due = finish_drift(moved.load(std::memory_order_relaxed)) || rebuild_pending_;
-                    if (!rebuild_due) prepare_forces();
+                    if (rebuild_due) return;
+                    prepare_forces();
+                    moved.store(false, std::memory_order_relaxed);
+                    drift_fused = fuse && done + 1 < steps && !threads_change();
+                    if (drift_fused) drift_hooks_before();
                 });
             team_barrier_.wait();
             if (stop || rebuild_due) break;
-            force_pass(true, t, threads);
+            if (force_pass(true, drift_fused, t, threads)) moved.store(true, std::memory_order_relaxed);
+            if (drift_fused) continue;
             team_barrier_.wait();
             if (t == 0)
                 serially([&] {
-                    finish_forces(true);
-                    step_ended();
-                    stop = done == steps || (governed && governor_.threads() != active_threads_);
-                    if (!stop) {
-                        moved.store(false, std::memory_order_relaxed);
-                        prepare_drift();
-                    }
+                    end_step();
+                    stop = done == steps || threads_change();
+                    if (!stop) prepare_drift();
                 });
             team_barrier_.wait();
             if (stop) break;
+            if (drift_pass(t, threads)) moved.store(true, std::memory_order_relaxed);
         }
     }
     if (failure) std::rethrow_exception(failure);
@@ -663,7 +687,7 @@ void System::run(long long steps) {
     const bool governed = settings_.adapt_threads && settings_.threads > 1;
     for (long long s = 0; s < steps;) {
         if (governed && governor_.threads() != active_threads_) use_threads(governor_.threads());
-        if (active_threads_ > 1 && !rebuild_pending_ && forces_current_ && !omp_in_parallel()) {
+        if (!rebuild_pending_ && forces_current_ && !omp_in_parallel()) {
             s += run_team(steps - s, governed);
             continue;
         }

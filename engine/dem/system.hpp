@@ -146,20 +146,27 @@ private:
     // The two passes of a step, each as a serial set-up, the part each thread of a parallel
     // region runs, and a serial wrap-up: run in a region of their own by compute_forces() and
     // kick_drift(), or by run_team() in one region for many steps.
+    // With drift_next (run_team), the force pass goes on, chunk by chunk, with the next step's
+    // half kick and drift (drift_chunk), while the chunk is in cache: returns as drift_pass.
     void prepare_forces();
-    void force_pass(bool kick, int thread, int threads);
-    template <class Rolling> void force_pass(bool kick, int thread, int threads);
+    bool force_pass(bool kick, bool drift_next, int thread, int threads);
+    template <class Rolling> bool force_pass(bool kick, bool drift_next, int thread, int threads);
     void finish_forces(bool kick);
     bool copy_kinematics_first_ = false;  // this force pass copies the kinematics itself
     void prepare_drift();                 // (and the hooks' before_drift)
+    void drift_hooks_before();
     bool drift_pass(int thread, int threads);  // true: a particle it moved went beyond its skin
+    bool drift_chunk(std::int64_t begin, std::int64_t end, bool lists_outgrown);  // (the same, for a chunk)
     bool finish_drift(bool moved);        // clumps, the clock, the hooks' after_drift: rebuild due?
     bool lists_outgrown() const;          // the particle count changed since the lists were built
     bool kick_drift();                    // half kick + drift + finish_drift, in a region of its own
-    // Steps in one parallel region whose threads meet at yielding barriers (no sleeping vCPU
-    // to wake at each of a step's passes), until `steps` are done, a step needs a rebuild (then
-    // finished out of the region: the rebuild's passes have regions of their own), or the
-    // governor asks for another thread count. The same passes in the same order as step().
+    // Steps (on any thread count) in one parallel region whose threads meet at yielding
+    // barriers (no sleeping vCPU to wake at each of a step's passes), until `steps` are done, a
+    // step needs a rebuild (then finished out of the region: the rebuild's passes have regions
+    // of their own), or the governor asks for another thread count. The same arithmetic in the
+    // same order as step(), but a step's drift fused into the force pass before it (without
+    // clumps, whose members are kicked after that pass): one pass over the particles a step,
+    // two barriers.
     // Returns the steps done (>= 1).
     long long run_team(long long steps, bool governed);
     YieldingBarrier team_barrier_;

@@ -1,6 +1,7 @@
-// System::run on more than one thread keeps one parallel region over the steps between
-// rebuilds, its threads meeting at yielding barriers; step() runs each pass in a region of its
-// own. Both must do the same passes in the same order, hooks included.
+// System::run keeps one parallel region over the steps between rebuilds, its threads meeting
+// at yielding barriers, and drifts each step in the force pass before it; step() runs each pass
+// in a region of its own. Both must do the same arithmetic in the same order, hooks included,
+// on any number of threads.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -15,10 +16,10 @@
 namespace granary::dem {
 namespace {
 
-std::unique_ptr<System> box_pour_on_two_threads() {
+std::unique_ptr<System> box_pour_on(int threads) {
     const test::BoxSpec box{.count = 400, .side = 0.04};
     SystemSettings s = test::box_settings();
-    s.threads = 2;
+    s.threads = threads;
     s.force_lanes = 2;
     s.adapt_threads = false;
     auto sys = std::make_unique<System>(s);
@@ -49,9 +50,11 @@ struct StepRecorder : StepHook {
     }
 };
 
-TEST(RunTeam, RunGivesTheBitsAndHookCallsOfStepByStep) {
+class RunTeamOnThreads : public ::testing::TestWithParam<int> {};
+
+TEST_P(RunTeamOnThreads, RunGivesTheBitsAndHookCallsOfStepByStep) {
     constexpr long long kSteps = 3000;  // a pour: grains hit the floor, the walls and each other
-    const auto by_run = box_pour_on_two_threads(), by_step = box_pour_on_two_threads();
+    const auto by_run = box_pour_on(GetParam()), by_step = box_pour_on(GetParam());
     StepRecorder run_hooks, step_hooks;
     by_run->add_hook(&run_hooks);
     by_step->add_hook(&step_hooks);
@@ -74,6 +77,8 @@ TEST(RunTeam, RunGivesTheBitsAndHookCallsOfStepByStep) {
     EXPECT_TRUE(run_hooks.clock_advanced_before_each_after_drift);
 }
 
+INSTANTIATE_TEST_SUITE_P(OneAndTwo, RunTeamOnThreads, ::testing::Values(1, 2));
+
 // A hook runs on one thread of the region; what it throws reaches run()'s caller (out of an
 // OpenMP region it would end the program), and the steps before it stand.
 struct ThrowsAtStep : StepHook {
@@ -85,7 +90,7 @@ struct ThrowsAtStep : StepHook {
 };
 
 TEST(RunTeam, AnExceptionFromAHookReachesTheCallerOfRun) {
-    const auto sys = box_pour_on_two_threads();
+    const auto sys = box_pour_on(2);
     ThrowsAtStep hook(500);
     sys->add_hook(&hook);
     EXPECT_THROW(
