@@ -115,6 +115,12 @@ std::pair<std::int64_t, std::int64_t> System::particle_block(int t, int threads)
     return {n * t / threads, n * (t + 1) / threads};
 }
 
+void System::reset_particle_chunks() {
+    block_cuts_.clear();
+    for (int t = 1; t < active_threads_; ++t) block_cuts_.push_back(particle_block(t, active_threads_).first);
+    particle_chunks_.reset(static_cast<std::int64_t>(particles.size()), kParticleChunk, block_cuts_);
+}
+
 namespace {
 // A lane's sums cover its reach only. Their contents need not survive (each step zeroes them),
 // so a larger reach gets a fresh allocation with some slack rather than a doubling; a smaller
@@ -459,7 +465,7 @@ void System::prepare_forces() {
     copy_kinematics_first_ = !kinematics_fresh_;
     kinematics_fresh_ = false;
     for (int lane = 0; lane < settings_.force_lanes; ++lane) lane_done_[lane].store(0, std::memory_order_relaxed);
-    particle_chunks_.reset(static_cast<std::int64_t>(n), kParticleChunk);
+    reset_particle_chunks();
 }
 
 // Thread `thread` of the region's `threads`: the lanes (one thread each), then walls, gravity
@@ -536,7 +542,7 @@ void System::compute_forces(bool kick) {
 
 void System::prepare_drift() {
     size_kinematics(particles.size());
-    particle_chunks_.reset(static_cast<std::int64_t>(particles.size()), kParticleChunk);
+    reset_particle_chunks();
     drift_hooks_before();
 }
 

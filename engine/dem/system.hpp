@@ -122,7 +122,9 @@ private:
     // in the cache of the core that wrote them (see block_chunks.hpp).
     std::pair<std::int64_t, std::int64_t> particle_block(int t, int threads) const;
     static constexpr std::int64_t kParticleChunk = 1024;
-    BlockChunks particle_chunks_;
+    BlockChunks particle_chunks_;          // cut at the blocks of active_threads_ threads:
+    std::vector<std::int64_t> block_cuts_;  // (their boundaries)
+    void reset_particle_chunks();
     std::unique_ptr<std::atomic<std::uint8_t>[]> lane_done_;  // per lane: its pair forces are in
     struct WallScratch {  // per thread, reused over its chunks
         std::vector<WallTouch> touches;

@@ -45,6 +45,30 @@ TEST(BlockChunks, AThreadDoesOnlyTheChunksThatStartInItsBlock) {
     EXPECT_EQ(highest, 3072);  // the chunk at 2944 starts in this one
 }
 
+// Cut at the blocks' boundaries, the chunks give each thread exactly its block, in pieces of at
+// most a chunk.
+TEST(BlockChunks, ChunksCutAtTheBlockBoundariesGiveEachThreadExactlyItsBlock) {
+    const std::int64_t n = 4096, chunk = 128;
+    const std::vector<std::int64_t> cuts{1000, 3000};
+    BlockChunks chunks;
+    chunks.reset(n, chunk, cuts);
+    const std::int64_t block_begin[] = {0, 1000, 3000}, block_end[] = {1000, 3000, n};
+    for (int b = 0; b < 3; ++b) {
+        std::int64_t lowest = n, highest = 0, done = 0, longest = 0;
+        chunks.take_ready(block_begin[b], block_end[b], [](std::int64_t, std::int64_t) { return true; },
+                          [&](std::int64_t begin, std::int64_t end) {
+                              lowest = std::min(lowest, begin);
+                              highest = std::max(highest, end);
+                              done += end - begin;
+                              longest = std::max(longest, end - begin);
+                          });
+        EXPECT_EQ(lowest, block_begin[b]) << b;
+        EXPECT_EQ(highest, block_end[b]) << b;
+        EXPECT_EQ(done, block_end[b] - block_begin[b]) << b;
+        EXPECT_LE(longest, chunk) << b;
+    }
+}
+
 // A chunk that is not ready is left, not waited for: the call says some are left, and a later
 // call does them. No chunk is done before it is ready, none twice.
 TEST(BlockChunks, LeavesChunksThatAreNotReadyForALaterCall) {
