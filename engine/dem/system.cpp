@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "dem/binary_io.hpp"
+#include "dem/lane_split.hpp"
 
 namespace granary::dem {
 
@@ -94,17 +95,32 @@ void System::rebuild() {
     wall_contacts_.build(particles, walls_, neighbors_.half_skin);
     refresh_pair_table();
 
-    // Lane boundaries balance the pair entries, not the particle count.
-    const int lanes = settings_.force_lanes;
-    const std::size_t n = particles.size();
-    lane_begin_.assign(lanes + 1, static_cast<std::int32_t>(n));
-    lane_begin_[0] = 0;
-    const double per_lane = static_cast<double>(neighbors_.pair_count()) / lanes;
-    int lane = 1;
-    for (std::size_t i = 0; i < n && lane < lanes; ++i)
-        while (lane < lanes && neighbors_.first[i] >= per_lane * lane) lane_begin_[lane++] = static_cast<std::int32_t>(i);
+    split_lanes();
     find_lane_reach();
     rebuild_pending_ = false;
+}
+
+// Lane boundaries balance the threads' whole steps: a lane's pairs, then (its owners being the
+// thread's block) their walls, kick and drift. Each owner is costed from what the rebuild knows,
+// in pair entries (the filter's unit): a touching pair (a history carried over) costs 5.4 more,
+// the contact law; a particle with wall candidates 15; the per-particle passes 4. Fitted to
+// per-thread timers (2 threads, `perf` case, 0.05 s from the beds at 0.2 s and 0.6 s of flow:
+// the upper lane holds more touching pairs, the lower the hopper walls), the model gave each
+// thread's time to 1 %; split by entries alone, one thread waited 6 % and 13 % of the step.
+// The split depends on the state only: results stay the same for any thread count.
+void System::split_lanes() {
+    const std::int32_t n = static_cast<std::int32_t>(particles.size());
+    const std::vector<std::int32_t>& first = neighbors_.first;
+    const std::vector<std::uint8_t>& live = neighbors_.live;
+    const std::vector<std::int32_t>& wall_first = wall_contacts_.first;
+    constexpr double kTouchingPair = 5.4, kNearWall = 15.0, kParticlePasses = 4.0;
+    auto cost = [&](std::int32_t i) {
+        std::int32_t touching = 0;
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) touching += live[k];
+        return (first[i + 1] - first[i]) + kTouchingPair * touching + kNearWall * (wall_first[i + 1] > wall_first[i]) +
+               kParticlePasses;
+    };
+    lane_begin_ = split_evenly(n, settings_.force_lanes, cost);
 }
 
 std::pair<std::int64_t, std::int64_t> System::particle_block(int t, int threads) const {

@@ -115,6 +115,7 @@ private:
     void use_threads(int t);
     void rebuild();
     void refresh_pair_table();
+    void split_lanes();  // lane_begin_, after a rebuild
     void find_lane_reach();
     // The particles thread t of `threads` does in every per-particle pass (drift, kinematics
     // copy, walls and kick), in chunks (BlockChunks): its lane's owners when each thread has one
