@@ -95,6 +95,7 @@ struct RunControl {
     double vtk_interval_s = 0.0;            // 0: no snapshots
     int threads = 2;
     int force_lanes = 2;                    // results are bit-identical for threads <= lanes
+    double speed_skin_cap = 4.0;            // neighbour half-skins up to this x skin/2 (silo_model.cpp)
     std::uint64_t seed = 1;
 };
 

@@ -53,6 +53,8 @@ std::vector<BadRequest> study_mutations() {
         {[](json& s) { s["run"]["replicates"] = 2.5; }, "replicates"},
         {[](json& s) { s["run"]["replicates"] = 100000; }, ""},
         {[](json& s) { s["run"]["threads"] = 0; }, "threads"},
+        {[](json& s) { s["run"]["speed_skin_cap"] = 0.5; }, "speed_skin_cap"},
+        {[](json& s) { s["run"]["speed_skin_cap"] = 100; }, "speed_skin_cap"},
         {[](json& s) { s["run"]["scale"] = 0; }, "scale"},
         {[](json& s) { s["run"]["scale"] = 3; }, "scale"},
         {[](json& s) { s["run"]["seed"] = -1; }, "seed"},

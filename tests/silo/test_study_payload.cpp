@@ -36,7 +36,7 @@ SiloCase every_field_changed() {
                  {"fines", 0.0012266666666666667, SizeDistribution::uniform_volume, 0.001, 0.00141, 0.3,
                   {4e7, 0.27, 1350}, 2.5, 3}};
     c.filling = {FillingProtocol::batches, 0.04, 0.06, 0.25, 250000.0, 100, -0.5, 17};
-    c.run = {2e-6, 0.3, 2e-9, 5.0, 2.0, 20.0, 0.7, 2e-3, 15, 0.05, 0.1, 0.9, 0.01, 3, 4,
+    c.run = {2e-6, 0.3, 2e-9, 5.0, 2.0, 20.0, 0.7, 2e-3, 15, 0.05, 0.1, 0.9, 0.01, 3, 4, 6.5,
              std::numeric_limits<std::uint64_t>::max() - 1};
     return c;
 }
@@ -115,6 +115,7 @@ void expect_same(const SiloCase& a, const SiloCase& b) {
     EXPECT_EQ(r.vtk_interval_s, s.vtk_interval_s);
     EXPECT_EQ(r.threads, s.threads);
     EXPECT_EQ(r.force_lanes, s.force_lanes);
+    EXPECT_EQ(r.speed_skin_cap, s.speed_skin_cap);
     EXPECT_EQ(r.seed, s.seed);
 }
 
@@ -149,7 +150,7 @@ TEST(StudyPayload, StructLayoutsAreTheOnesThisTestCovers) {
     // A new field in silo_case.hpp / silo_result.hpp must be added to the tables in
     // study_payload.cpp and to the helpers above; this fails as a reminder.
     EXPECT_EQ(sizeof(SiloGeometry), 4 * sizeof(double) + 2 * sizeof(std::optional<std::string>));
-    EXPECT_EQ(sizeof(RunControl), 120u);   // x86-64 layouts
+    EXPECT_EQ(sizeof(RunControl), 128u);   // x86-64 layouts
     EXPECT_EQ(sizeof(FillingSpec), 64u);
     EXPECT_EQ(sizeof(ContactSpec), 8 + 8 + 7 * sizeof(PairSpec) + sizeof(MaterialSpec));
     EXPECT_EQ(sizeof(SpeciesSpec), sizeof(std::string) + 8 + 8 + 8 + 8 + 8 + sizeof(MaterialSpec) + 8 + 8);
