@@ -226,10 +226,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     }
 
     // 3. Pair lists: each thread scans a contiguous block of owners into its own buffer;
-    //    the buffers, concatenated in thread order, are the CSR in owner order. The first
-    //    thread's buffer is `partner` itself (the old list is read no more), so that only the
-    //    other threads' are kept as scratch: a resident copy of the whole list cost 4 bytes a
-    //    pair entry, 4 % of the memory of the DR 3 bench case.
+    //    the buffers, concatenated in thread order, are the CSR in owner order.
     first.assign(n + 1, 0);
     std::vector<std::vector<std::int32_t>>& block_partners = scratch_block_partners_;
     const std::size_t expected_pairs = partner.size() + partner.size() / 8 + 64;
@@ -239,11 +236,9 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         block_partners.resize(omp_get_num_threads());  // exactly: all of them are concatenated below
         // A private vector while it grows: the vectors of block_partners share a cache line, and
         // every resize writes its end pointer (false sharing doubled the scan's time at 2 threads).
-        const int t = omp_get_thread_num();
-        std::vector<std::int32_t>& own = t == 0 ? partner : block_partners[t];
-        std::vector<std::int32_t> out = std::move(own);
+        std::vector<std::int32_t> out = std::move(block_partners[omp_get_thread_num()]);
         out.clear();
-        out.reserve(t == 0 ? expected_pairs : expected_pairs / omp_get_num_threads());
+        out.reserve(expected_pairs / omp_get_num_threads());
 #pragma omp for schedule(static)
         for (std::size_t i = 0; i < n; ++i) {
             const Vec3& xi = p.position[i];
@@ -279,12 +274,12 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
             out.resize(m);
             first[i + 1] = static_cast<std::int32_t>(m - before);
         }
-        own = std::move(out);
+        block_partners[omp_get_thread_num()] = std::move(out);
     }
     for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
+    partner.clear();
     reserve_with_headroom(partner, first.back());
-    for (std::size_t b = 1; b < block_partners.size(); ++b)
-        partner.insert(partner.end(), block_partners[b].begin(), block_partners[b].end());
+    for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
     if (static_cast<std::size_t>(first.back()) > history.capacity()) {
         std::vector<ContactHistory>().swap(history);  // released before the new one: peak memory
         reserve_with_headroom(history, first.back());
