@@ -5,9 +5,8 @@
 // every step, so that their records stay in the cache of the core that wrote them. Cut at the
 // blocks' boundaries, the chunks give each thread exactly its block: on a fixed grid a thread
 // did up to a chunk (1024 particles, 7 % of a 2-thread block) of the next one's, whatever the
-// lanes' balance. A chunk can be
-// not ready yet (e.g. while a force lane that writes its particles is still running): it is left
-// for a later call.
+// lanes' balance. A chunk can be not ready yet (e.g. while a force lane that writes its
+// particles is still running): it is left for a later call.
 //
 // Why no thread takes another's chunks: it was so until session 13 (a faster core took what
 // the slower one had not reached), and a chunk then moved between the cores' caches each time

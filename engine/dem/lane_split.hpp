@@ -8,6 +8,8 @@
 
 namespace granary::dem {
 
+// (Each owner is costed twice, in the sum and in the walk, rather than kept in an array of n:
+// the costs are cheap, and the rebuild's transient arrays set the peak memory.)
 template <class Cost>
 std::vector<std::int32_t> split_evenly(std::int32_t n, int lanes, Cost&& cost_of_owner) {
     double total = 0.0;

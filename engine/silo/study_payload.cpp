@@ -92,7 +92,7 @@ Table<RunControl> run_table() {
             field<R>("/vtk_interval_s", AT(vtk_interval_s), non_negative()),
             field<R>("/threads", AT(threads), at_least(1)),
             field<R>("/force_lanes", AT(force_lanes), at_least(1)),
-            field<R>("/speed_skin_cap", AT(speed_skin_cap), interval(1, 8, true, true)),
+            field<R>("/speed_skin_cap", AT(speed_skin_cap), interval(1, 8, false, false)),
             field<R>("/seed", AT(seed))};
 }
 

@@ -43,6 +43,8 @@ std::vector<BadInput> bad_inputs() {
         {"section not an object", with(v, "/geometry", 5), "/geometry"},
         {"string for a number", with(v, "/geometry/bin_diameter_m", "wide"), "/geometry/bin_diameter_m"},
         {"fraction for an integer", with(v, "/run/threads", 1.5), "/run/threads"},
+        {"speed-skin cap below 1", with(v, "/run/speed_skin_cap", 0.99), "/run/speed_skin_cap"},
+        {"speed-skin cap above 8", with(v, "/run/speed_skin_cap", 8.01), "/run/speed_skin_cap"},
         {"string for a bool", with(v, "/run/scale_geometry", "yes"), "/run/scale_geometry"},
         {"unknown rolling model", with(v, "/contact/rolling_model", "magic"), "/contact/rolling_model"},
         {"negative seed", with(v, "/run/seed", -1), "/run/seed"},
@@ -153,6 +155,12 @@ TEST(StudyValidation, TheBaseStudyOfTheBadInputsIsValid) {
     // Otherwise every refusal above could be for the wrong reason.
     EXPECT_EQ(parse_study(valid_study()).cases.size(), 1u);
     EXPECT_NO_THROW(parse_study(with(valid_study(), "/run/time_step_s", 2e-5)));   // just under t_R
+}
+
+// Both ends of the speed-skin cap are allowed (1: no speed skins), and reach the case.
+TEST(StudyValidation, SpeedSkinCapTakesOneToEightBothIncluded) {
+    for (double cap : {1.0, 8.0})
+        EXPECT_EQ(parse_study(with(valid_study(), "/run/speed_skin_cap", cap)).cases.at(0).run.speed_skin_cap, cap);
 }
 
 TEST(StudyValidation, GrainShapeReachesTheCasesAndTheParticleEstimate) {
