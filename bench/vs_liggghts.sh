@@ -32,8 +32,8 @@
 # over its second half only, past the start-up), and the mean of the repeats: the flow rate over
 # REPEATS x STRETCH s, in the very runs that are timed. Why the chain: in the first 0.1 s after
 # the stopper goes the flow is still starting, differently in each code (6-12 % apart over
-# 0.05-0.1 s), and a single 0.2 s window of steady flow scatters by a few per cent in either code
-# (session 11: 0.1167 against 0.1228 and 0.1265 kg/s), while whole discharges agree within 1 %
+# 0.05-0.1 s), and a single 0.2 s window of steady flow scatters by a few per cent in either code,
+# while whole discharges agree within 1 %
 # (bench/liggghts/README.md).
 # cpu_s / proc_s: CPU seconds (user + system, all processes) and wall seconds of the whole timed
 # invocation (start-up and restart/checkpoint loading included); cpu_s well below P x proc_s

@@ -8,13 +8,9 @@
 // lanes' balance. A chunk can be not ready yet (e.g. while a force lane that writes its
 // particles is still running): it is left for a later call.
 //
-// Why no thread takes another's chunks: it was so until session 13 (a faster core took what
-// the slower one had not reached), and a chunk then moved between the cores' caches each time
-// it changed hands. At 2 threads the wall pass took 3.45 s of thread time against 2.91 s on 1
-// thread, and 2.90 s with fixed blocks; the drift 1.87 s against 1.63 s (`perf` case, 0.05 s
-// of steady flow, timers in the passes). Alternated 2-thread runs: 1.025x the step rate. The
-// pair lanes, most of the step, were fixed per thread already: an unequal pair of cores
-// (session 8) slows the step either way.
+// Why no thread takes another's chunks: a chunk that changes hands moves between the cores'
+// caches, which costs more thread time in the wall pass and the drift than a faster core gains
+// by taking a slower one's work (the pair lanes, most of the step, are fixed per thread anyway).
 //
 // Every chunk is done exactly once and a particle's arithmetic involves only itself, so the
 // results do not depend on which thread did which chunk.

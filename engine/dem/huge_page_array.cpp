@@ -12,21 +12,16 @@ namespace granary::dem::huge_pages {
 namespace {
 constexpr std::size_t kHugePage = std::size_t{2} << 20;
 // Arrays from 128 KB (glibc's default mmap threshold) up get their own mapping, in 4 KB pages
-// below one huge page, so that freeing one gives its pages back. From the heap, as arrays under
-// 2 MB used to come, they grew it for good: the carried-over histories of the draining `perf`
-// silo drop under 2 MB 0.47 s into the discharge, found no hole that large in the heap (its free
-// blocks are the particle arrays' old copies, 0.25-0.76 MB each), and the heap grew by 1.5 MB,
-// which raised the peak RSS of a 0.5 s run from 30.9 to 31.6 MB, over the 1 KB per particle of
-// issue 5.
+// below one huge page, so that freeing one gives its pages back. From the heap they would grow it
+// for good: a shrinking array (the histories of a draining silo) finds no hole that large among the
+// particle arrays' old copies, and the heap grows by the difference.
 constexpr std::size_t kThreshold = std::size_t{128} << 10;
 constexpr std::size_t kPage = 4096;
 
 // Only whole 2 MB extents become huge pages. The last, partial one is rounded up to a whole one
-// only when that adds at most 1/16 to the array: rounded up, it would be resident as a whole.
-// The 3 MB kinematics array of 31 755 particles, say, keeps its last 1 MB in 4 KB pages: rounded
-// up, the peak RSS of the `perf` bench case (2 threads, 0.1 s of discharge) rose from 0.96 to
-// 1.01 KB per particle (30 612 to 32 004 KB), above the 1 KB budget of issue 5, for page faults
-// down from 148 k to 9 k (495 k with 4 KB pages only).
+// only when that adds at most 1/16 to the array: rounded up, it would be resident as a whole
+// (a 3 MB array would hold 4 MB), which costs more memory per particle than the page faults it
+// saves.
 std::size_t mapped_length(std::size_t bytes) {
     const std::size_t whole = (bytes + kHugePage - 1) & ~(kHugePage - 1);
     return whole - bytes <= bytes / 16 ? whole : (bytes + kPage - 1) & ~(kPage - 1);

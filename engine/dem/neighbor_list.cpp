@@ -27,8 +27,8 @@ const bool kFixedMmapThreshold = mallopt(M_MMAP_THRESHOLD, 2 << 20) == 1;
 // glibc gives the top of the heap back to the kernel when 128 KB of it are free, so the next
 // rebuild faults the same pages in again (page by page, microseconds each): half the page
 // faults left in a discharge. Kept up to 32 MB, the heap's freed blocks are reused; the peak
-// resident memory is the same (it is reached during the permutation either way): measured on
-// the `perf` case, 0.02 s, page faults 14 739 -> 7 439, peak RSS 30.68 -> 30.58 MB.
+// resident memory is the same (it is reached during the permutation either way), with half the
+// page faults.
 const bool kTrimThreshold = mallopt(M_TRIM_THRESHOLD, 32 << 20) == 1;
 }  // namespace
 #endif

@@ -85,12 +85,10 @@ SiloModel build_silo_model(const SiloCase& c) {
     settings.skin_m = 0.4 * m.min_diameter_m;
     // Speed skins (dem::NeighborList): a grain gets a half-skin of its speed x 200 steps, up to
     // run.speed_skin_cap x skin/2. The grains falling below the outlet (about 1 m/s) otherwise
-    // force a rebuild every 30-40 steps while the bed creeps. Measured on the `perf` bed, 1
-    // thread, dt 1e-5 s (bench/liggghts/README.md, session 11): +7-9 % particle-steps/s with a
-    // cap of 2, +15 % with 4 or 6; session 14, from the flowing beds at 2 threads, cap 4 over 2:
-    // +3 % to +8 %, 3-4 % more memory (DR 3: over 1 KB per particle, bench/liggghts/README.md,
-    // session 14; a cap of 2 keeps it within). Not a physics change: results change by round-off only (the
-    // order of the force sums; contacts were checked complete against brute force).
+    // force a rebuild every 30-40 steps while the bed creeps. A larger cap means fewer rebuilds
+    // and more listed pairs (memory); bench/liggghts/README.md has the figures. Not a physics
+    // change: results change by round-off only (the order of the force sums; contacts were checked
+    // complete against brute force).
     settings.skin_speed_time_s = 200.0 * c.run.time_step_s;
     settings.skin_max_factor = c.run.speed_skin_cap;
     settings.rolling = to_dem(c.contact.rolling_model);

@@ -14,8 +14,8 @@ namespace {
 using nlohmann::json;
 
 // One coarse species, 2 % of the thesis fill (about 1 300 grains) in the full-size rig: seconds of
-// wall time, long enough to interrupt. (0.5 % ran in 0.5 s once rebuilds were fewer (speed
-// skins, session 11): the job was over before it could be killed.)
+// wall time, long enough to interrupt (at 0.5 % the job is over in half a second, before it can be
+// killed).
 const char* const kTinyStudy = R"({
   "format_version": 1,
   "name": "tiny",

@@ -57,8 +57,8 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     c.run.segregation_samples = 10;
     c.run.threads = 1;
     c.run.force_lanes = 1;
-    // The twin tests' margins were set on trajectories at a speed-skin cap of 2 (the default
-    // until session 14). At 4, the same physics with trajectories apart by round-off, two of them
+    // The twin tests' margins were set on trajectories at a speed-skin cap of 2 (an earlier
+    // default). At 4, the same physics with trajectories apart by round-off, two of them
     // fall short on these ~1000-particle silos (rough hopper: "cannot tell apart" it from
     // particle_shape; batch filling: unexplained; with 5 measured runs instead of 3, the hopper's
     // held-out flow error was 0.245 against a bound of 0.237): their statistical power at this

@@ -37,7 +37,7 @@ TEST(ParticleShape, RodsArchAndSlowTheTinySiloThroughItsOutlet) {
         // The rods' fines members (0.75 mm) have a Rayleigh time of 33 us: at the tiny case's
         // 20 us (60 %, above the 50 % the engine warns at) a rod squeezed at the stopper during
         // the fill now and then spun up to 5e4 rad/s and flew out of the silo (1 run in 12 seeds
-        // with the lists of session 10, 2 with speed skins of cap 4). At 10 us (30 %) none did.
+        // with fixed skins, 2 with speed skins of cap 4). At 10 us (30 %) none did.
         c.run.time_step_s = 1e-5;
         spheres.push_back(c);
         c = find_candidate("particle_shape")->apply(c, {2.6, 2.0});
