@@ -24,9 +24,10 @@ execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_
 if(NOT GRANARY_GIT_HASH)
   set(GRANARY_GIT_HASH "unknown")
 endif()
-# Only server/worker.cpp sees it (server/CMakeLists.txt): a new commit recompiles one file.
+# Only command_line/version.cpp sees it: a new commit recompiles one file.
 
 enable_testing()
+add_subdirectory(command_line)
 add_subdirectory(engine)
 add_subdirectory(server)
 add_subdirectory(client)

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "cli_options.hpp"
+#include "command_line.hpp"
 #include "dem/insertion.hpp"
 #include "dem/system.hpp"
 
@@ -25,26 +25,17 @@ struct Options {
     double fines_diameter = 0.0017;
 };
 
-[[noreturn]] void usage(const std::string& why) {
-    std::fprintf(stderr, "bench_settled_bed: %s\nusage: bench_settled_bed [--particles N] [--steps S] [--fines-diameter D_m]\n",
-                 why.c_str());
-    std::exit(why == "help" ? 0 : 2);
-}
-
+// Exits with the help (0) or a usage error (2) when the command line asks for it.
 Options parse(int argc, char** argv) {
     Options o;
-    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
-        if (a == "--particles") o.particles = granary::bench::option_integer(a, next());
-        else if (a == "--steps") o.steps = granary::bench::option_integer(a, next());
-        else if (a == "--fines-diameter") o.fines_diameter = granary::bench::option_number(a, next());
-        else if (a == "-h" || a == "--help") usage("help");
-        else usage("unknown option " + a);
-    });
+    CLI::App app("Engine throughput (particle-steps per second) on a settled bed of the thesis material.");
+    granary::cli::apply_conventions(app, "bench_settled_bed");
     // (At most 10 million: the bed's box grows with the count, and 1 KB each must fit in memory.)
-    if (o.particles < 100 || o.particles > 10000000) usage("--particles must be between 100 and 10000000");
-    if (o.steps < 1) usage("--steps must be >= 1");
-    if (!(o.fines_diameter > 0.0 && o.fines_diameter <= 0.00368))
-        usage("--fines-diameter must be > 0 and at most the coarse diameter, 0.00368 m");
+    granary::cli::add_integer(app, "--particles", o.particles, 100, 10000000, "particles in the bed");
+    granary::cli::add_integer(app, "--steps", o.steps, 1, 1000000000, "steps timed per thread count");
+    granary::cli::add_number(app, "--fines-diameter", o.fines_diameter, 1e-5, 0.00368,
+                             "fines diameter in m, at most the coarse one", "D_m");
+    if (auto code = granary::cli::parse_main(app, argc, argv)) std::exit(*code);
     return o;
 }
 

@@ -12,6 +12,7 @@
 //                          [--value candidate=v1[,v2]] [--models baseline,size_spread,...] [--out FILE.json]
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -26,6 +27,7 @@
 #include "silo/diagnosis.hpp"
 #include "silo/study.hpp"
 #include "silo/study_fields.hpp"
+#include "command_line.hpp"
 #include "study_loading.hpp"
 
 using namespace granary::silo;
@@ -33,10 +35,7 @@ using namespace granary::silo;
 namespace {
 
 [[noreturn]] void usage(const std::string& why) {
-    std::cerr << "extension_effects: " << why << "\n"
-              << "usage: extension_effects STUDY.json --cases A,C [--seeds N] [--jobs J] [--set /pointer=value ...]\n"
-                 "                         [--value candidate=v1[,v2]] [--models baseline,NAME,...] [--out FILE.json]\n";
-    std::exit(2);
+    std::exit(granary::cli::report_usage_error(granary::cli::UsageError(why), "extension_effects"));
 }
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -101,25 +100,34 @@ int main(int argc, char** argv) {
     std::vector<std::string> case_names, sets, models;   // models: empty = the baseline and every candidate
     int seeds = 2, jobs = 2;
     std::map<std::string, std::vector<double>> values = default_values();
-    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
-        if (a == "--cases") case_names = split(next(), ',');
-        else if (a == "--seeds") seeds = granary::bench::option_int(a, next(), 1, 10000);
-        else if (a == "--jobs") jobs = granary::bench::option_int(a, next(), 1, 1024);
-        else if (a == "--set") sets.push_back(next());
-        else if (a == "--out") out_path = next();
-        else if (a == "--models") models = split(next(), ',');
-        else if (a == "--value") {
-            const std::string v = next();
-            const auto eq = v.find('=');
-            if (eq == std::string::npos) usage("--value wants candidate=v1[,v2], got " + v);
-            std::vector<double> parsed;
-            for (const std::string& x : split(v.substr(eq + 1), ',')) parsed.push_back(granary::bench::option_number("--value " + v.substr(0, eq), x));
-            values[v.substr(0, eq)] = parsed;
-        } else if (a == "-h" || a == "--help") usage("help");
-        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
-        else if (study_path.empty()) study_path = a;
-        else usage("too many arguments");
-    });
+    std::string case_list, model_list;
+    std::vector<std::string> value_settings;
+    CLI::App app("Which way each candidate model extension moves the baseline's flow rate and segregation curve.");
+    granary::cli::apply_conventions(app, "extension_effects");
+    app.add_option("STUDY", study_path, "the study file")->required()->type_name("");
+    app.add_option("--cases", case_list, "the cases to run, comma-separated")->required()->type_name("A,C");
+    granary::cli::add_integer(app, "--seeds", seeds, 1, 10000, "baseline runs per case, seeds +0, +1, ...");
+    granary::cli::add_integer(app, "--jobs", jobs, 1, 1024, "runs at a time");
+    app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
+        ->type_name("/POINTER=V");
+    app.add_option("--value", value_settings, "a candidate's parameter values")->type_name("CANDIDATE=V1[,V2]");
+    app.add_option("--models", model_list, "baseline and candidates to run (default all)")->type_name("baseline,NAME");
+    app.add_option("--out", out_path, "also write the rows as JSON here")->type_name("FILE.json");
+    if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
+    case_names = split(case_list, ',');
+    if (!model_list.empty()) models = split(model_list, ',');
+    for (const std::string& v : value_settings) {
+        const auto eq = v.find('=');
+        if (eq == std::string::npos) usage("--value wants candidate=v1[,v2], got " + v);
+        std::vector<double> parsed;
+        for (const std::string& x : split(v.substr(eq + 1), ',')) {
+            char* end = nullptr;
+            const double d = std::strtod(x.c_str(), &end);
+            if (x.empty() || *end != '\0' || !std::isfinite(d)) usage("--value " + v.substr(0, eq) + ": '" + x + "' is not a number");
+            parsed.push_back(d);
+        }
+        values[v.substr(0, eq)] = parsed;
+    }
     if (study_path.empty() || case_names.empty()) usage("STUDY.json and --cases are needed");
     for (const auto& [name, v] : values) {
         const CandidateEffect* e = find_candidate(name);

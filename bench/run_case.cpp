@@ -31,6 +31,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -39,6 +40,7 @@
 
 #include "silo/silo_run.hpp"
 #include "silo/study.hpp"
+#include "command_line.hpp"
 #include "study_loading.hpp"
 
 using namespace granary::silo;
@@ -47,11 +49,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 [[noreturn]] void usage(const std::string& why) {
-    std::cerr << "run_case: " << why << "\n"
-              << "usage: run_case STUDY.json [--case NAME [--replicate R] | --index K] [--threads N]\n"
-                 "                [--set /json/pointer=value ...] [--print-case] [--checkpoint PATH]\n"
-                 "                [--stop-at-discharge | --stop-after-discharge-s S] [--out FILE] [--no-series]\n";
-    std::exit(2);
+    std::exit(granary::cli::report_usage_error(granary::cli::UsageError(why), "run_case"));
 }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -64,29 +62,33 @@ int main(int argc, char** argv) {
     bool print_case = false, stop_at_discharge = false, no_series = false;
     double stop_after_discharge_s = -1.0;  // < 0: not asked
     std::vector<std::string> sets;
-    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
-        if (a == "--case") case_name = next();
-        else if (a == "--index") index = granary::bench::option_int(a, next(), 0, granary::bench::kMaxInt);
-        else if (a == "--replicate") replicate = granary::bench::option_int(a, next(), 0, granary::bench::kMaxInt);
-        else if (a == "--threads") threads = granary::bench::option_int(a, next(), 1, 1024);
-        else if (a == "--set") sets.push_back(next());
-        else if (a == "--print-case") print_case = true;
-        else if (a == "--checkpoint") checkpoint = next();
-        else if (a == "--stop-at-discharge") stop_at_discharge = true;
-        else if (a == "--stop-after-discharge-s")
-            stop_after_discharge_s = granary::bench::option_number(a, next(), 0.0, 1e6);
-        else if (a == "--out") out_path = next();
-        else if (a == "--no-series") no_series = true;
-        else if (a == "-h" || a == "--help") usage("help");
-        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
-        else if (study_path.empty()) study_path = a;
-        else usage("too many arguments");
-    });
-    if (study_path.empty()) usage("STUDY.json missing");
-    if (stop_at_discharge && checkpoint.empty()) usage("--stop-at-discharge needs --checkpoint");
-    if (stop_after_discharge_s >= 0.0 && checkpoint.empty()) usage("--stop-after-discharge-s needs --checkpoint");
-    if (stop_after_discharge_s >= 0.0 && stop_at_discharge)
-        usage("--stop-at-discharge and --stop-after-discharge-s exclude each other");
+    CLI::App app("Runs one case of a study and prints its result as JSON, with wall seconds and throughput.");
+    granary::cli::apply_conventions(app, "run_case");
+    app.add_option("STUDY", study_path, "the study file")->required()->type_name("");
+    auto* name = app.add_option("--case", case_name, "the case by name")->type_name("NAME");
+    granary::cli::add_integer(app, "--replicate", replicate, 0, std::numeric_limits<int>::max(),
+                              "its replicate (default: the first)", "R")
+        ->needs(name);
+    granary::cli::add_integer(app, "--index", index, 0, std::numeric_limits<int>::max(),
+                              "the case by index (default: the first)", "K")
+        ->excludes(name);
+    granary::cli::add_integer(app, "--threads", threads, 1, 1024, "threads (default: the study's)");
+    app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
+        ->type_name("/POINTER=V");
+    app.add_flag("--print-case", print_case, "print the expanded case and exit");
+    auto* checkpoint_option =
+        app.add_option("--checkpoint", checkpoint, "resume from PATH if it exists; write it there when stopped")
+            ->type_name("PATH");
+    auto* at_discharge = app.add_flag("--stop-at-discharge", stop_at_discharge,
+                                      "checkpoint the settled bed when the stopper goes, and exit")
+                             ->needs(checkpoint_option);
+    granary::cli::add_number(app, "--stop-after-discharge-s", stop_after_discharge_s, 0.0, 1e6,
+                             "checkpoint the flowing bed S simulated seconds after the stopper went, and exit")
+        ->needs(checkpoint_option)
+        ->excludes(at_discharge);
+    app.add_option("--out", out_path, "write the JSON here instead of stdout")->type_name("FILE");
+    app.add_flag("--no-series", no_series, "drop result.series from the JSON");
+    if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
 
     SiloCase c;
     try {

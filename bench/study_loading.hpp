@@ -9,8 +9,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli_options.hpp"
-
 #include "silo/study.hpp"
 
 namespace granary::bench {

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -22,6 +23,7 @@
 #include "dem/mesh_wall.hpp"
 #include "dem/stl_reader.hpp"
 #include "silo/study.hpp"
+#include "command_line.hpp"
 #include "study_loading.hpp"
 
 using granary::dem::Triangle;
@@ -29,31 +31,24 @@ using granary::dem::Vec3;
 
 namespace {
 
-[[noreturn]] void usage(const std::string& why) {
-    std::cerr << "write_silo_stl: " << why << "\n"
-              << "usage: write_silo_stl OUTDIR [STUDY.json [--case NAME | --index K]] [--facets N]"
-                 " [--set /json/pointer=value ...]\n";
-    std::exit(2);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
     std::string outdir, study_path, case_name;
     int index = -1, facets = 96;
     std::vector<std::string> sets;
-    granary::bench::parse_arguments(argc, argv, usage, [&](const std::string& a, auto& next) {
-        if (a == "--case") case_name = next();
-        else if (a == "--index") index = granary::bench::option_int(a, next(), 0, granary::bench::kMaxInt);
-        else if (a == "--facets") facets = granary::bench::option_int(a, next(), 3, 100000);
-        else if (a == "--set") sets.push_back(next());
-        else if (a == "-h" || a == "--help") usage("help");
-        else if (!a.empty() && a[0] == '-') usage("unknown option " + a);
-        else if (outdir.empty()) outdir = a;
-        else if (study_path.empty()) study_path = a;
-        else usage("too many arguments");
-    });
-    if (outdir.empty()) usage("OUTDIR missing");
+    CLI::App app("Writes the silo of a case (default: the thesis rig) as ASCII STL meshes and prints its geometry.");
+    granary::cli::apply_conventions(app, "write_silo_stl");
+    app.add_option("OUTDIR", outdir, "where bin.stl, hopper.stl and outlet.stl go")->required()->type_name("");
+    app.add_option("STUDY", study_path, "a study file (default: the thesis rig)")->type_name("");
+    auto* name = app.add_option("--case", case_name, "the case by name")->type_name("NAME");
+    granary::cli::add_integer(app, "--index", index, 0, std::numeric_limits<int>::max(),
+                              "the case by index (default: the first)", "K")
+        ->excludes(name);
+    granary::cli::add_integer(app, "--facets", facets, 3, 100000, "flat facets around the bin");
+    app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
+        ->type_name("/POINTER=V");
+    if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
 
     granary::silo::SiloGeometry g;  // the thesis rig
     std::string name = "thesis";

@@ -7,7 +7,6 @@
 #include <sstream>
 
 #include "backend.hpp"
-#include "cli_args.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
 #include "exit_codes.hpp"
@@ -23,17 +22,23 @@ namespace granary::client {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const char* const kRunUsage =
-    "usage: granary run FILE [--db PATH] [--out DIR] [--fresh] [--lease S] [--checkpoint-every S]\n"
-    "Runs a study on this machine: local database, in-process worker, no server.\n"
-    "Running the same file again against the same --db resumes it (finished jobs are kept);\n"
-    "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
-    "  --db PATH              database file (default granary.db)\n"
-    "  --out DIR              where results go (default results): results.json, results.csv,\n"
-    "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/,\n"
-    "                         vtk/CASE_rN/run.pvd (cases with run.vtk_interval_s > 0; open in ParaView)\n"
-    "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
-    "  --lease S              lease of the in-process worker (default 30)\n";
+void add_run_options(CLI::App& run, RunCommandLine& r) {
+    run.description(
+        "Runs a study on this machine: local database, in-process worker, no server.\n"
+        "Running the same file again against the same --db resumes it (finished jobs are kept);\n"
+        "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.");
+    run.add_option("FILE", r.file, "the study file (schema/study-format.md)")->required()->type_name("");
+    run.add_option("--db", r.db, "database file (default granary.db)")->type_name("PATH");
+    run.add_option("--out", r.out_dir,
+                   "where results go (default results): results.json, results.csv, segregation.csv,\n"
+                   "plots/{discharge,segregation,flowrate}.svg, timeseries/, vtk/CASE_rN/run.pvd\n"
+                   "(cases with run.vtk_interval_s > 0; open in ParaView)")
+        ->type_name("DIR");
+    run.add_flag("--fresh", r.fresh, "submit the file as a new study instead of resuming");
+    cli::add_number(run, "--checkpoint-every", r.options.checkpoint_every_s, 0.01, 86400,
+                    "wall seconds between checkpoints");
+    cli::add_number(run, "--lease", r.queue.lease_s, 1, 86400, "lease of the in-process worker");
+}
 
 namespace {
 
@@ -53,7 +58,7 @@ void write_file(const fs::path& path, const std::string& content) {
 
 std::string read_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
-    if (!in || std::filesystem::is_directory(path)) throw server::UsageError("cannot read '" + path + "'");
+    if (!in || std::filesystem::is_directory(path)) throw cli::UsageError("cannot read '" + path + "'");
     std::stringstream s;
     s << in.rdbuf();
     return s.str();
@@ -77,20 +82,12 @@ void write_outputs(Backend& backend, long long study_id, const std::string& out_
     }
 }
 
-int run_command(const std::vector<std::string>& args, const server::CaseRunner& runner) {
-    server::CliArgs cli(args, {"db", "out", "lease", "checkpoint-every"}, {"fresh", "help"});
-    if (cli.flag("help")) {
-        std::printf("%s", kRunUsage);
-        return exit_code::ok;
-    }
-    if (cli.positionals().size() != 1) throw server::UsageError("granary run needs exactly one study FILE");
-    const std::string file = cli.positionals()[0];
-    const std::string db = cli.value_or("db", "granary.db");
-    const std::string out_dir = cli.value_or("out", "results");
-    server::QueueConfig queue;
-    queue.lease_s = cli.number("lease", queue.lease_s, 1, 86400);
-    server::WorkerOptions options;
-    options.checkpoint_every_s = cli.number("checkpoint-every", options.checkpoint_every_s, 0.01, 86400);
+int run_command(const RunCommandLine& r, const server::CaseRunner& runner) {
+    const std::string& file = r.file;
+    const std::string& db = r.db;
+    const std::string& out_dir = r.out_dir;
+    const server::QueueConfig queue = r.queue;
+    server::WorkerOptions options = r.options;
     const std::string text = read_file(file);
 
     std::atomic<bool> stop{false};
@@ -104,7 +101,7 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
         server::Store store(db);
         std::optional<std::string> key;
         // The same file against the same database is the same study: re-running resumes it.
-        if (!cli.flag("fresh")) key = "granary-run:" + server::sha256_hex(text);
+        if (!r.fresh) key = "granary-run:" + server::sha256_hex(text);
         json submitted = server::StudyCatalog(store).submit(
             {text, fs::path(file).filename().string(), key}, server::SubmitPolicy{});
         study_id = submitted["id"].get<std::int64_t>();

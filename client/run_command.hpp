@@ -3,16 +3,25 @@
 // server: submit (idempotently, so re-running resumes), run every job, print the results
 // and write them (JSON, CSV, SVG plots, time series) into the output directory.
 #include <string>
-#include <vector>
 
+#include "command_line.hpp"
+#include "queue.hpp"
 #include "worker.hpp"
 
 namespace granary::client {
 
-int run_command(const std::vector<std::string>& args, const server::CaseRunner& runner);
-// The whole file; UsageError naming it when it cannot be read.
+struct RunCommandLine {
+    std::string file, db = "granary.db", out_dir = "results";
+    bool fresh = false;
+    server::QueueConfig queue;
+    server::WorkerOptions options;
+};
+
+// "granary run"'s arguments and options on its subcommand.
+void add_run_options(CLI::App& run, RunCommandLine& r);
+int run_command(const RunCommandLine& r, const server::CaseRunner& runner);
+// The whole file; cli::UsageError naming it when it cannot be read.
 std::string read_file(const std::string& path);
-extern const char* const kRunUsage;
 
 // Writes results.json, results.csv, segregation.csv, plots/*.svg and timeseries/*.csv.
 class Backend;

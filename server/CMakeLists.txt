@@ -41,13 +41,11 @@ add_custom_command(
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER})
-# The engine version recorded with every result (provenance); set by the top-level CMakeLists.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/worker.cpp PROPERTIES
-                            COMPILE_DEFINITIONS "GRANARY_GIT_HASH=\"${GRANARY_GIT_HASH}\"")
 target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(granary_server PUBLIC granary_silo SQLite::SQLite3 nlohmann_json::nlohmann_json
-                                            Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto)
+                                            Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto
+                                            granary_command_line)
 
 add_executable(granary-server server_main.cpp)
 target_link_libraries(granary-server PRIVATE granary_server)

@@ -3,33 +3,17 @@
 #include <fstream>
 #include <sstream>
 
-#include "cli_args.hpp"
+#include "command_line.hpp"
 #include "digest.hpp"
 #include "json_fields.hpp"
 
 namespace granary::server {
 
-std::string server_usage() {
-    return "usage: granary-server [options]\n"
-           "Serves the Granary queue and results over HTTP (API: server/API.md).\n"
-           "  --db PATH             database file (default granary.db; created if missing)\n"
-           "  --host ADDR           address to bind (default 127.0.0.1; other hosts then need the token to read)\n"
-           "  --port N              port (default 8080; 0 picks a free one)\n"
-           "  --port-file PATH      write the bound port here once listening\n"
-           "  --config FILE         JSON settings: db, host, port, token, threads, lease_s, max_failures,\n"
-           "                        retry_backoff_s, max_study_bytes, max_body_bytes\n"
-           "  --token TOKEN         bearer token for writes (default $GRANARY_TOKEN; else one is generated)\n"
-           "  --lease S             seconds a claim lives without a heartbeat (default 30)\n"
-           "  --max-failures N      failed attempts before a job is failed for good (default 3)\n"
-           "  --retry-backoff S     delay before the first retry of a failed job (default 5, doubling)\n"
-           "  --threads N           request threads (default 8)\n";
-}
-
 namespace {
 
 void apply_config_file(const std::string& path, ServerConfig& c) {
     std::ifstream in(path);
-    if (!in) throw UsageError("--config: cannot read '" + path + "'");
+    if (!in) throw cli::UsageError("--config: cannot read '" + path + "'");
     std::stringstream text;
     text << in.rdbuf();
     try {
@@ -47,35 +31,56 @@ void apply_config_file(const std::string& path, ServerConfig& c) {
         if (auto v = r.optional_integer("max_body_bytes")) c.api.max_body_bytes = static_cast<std::size_t>(*v);
         r.finish();
     } catch (const ServiceError& e) {
-        throw UsageError("--config " + path + ": " + e.field + ": " + e.reason);
+        throw cli::UsageError("--config " + path + ": " + e.field + ": " + e.reason);
     }
 }
 
 void check(bool ok, const std::string& what) {
-    if (!ok) throw UsageError(what);
+    if (!ok) throw cli::UsageError(what);
 }
 
 }  // namespace
 
 ServerConfig load_server_config(const std::vector<std::string>& args) {
-    CliArgs cli(args,
-                {"db", "host", "port", "port-file", "config", "token", "lease", "max-failures", "retry-backoff",
-                 "threads"},
-                {"help"});
-    if (cli.flag("help")) throw UsageError("");
-    if (!cli.positionals().empty()) throw UsageError("unexpected argument '" + cli.positionals().front() + "'");
+    CLI::App app("Serves the Granary queue and results over HTTP (API: server/API.md).");
+    cli::apply_conventions(app, "granary-server");
+    ServerConfig flags;   // the command line's values; a flag given wins over the file and the environment
+    std::string config_file;
+    auto* db = app.add_option("--db", flags.db_path, "database file (default granary.db; created if missing)")
+                   ->type_name("PATH");
+    auto* host = app.add_option("--host", flags.host,
+                                "address to bind (default 127.0.0.1; other hosts then need the token to read)")
+                     ->type_name("ADDR");
+    auto* port = cli::add_integer(app, "--port", flags.port, 0, 65535, "port (0 picks a free one)");
+    app.add_option("--port-file", flags.port_file, "write the bound port here once listening")->type_name("PATH");
+    app.add_option("--config", config_file,
+                   "JSON settings: db, host, port, token, threads, lease_s, max_failures, retry_backoff_s, "
+                   "max_study_bytes, max_body_bytes")
+        ->type_name("FILE");
+    auto* token = app.add_option("--token", flags.api.token,
+                                 "bearer token for writes (default $GRANARY_TOKEN; else one is generated)")
+                      ->type_name("TOKEN");
+    auto* lease = cli::add_number(app, "--lease", flags.api.queue.lease_s, 1, 86400,
+                                  "seconds a claim lives without a heartbeat");
+    auto* max_failures = cli::add_integer(app, "--max-failures", flags.api.queue.max_failures, 1, 1000,
+                                          "failed attempts before a job is failed for good");
+    auto* backoff = cli::add_number(app, "--retry-backoff", flags.api.queue.retry_backoff_s, 0, 86400,
+                                    "seconds before the first retry of a failed job, doubling");
+    auto* threads = cli::add_integer(app, "--threads", flags.threads, 1, 256, "request threads");
+    cli::parse(app, args);
+
     ServerConfig c;
-    if (auto path = cli.value("config")) apply_config_file(*path, c);
-    if (auto token = env("GRANARY_TOKEN")) c.api.token = *token;
-    c.db_path = cli.value_or("db", c.db_path);
-    c.host = cli.value_or("host", c.host);
-    c.port = static_cast<int>(cli.integer("port", c.port, 0, 65535));
-    c.port_file = cli.value_or("port-file", "");
-    c.api.token = cli.value_or("token", c.api.token);
-    c.api.queue.lease_s = cli.number("lease", c.api.queue.lease_s, 1, 86400);
-    c.api.queue.max_failures = static_cast<int>(cli.integer("max-failures", c.api.queue.max_failures, 1, 1000));
-    c.api.queue.retry_backoff_s = cli.number("retry-backoff", c.api.queue.retry_backoff_s, 0, 86400);
-    c.threads = static_cast<int>(cli.integer("threads", c.threads, 1, 256));
+    if (!config_file.empty()) apply_config_file(config_file, c);
+    if (auto t = cli::env("GRANARY_TOKEN")) c.api.token = *t;
+    if (db->count()) c.db_path = flags.db_path;
+    if (host->count()) c.host = flags.host;
+    if (port->count()) c.port = flags.port;
+    c.port_file = flags.port_file;
+    if (token->count()) c.api.token = flags.api.token;
+    if (lease->count()) c.api.queue.lease_s = flags.api.queue.lease_s;
+    if (max_failures->count()) c.api.queue.max_failures = flags.api.queue.max_failures;
+    if (backoff->count()) c.api.queue.retry_backoff_s = flags.api.queue.retry_backoff_s;
+    if (threads->count()) c.threads = flags.threads;
 
     check(c.port >= 0 && c.port <= 65535, "port must be 0-65535");
     check(c.threads >= 1 && c.threads <= 256, "threads must be 1-256");

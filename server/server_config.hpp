@@ -18,8 +18,8 @@ struct ServerConfig {
     ApiConfig api;
 };
 
-// Throws UsageError with the offending flag or config field.
+// args without the program name. Throws cli::UsageError naming the offending option or config
+// field, cli::InfoRequested for --help and --version.
 ServerConfig load_server_config(const std::vector<std::string>& args);
-std::string server_usage();
 
 }  // namespace granary::server

@@ -21,11 +21,10 @@ int main(int argc, char** argv) {
     ServerConfig config;
     try {
         config = load_server_config(to_args(argc, argv));
-    } catch (const UsageError& e) {
-        bool help = std::string(e.what()).empty();
-        if (!help) std::fprintf(stderr, "granary-server: %s\n", e.what());
-        std::fprintf(help ? stdout : stderr, "%s", server_usage().c_str());
-        return help ? 0 : 2;
+    } catch (const granary::cli::InfoRequested& info) {
+        return granary::cli::report_info(info);
+    } catch (const granary::cli::UsageError& e) {
+        return granary::cli::report_usage_error(e, "granary-server");
     }
     try {
         httplib::Server http;

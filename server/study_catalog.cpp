@@ -48,7 +48,7 @@ std::optional<std::int64_t> StudyCatalog::find_by_key(const std::string& key, co
     s.bind(key);
     if (!s.step()) return std::nullopt;
     if (s.text(1) != sha256)
-        throw conflict("Idempotency-Key", "already used for a different study file (study " +
+        throw conflict("Idempotency-Key", "this idempotency key was already used for a different study file (study " +
                                               std::to_string(s.integer(0)) + ")");
     return s.integer(0);
 }

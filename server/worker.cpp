@@ -14,6 +14,7 @@
 #include "clock.hpp"
 #include "digest.hpp"
 #include "silo/study.hpp"
+#include "version.hpp"
 #include "wire.hpp"
 
 #ifndef GRANARY_GIT_HASH
@@ -50,7 +51,7 @@ std::string host_name() {
 
 std::string make_worker_id() { return host_name() + ":" + std::to_string(getpid()) + ":" + random_hex(3); }
 
-const char* engine_version() { return GRANARY_GIT_HASH; }
+const char* engine_version() { return granary_commit(); }
 
 // One claimed job in flight: the runner on the calling thread, heartbeats on a second one.
 class Worker::JobRun {

@@ -68,6 +68,6 @@ private:
 // "host:pid:random" - unique per worker process.
 std::string make_worker_id();
 std::string host_name();
-const char* engine_version();   // GRANARY_GIT_HASH of this build
+const char* engine_version();   // the commit of this build (version.hpp)
 
 }  // namespace granary::server

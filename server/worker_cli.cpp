@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <memory>
 
-#include "cli_args.hpp"
 #include "http_job_source.hpp"
 #include "local_job_source.hpp"
 #include "stop_signals.hpp"
@@ -12,56 +11,48 @@
 
 namespace granary::server {
 
-std::string worker_usage(const std::string& program) {
-    return "usage: " + program + " (--db PATH | --server URL) [options]\n"
-           "Runs queued silo jobs until stopped (SIGINT/SIGTERM: checkpoint, release the job, exit 0).\n"
-           "  --db PATH              take jobs from this database file (several workers may share it)\n"
-           "  --server URL           take jobs from a granary-server (default $GRANARY_SERVER)\n"
-           "  --token TOKEN          bearer token for --server (default $GRANARY_TOKEN)\n"
-           "  --checkpoint-dir DIR   where checkpoints go (default: next to --db, or ./granary-checkpoints)\n"
-           "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
-           "  --lease S              lease length with --db (default 30; the server sets its own)\n"
-           "  --max-failures N       with --db: attempts that may fail before a job is failed (default 3)\n"
-           "  --retry-backoff S      with --db: delay before the first retry (default 5)\n"
-           "  --poll S               wait between claims when the queue is empty (default 1)\n"
-           "  --progress-every S     wall seconds between progress reports (default 2)\n"
-           "  --once                 exit once no job is queued or running (a dead worker's job is waited for)\n"
-           "  --max-jobs N           exit after N jobs\n"
-           "  --worker-id ID         name in provenance and logs (default host:pid:random)\n";
+void add_worker_options(CLI::App& app, WorkerCommandLine& w) {
+    app.description(
+        "Runs queued silo jobs until stopped (SIGINT/SIGTERM: checkpoint, release the job, exit 0).");
+    auto* db = app.add_option("--db", w.db, "take jobs from this database file (several workers may share it)")
+                   ->type_name("PATH");
+    app.add_option("--server", w.server_url, "take jobs from a granary-server (default $GRANARY_SERVER)")
+        ->type_name("URL")
+        ->excludes(db);
+    app.add_option("--token", w.token, "bearer token for --server (default $GRANARY_TOKEN)")->type_name("TOKEN");
+    app.add_option("--checkpoint-dir", w.checkpoint_dir,
+                   "where checkpoints go (default: next to --db, or ./granary-checkpoints)")
+        ->type_name("DIR");
+    cli::add_number(app, "--checkpoint-every", w.options.checkpoint_every_s, 0.01, 86400,
+                    "wall seconds between checkpoints");
+    cli::add_number(app, "--lease", w.queue.lease_s, 1, 86400, "lease length with --db (the server sets its own)");
+    cli::add_integer(app, "--max-failures", w.queue.max_failures, 1, 1000,
+                     "with --db: attempts that may fail before a job is failed");
+    cli::add_number(app, "--retry-backoff", w.queue.retry_backoff_s, 0, 86400,
+                    "with --db: seconds before the first retry, doubling");
+    cli::add_number(app, "--poll", w.options.idle_poll_s, 0.01, 3600,
+                    "seconds between claims when the queue is empty");
+    cli::add_number(app, "--progress-every", w.options.progress_every_s, 0.05, 3600,
+                    "wall seconds between progress reports");
+    app.add_flag("--once", w.options.exit_when_drained,
+                 "exit once no job is queued or running (a dead worker's job is waited for)");
+    cli::add_integer(app, "--max-jobs", w.options.max_jobs, 0, 1'000'000'000, "exit after N jobs (0: no limit)");
+    app.add_option("--worker-id", w.worker_id, "name in provenance and logs, 1-200 characters (default host:pid:random)")
+        ->type_name("ID")
+        ->check([](const std::string& id) {
+            return id.empty() || id.size() > 200 ? std::string("must be 1-200 characters") : std::string();
+        });
 }
 
-int run_worker_cli(const std::string& program, const std::vector<std::string>& args, const CaseRunner& runner) {
+int run_worker(const std::string& program, WorkerCommandLine w, const CaseRunner& runner) {
+    if (w.db.empty() && w.server_url.empty()) w.server_url = cli::env("GRANARY_SERVER").value_or("");
+    if (w.db.empty() && w.server_url.empty())
+        throw cli::UsageError("give --db PATH or --server URL (or set GRANARY_SERVER)", program);
     try {
-        CliArgs cli(args,
-                    {"db", "server", "token", "checkpoint-dir", "checkpoint-every", "lease", "max-failures",
-                     "retry-backoff", "poll", "max-jobs", "worker-id", "progress-every"},
-                    {"once", "help"});
-        if (cli.flag("help")) {
-            std::printf("%s", worker_usage(program).c_str());
-            return 0;
-        }
-        if (!cli.positionals().empty()) throw UsageError("unexpected argument '" + cli.positionals().front() + "'");
-        auto db = cli.value("db");
-        auto server = cli.value("server");
-        if (!db && !server) server = env("GRANARY_SERVER");
-        if (db && server) throw UsageError("give either --db or --server, not both");
-        if (!db && !server) throw UsageError("give --db PATH or --server URL (or set GRANARY_SERVER)");
-
-        QueueConfig queue;
-        queue.lease_s = cli.number("lease", queue.lease_s, 1, 86400);
-        queue.max_failures = static_cast<int>(cli.integer("max-failures", queue.max_failures, 1, 1000));
-        queue.retry_backoff_s = cli.number("retry-backoff", queue.retry_backoff_s, 0, 86400);
-
-        WorkerOptions options;
-        options.checkpoint_every_s = cli.number("checkpoint-every", options.checkpoint_every_s, 0.01, 86400);
-        options.idle_poll_s = cli.number("poll", options.idle_poll_s, 0.01, 3600);
-        options.progress_every_s = cli.number("progress-every", options.progress_every_s, 0.05, 3600);
-        options.exit_when_drained = cli.flag("once");
-        options.max_jobs = static_cast<int>(cli.integer("max-jobs", 0, 0, 1'000'000'000));
-        options.checkpoint_dir = cli.value_or("checkpoint-dir", db ? checkpoint_dir_for(*db) : "granary-checkpoints");
-
-        WorkerIdentity who{cli.value_or("worker-id", make_worker_id()), host_name(), engine_version()};
-        if (who.worker_id.empty() || who.worker_id.size() > 200) throw UsageError("--worker-id must be 1-200 characters");
+        if (w.checkpoint_dir.empty())
+            w.checkpoint_dir = !w.db.empty() ? checkpoint_dir_for(w.db) : "granary-checkpoints";
+        w.options.checkpoint_dir = w.checkpoint_dir;
+        WorkerIdentity who{w.worker_id.empty() ? make_worker_id() : w.worker_id, host_name(), engine_version()};
 
         std::atomic<bool> stop{false};
         StopSignals signals([&] {
@@ -69,25 +60,34 @@ int run_worker_cli(const std::string& program, const std::vector<std::string>& a
             stop = true;
         });
         std::unique_ptr<JobSource> source;
-        if (db)
-            source = std::make_unique<LocalJobSource>(*db, queue);
+        if (!w.db.empty())
+            source = std::make_unique<LocalJobSource>(w.db, w.queue);
         else
-            source = std::make_unique<HttpJobSource>(*server, cli.value("token").value_or(env("GRANARY_TOKEN").value_or("")));
+            source = std::make_unique<HttpJobSource>(
+                w.server_url, !w.token.empty() ? w.token : cli::env("GRANARY_TOKEN").value_or(""));
 
         std::fprintf(stderr, "%s %s: worker %s on %s\n", program.c_str(), engine_version(), who.worker_id.c_str(),
                      source->describe().c_str());
-        Worker worker(*source, runner, who, options, stop);
+        Worker worker(*source, runner, who, w.options, stop);
         WorkerStats stats = worker.run();
         std::fprintf(stderr, "%s: exiting: %d done, %d failed, %d released, %d lost\n", program.c_str(),
                      stats.completed, stats.failed, stats.released, stats.lost);
         return 0;
-    } catch (const UsageError& e) {
-        std::fprintf(stderr, "%s: %s\n%s", program.c_str(), e.what(), worker_usage(program).c_str());
-        return 2;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "%s: %s\n", program.c_str(), e.what());
         return 1;
     }
+}
+
+int run_worker_cli(const std::string& program, const std::vector<std::string>& args, const CaseRunner& runner) {
+    return cli::run_guarded(program, [&] {
+        CLI::App app;
+        cli::apply_conventions(app, program);
+        WorkerCommandLine w;
+        add_worker_options(app, w);
+        cli::parse(app, args);
+        return run_worker(program, w, runner);
+    });
 }
 
 }  // namespace granary::server

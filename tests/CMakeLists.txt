@@ -14,6 +14,6 @@ granary_test_suite(test_dem dem granary_dem)
 granary_test_suite(test_analysis analysis granary_analysis)
 granary_test_suite(test_silo silo granary_silo)
 granary_test_suite(test_server server granary_server)
-granary_test_suite(test_bench bench granary_silo)
+granary_test_suite(test_bench bench granary_silo granary_command_line)
 target_include_directories(test_bench PRIVATE ${CMAKE_SOURCE_DIR}/bench)
 add_dependencies(test_bench bench_settled_bed)  # its options are tested by running it

@@ -3,15 +3,15 @@
 #include <cstdlib>
 #include <string>
 
-#include "cli_args.hpp"
+#include "command_line.hpp"
 #include "support/fake_runner.hpp"
 #include "worker_cli.hpp"
 
 int main(int argc, char** argv) {
     using namespace granary;
     testing::FakeRunnerOptions options;
-    if (auto v = server::env("GRANARY_FAKE_STEPS")) options.steps = std::stoi(*v);
-    if (auto v = server::env("GRANARY_FAKE_STEP_S")) options.step_s = std::stod(*v);
-    if (auto v = server::env("GRANARY_FAKE_LOG")) options.log_path = *v;
-    return server::run_worker_cli("granary-worker-fake", server::to_args(argc, argv), testing::FakeRunner(options));
+    if (auto v = cli::env("GRANARY_FAKE_STEPS")) options.steps = std::stoi(*v);
+    if (auto v = cli::env("GRANARY_FAKE_STEP_S")) options.step_s = std::stod(*v);
+    if (auto v = cli::env("GRANARY_FAKE_LOG")) options.log_path = *v;
+    return server::run_worker_cli("granary-worker-fake", cli::to_args(argc, argv), testing::FakeRunner(options));
 }
