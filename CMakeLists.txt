@@ -33,3 +33,11 @@ add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(bench)
 add_subdirectory(tests)
+
+# cmake --install: the three programs, the schema and the studies, the docs, as a package lays
+# them out (tests/install_check.cmake checks it).
+include(GNUInstallDirs)
+install(TARGETS granary granary-server granary-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY schema/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/schema)
+install(DIRECTORY studies/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/studies)
+install(FILES README.md server/API.md LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/granary)

@@ -125,10 +125,13 @@ void parse(CLI::App& app, const std::vector<std::string>& args) {
             if (a.size() > 1 && a[0] == '-') throw UsageError("unknown option " + a.substr(0, a.find('=')), name);
         throw UsageError("unexpected argument '" + (extras.empty() ? std::string() : extras.front()) + "'", name);
     } catch (const CLI::ArgumentMismatch& e) {
-        // CLI11: "--lease: 1 required FLOAT missing"; the option's name is what matters.
+        // CLI11: "--lease: 1 required FLOAT missing", "--case: At Most 1 required but received 2".
         const std::string what = e.what();
+        const std::string option = what.substr(0, what.find(':'));
         auto [at, name] = selected_command(app);
-        throw UsageError(what.substr(0, what.find(':')) + " needs a value", name);
+        throw UsageError(what.find("missing") != std::string::npos ? option + " needs a value"
+                                                                   : option + " given more than once",
+                         name);
     } catch (const CLI::RequiredError& e) {
         auto [at, name] = selected_command(app);
         const std::vector<std::string> extras = at->remaining(false);

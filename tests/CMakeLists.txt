@@ -17,3 +17,9 @@ granary_test_suite(test_server server granary_server)
 granary_test_suite(test_bench bench granary_silo granary_command_line)
 target_include_directories(test_bench PRIVATE ${CMAKE_SOURCE_DIR}/bench)
 add_dependencies(test_bench bench_settled_bed)  # its options are tested by running it
+
+# cmake --install into a scratch prefix, then the installed programs run from there.
+add_test(NAME Install.PutsProgramsSchemaStudiesAndDocsWhereAPackageWould
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                 -DPREFIX=${CMAKE_BINARY_DIR}/install-check -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+set_tests_properties(Install.PutsProgramsSchemaStudiesAndDocsWhereAPackageWould PROPERTIES TIMEOUT 120)

@@ -1,63 +1,117 @@
-#include "cli_options.hpp"
+// The one option parser (command_line/command_line.hpp, CLI11) as every Granary program uses it,
+// and a bench program run with bad arguments.
+#include "command_line.hpp"
 
 #include <sys/wait.h>
 
 #include <cstdlib>
-#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
-namespace granary::bench {
+#include "version.hpp"
+
+namespace granary::cli {
 namespace {
 
-TEST(CliOptions, AcceptsWholeNumbersOnly) {
-    EXPECT_EQ(option_integer("--seeds", "12"), 12);
-    EXPECT_DOUBLE_EQ(option_number("--fines-diameter", "0.0017"), 0.0017);
-    EXPECT_THROW(option_integer("--seeds", "2x"), std::invalid_argument);
-    EXPECT_THROW(option_integer("--seeds", ""), std::invalid_argument);
-    EXPECT_THROW(option_integer("--seeds", "1.5"), std::invalid_argument);
-    EXPECT_THROW(option_number("--fines-diameter", "abc"), std::invalid_argument);
+struct Demo {
+    CLI::App app;
+    double lease = 30;
+    int threads = 2;
+    long long id = 0;
+    std::string file;
+    bool csv = false;
+    CLI::App* results = nullptr;
+    Demo() {
+        apply_conventions(app, "demo");
+        app.require_subcommand(1);
+        results = app.add_subcommand("results", "a study's results");
+        add_id(*results, id, "STUDY_ID", "the study");
+        add_number(*results, "--lease", lease, 1, 86400, "seconds");
+        add_integer(*results, "--threads", threads, 1, 1024, "threads");
+        results->add_flag("--csv", csv, "CSV");
+        auto* submit = app.add_subcommand("submit", "submit a file");
+        submit->add_option("FILE", file)->required();
+    }
+};
+
+// The usage error of parsing args with the demo's command line ("" when it parsed).
+std::string usage_error(const std::vector<std::string>& args, std::string* command = nullptr) {
+    Demo d;
+    try {
+        parse(d.app, args);
+    } catch (const UsageError& e) {
+        if (command) *command = e.command;
+        return e.what();
+    }
+    return "";
 }
 
-TEST(CliOptions, TheErrorNamesTheOptionAndTheValue) {
-    try {
-        option_integer("--particles", "4k");
-        FAIL() << "no exception";
-    } catch (const std::invalid_argument& e) {
-        EXPECT_NE(std::string(e.what()).find("--particles"), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("'4k'"), std::string::npos) << e.what();
-    }
+TEST(CommandLine, RangeBoundsArePrintedAsWritten) {
+    EXPECT_EQ(number_text(86400), "86400");
+    EXPECT_EQ(number_text(0.01), "0.01");
+    EXPECT_EQ(number_text(1), "1");
+    EXPECT_EQ(number_text(0.00368), "0.00368");
+    EXPECT_EQ(usage_error({"results", "1", "--lease", "0.5"}), "--lease: must be a number from 1 to 86400, not '0.5'");
+    EXPECT_EQ(usage_error({"results", "1", "--threads", "-3"}), "--threads: must be an integer from 1 to 1024, not '-3'");
 }
 
-// Narrowed to int, 4294967297 read as 1 and 99999999999 as a negative thread count.
-TEST(CliOptions, IntOptionsOutsideTheirRangeAreRefusedNamingTheRange) {
-    EXPECT_EQ(option_int("--threads", "2", 1, 1024), 2);
-    EXPECT_THROW(option_int("--threads", "0", 1, 1024), std::invalid_argument);
-    EXPECT_THROW(option_int("--threads", "99999999999", 1, 1024), std::invalid_argument);
-    EXPECT_THROW(option_int("--seeds", "4294967297", 1, 10000), std::invalid_argument);
-    try {
-        option_int("--threads", "-3", 1, 1024);
-        FAIL() << "no exception";
-    } catch (const std::invalid_argument& e) {
-        EXPECT_EQ(std::string(e.what()), "--threads: -3 is out of range, 1 to 1024");
-    }
+TEST(CommandLine, NumbersAreReadWholeAndWithinTheirRange) {
+    Demo d;
+    parse(d.app, {"results", "7", "--lease=12.5", "--threads", "4", "--csv"});
+    EXPECT_EQ(d.id, 7);
+    EXPECT_DOUBLE_EQ(d.lease, 12.5);
+    EXPECT_EQ(d.threads, 4);
+    EXPECT_TRUE(d.csv);
+    for (const char* bad : {"2x", "", "1.5", "99999999999", "4294967297", "0"})
+        EXPECT_NE(usage_error({"results", "1", "--threads", bad}).find("--threads: must be an integer"), std::string::npos)
+            << bad;
+    for (const char* bad : {"soon", "nan", "inf", "1e9", "30s"})
+        EXPECT_NE(usage_error({"results", "1", "--lease", bad}).find("--lease: must be a number"), std::string::npos) << bad;
+    EXPECT_EQ(usage_error({"results", "x"}), "STUDY_ID: must be a positive integer, not 'x'");
+    EXPECT_EQ(usage_error({"results", "0"}), "STUDY_ID: must be a positive integer, not '0'");
 }
 
-TEST(CliOptions, NumberOptionsOutsideTheirRangeAreRefusedNamingTheRange) {
-    EXPECT_DOUBLE_EQ(option_number("--stop-after-discharge-s", "0.2", 0.0, 1e6), 0.2);
-    EXPECT_THROW(option_number("--stop-after-discharge-s", "nan", 0.0, 1e6), std::invalid_argument);
-    EXPECT_THROW(option_number("--stop-after-discharge-s", "1e7", 0.0, 1e6), std::invalid_argument);
-    try {
-        option_number("--stop-after-discharge-s", "-0.1", 0.0, 1e6);
-        FAIL() << "no exception";
-    } catch (const std::invalid_argument& e) {
-        EXPECT_EQ(std::string(e.what()), "--stop-after-discharge-s: -0.1 is out of range, 0 to 1e+06");
-    }
+TEST(CommandLine, UnknownOptionsAndExtraArgumentsAreRefusedNamingThem) {
+    std::string command;
+    EXPECT_EQ(usage_error({"results", "1", "-d", "x"}, &command), "unknown option -d");
+    EXPECT_EQ(command, "demo results");
+    EXPECT_EQ(usage_error({"results", "1", "--colour=red"}), "unknown option --colour");
+    EXPECT_EQ(usage_error({"results", "1", "2"}), "unexpected argument '2'");
+    EXPECT_EQ(usage_error({"frobnicate"}), "unknown command 'frobnicate'");
+    EXPECT_EQ(usage_error({}), "a command is needed");
+    EXPECT_EQ(usage_error({"results", "1", "--lease"}), "--lease needs a value");
+    // An option of one command is not taken by another.
+    EXPECT_EQ(usage_error({"submit", "f.json", "--csv"}), "unknown option --csv");
+}
+
+TEST(CommandLine, DoubleDashEndsTheOptions) {
+    Demo d;
+    parse(d.app, {"submit", "--", "--lease.json"});
+    EXPECT_EQ(d.file, "--lease.json");
+}
+
+TEST(CommandLine, HelpOnEveryCommandAndTheVersionAreAnsweredWithTheirText) {
+    auto info = [](const std::vector<std::string>& args) {
+        Demo d;
+        try {
+            parse(d.app, args);
+        } catch (const InfoRequested& i) {
+            return std::string(i.what());
+        }
+        return std::string("parsed");
+    };
+    EXPECT_NE(info({"--help"}).find("Usage: demo"), std::string::npos);
+    const std::string results_help = info({"results", "-h"});
+    EXPECT_NE(results_help.find("Usage: demo results"), std::string::npos) << results_help;
+    EXPECT_NE(results_help.find("(1 to 86400; default 30)"), std::string::npos) << results_help;
+    EXPECT_NE(info({"submit", "--help"}).find("Usage: demo submit"), std::string::npos);
+    EXPECT_EQ(info({"--version"}),
+              std::string("demo ") + granary_version() + " (commit " + granary_commit() + ")\n");
 }
 
 int exit_status_of(const std::string& args) {
-    const std::string command = std::string(GRANARY_BINARY_DIR) + "/bench/bench_settled_bed " + args + " 2>/dev/null";
+    const std::string command = std::string(GRANARY_BINARY_DIR) + "/bench/bench_settled_bed " + args + " >/dev/null 2>&1";
     const int status = std::system(command.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -71,8 +125,10 @@ TEST(BenchSettledBedOptions, BadArgumentsAreRefusedWithExitStatus2) {
     EXPECT_EQ(exit_status_of("--steps"), 2);
     EXPECT_EQ(exit_status_of("--particles 99999999999"), 2);
     EXPECT_EQ(exit_status_of("--fines-diameter 0"), 2);
+    EXPECT_EQ(exit_status_of("extra"), 2);
     EXPECT_EQ(exit_status_of("--help"), 0);
+    EXPECT_EQ(exit_status_of("--version"), 0);
 }
 
 }  // namespace
-}  // namespace granary::bench
+}  // namespace granary::cli

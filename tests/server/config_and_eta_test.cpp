@@ -53,6 +53,20 @@ TEST(ServerConfig, MistakesNameTheirSetting) {
     EXPECT_NE(message({"--colour", "red"}).find("unknown option --colour"), std::string::npos);
     EXPECT_NE(message({"--token", "short"}).find("at least 8"), std::string::npos);
     EXPECT_NE(message({"--config", dir.file("missing.json")}).find("cannot read"), std::string::npos);
+    EXPECT_EQ(message({"--lease", "0.5"}), "--lease: must be a number from 1 to 86400, not '0.5'");
+    EXPECT_EQ(message({"--threads", "0"}), "--threads: must be an integer from 1 to 256, not '0'");
+    EXPECT_EQ(message({"stray"}), "unexpected argument 'stray'");
+}
+
+TEST(ServerConfig, HelpAndVersionAreAnsweredNotRun) {
+    for (const char* flag : {"-h", "--help", "--version"})
+        EXPECT_THROW(load_server_config({flag}), cli::InfoRequested) << flag;
+    try {
+        load_server_config({"--help"});
+    } catch (const cli::InfoRequested& help) {
+        EXPECT_NE(std::string(help.what()).find("--max-failures N"), std::string::npos) << help.what();
+        EXPECT_NE(std::string(help.what()).find("(1 to 86400; default 30)"), std::string::npos) << help.what();
+    }
 }
 
 TEST(Eta, FromRunningJobsAndTheMeanDurationOfFinishedOnes) {

@@ -10,6 +10,7 @@
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"
+#include "version.hpp"
 
 namespace granary::testing {
 namespace {
@@ -254,7 +255,10 @@ TEST(Processes, TheClientReportsWithClearExitCodes) {
     auto one = run({"status", "1"}, env);
     EXPECT_EQ(one.code, 0);
     EXPECT_NE(one.output.find("queued"), std::string::npos) << one.output;
-    EXPECT_EQ(run({"status", "99"}, env).code, 4);
+    auto no_study = run({"status", "99"}, env);
+    EXPECT_EQ(no_study.code, 4);
+    // What the user asked about in words; the field (study_id) is for programs, in the JSON.
+    EXPECT_EQ(no_study.output, "granary: no study 99\n");
     EXPECT_EQ(run({"status", "x"}, env).code, 2);
     EXPECT_EQ(run({"frobnicate"}, env).code, 2);
     EXPECT_EQ(run({"cancel", "2"}, env).code, 0);
@@ -270,6 +274,68 @@ TEST(Processes, TheClientReportsWithClearExitCodes) {
     auto unreachable = run({"status"}, {{"GRANARY_SERVER", "http://127.0.0.1:1"}});
     EXPECT_EQ(unreachable.code, 5) << unreachable.output;
     (void)twice;
+}
+
+// -h/--help on every command, --version, "--" ends options, unknown options refused naming them,
+// ranges as written, and a missing study in words, for each program.
+TEST(Processes, EveryProgramFollowsTheUsualCommandLineConventions) {
+    TempDir dir;
+    auto run = [&](const std::string& program, std::vector<std::string> args) {
+        args.insert(args.begin(), program);
+        return run_command(args, dir.file("cli-" + server::random_hex(4) + ".log"), 30, {{"GRANARY_SERVER", ""}},
+                           dir.path().string());
+    };
+    const std::string granary = client_binary();
+    for (const std::string& program : {granary, server_binary(), worker_binary()}) {
+        auto version = run(program, {"--version"});
+        EXPECT_EQ(version.code, 0) << version.output;
+        const std::string name = fs::path(program).filename().string();
+        EXPECT_EQ(version.output, name + " " + granary_version() + " (commit " + granary_commit() + ")\n");
+        auto help = run(program, {"-h"});
+        EXPECT_EQ(help.code, 0) << help.output;
+        EXPECT_NE(help.output.find("Usage: " + name), std::string::npos) << help.output;
+        auto unknown = run(program, {"--colour", "red"});
+        EXPECT_EQ(unknown.code, 2) << unknown.output;
+        EXPECT_NE(unknown.output.find("unknown option --colour"), std::string::npos) << unknown.output;
+    }
+    for (const std::vector<std::string>& command :
+         {std::vector<std::string>{"run", "--help"}, {"results", "-h"}, {"worker", "--help"}, {"measured", "upload", "-h"},
+          {"diagnose", "--help"}, {"status", "--help"}}) {
+        auto help = run(granary, command);
+        EXPECT_EQ(help.code, 0) << help.output;
+        EXPECT_NE(help.output.find("Usage: granary " + command[0]), std::string::npos) << help.output;
+    }
+
+    // -d is no option of results: refused, not taken for the study id.
+    auto dash_d = run(granary, {"results", "1", "-d", "x"});
+    EXPECT_EQ(dash_d.code, 2) << dash_d.output;
+    EXPECT_NE(dash_d.output.find("granary results: unknown option -d"), std::string::npos) << dash_d.output;
+
+    // Ranges as written, the option named.
+    auto lease = run(granary, {"worker", "--db", dir.file("w.db"), "--lease", "0"});
+    EXPECT_EQ(lease.code, 2) << lease.output;
+    EXPECT_NE(lease.output.find("--lease: must be a number from 1 to 86400, not '0'"), std::string::npos) << lease.output;
+    EXPECT_EQ(lease.output.find(".000000"), std::string::npos) << lease.output;
+    auto port = run(server_binary(), {"--port", "70000"});
+    EXPECT_EQ(port.code, 2) << port.output;
+    EXPECT_NE(port.output.find("--port: must be an integer from 0 to 65535, not '70000'"), std::string::npos)
+        << port.output;
+    auto no_value = run(granary, {"run", "x.json", "--lease"});
+    EXPECT_EQ(no_value.code, 2) << no_value.output;
+    EXPECT_NE(no_value.output.find("--lease needs a value"), std::string::npos) << no_value.output;
+
+    // "--" ends the options: a study file whose name starts with dashes.
+    write_text(dir.file("--odd.json"), small_study("odd", 1));
+    auto odd = run(granary, {"submit", "--db", dir.file("local.db"), "--", "--odd.json"});
+    EXPECT_EQ(odd.code, 0) << odd.output;
+    EXPECT_NE(odd.output.find("study 1 (odd)"), std::string::npos) << odd.output;
+
+    auto no_study = run(granary, {"results", "99", "--db", dir.file("local.db")});
+    EXPECT_EQ(no_study.code, 4) << no_study.output;
+    EXPECT_EQ(no_study.output, "granary: no study 99\n");
+    auto no_job = run(granary, {"cancel", "99", "--db", dir.file("local.db")});
+    EXPECT_EQ(no_job.code, 4) << no_job.output;
+    EXPECT_EQ(no_job.output, "granary: no job 99\n");
 }
 
 }  // namespace
