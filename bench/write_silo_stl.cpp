@@ -41,10 +41,10 @@ int main(int argc, char** argv) {
     granary::cli::apply_conventions(app, "write_silo_stl");
     app.add_option("OUTDIR", outdir, "where bin.stl, hopper.stl and outlet.stl go")->required()->type_name("");
     app.add_option("STUDY", study_path, "a study file (default: the thesis rig)")->type_name("");
-    auto* name = app.add_option("--case", case_name, "the case by name")->type_name("NAME");
+    auto* case_option = app.add_option("--case", case_name, "the case by name")->type_name("NAME");
     granary::cli::add_integer(app, "--index", index, 0, std::numeric_limits<int>::max(),
                               "the case by index (default: the first)", "K")
-        ->excludes(name);
+        ->excludes(case_option);
     granary::cli::add_integer(app, "--facets", facets, 3, 100000, "flat facets around the bin");
     app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
         ->type_name("/POINTER=V");

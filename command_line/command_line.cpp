@@ -135,8 +135,13 @@ void parse(CLI::App& app, const std::vector<std::string>& args) {
     } catch (const CLI::RequiredError& e) {
         auto [at, name] = selected_command(app);
         const std::vector<std::string> extras = at->remaining(false);
-        if (at->get_require_subcommand_min() > 0 && at->get_subcommands().empty())
-            throw UsageError(extras.empty() ? "a command is needed" : "unknown command '" + extras.front() + "'", name);
+        if (at->get_require_subcommand_min() > 0 && at->get_subcommands().empty()) {
+            if (extras.empty()) throw UsageError("a command is needed", name);
+            const std::string& first = extras.front();
+            throw UsageError(first.size() > 1 && first[0] == '-' ? "unknown option " + first.substr(0, first.find('='))
+                                                                 : "unknown command '" + first + "'",
+                             name);
+        }
         throw UsageError(e.what(), name);
     } catch (const CLI::ParseError& e) {
         throw UsageError(e.what(), selected_command(app).second);

@@ -80,6 +80,7 @@ TEST(CommandLine, UnknownOptionsAndExtraArgumentsAreRefusedNamingThem) {
     EXPECT_EQ(usage_error({"results", "1", "2"}), "unexpected argument '2'");
     EXPECT_EQ(usage_error({"frobnicate"}), "unknown command 'frobnicate'");
     EXPECT_EQ(usage_error({}), "a command is needed");
+    EXPECT_EQ(usage_error({"--colour", "red"}), "unknown option --colour");
     EXPECT_EQ(usage_error({"results", "1", "--lease"}), "--lease needs a value");
     // An option of one command is not taken by another.
     EXPECT_EQ(usage_error({"submit", "f.json", "--csv"}), "unknown option --csv");
