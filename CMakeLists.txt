@@ -24,11 +24,20 @@ execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_
 if(NOT GRANARY_GIT_HASH)
   set(GRANARY_GIT_HASH "unknown")
 endif()
-# Only server/worker.cpp sees it (server/CMakeLists.txt): a new commit recompiles one file.
+# Only command_line/version.cpp sees it: a new commit recompiles one file.
 
 enable_testing()
+add_subdirectory(command_line)
 add_subdirectory(engine)
 add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(bench)
 add_subdirectory(tests)
+
+# cmake --install: the three programs, the schema and the studies, the docs, as a package lays
+# them out (tests/install_check.cmake checks it).
+include(GNUInstallDirs)
+install(TARGETS granary granary-server granary-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY schema/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/schema)
+install(DIRECTORY studies/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/studies)
+install(FILES README.md server/API.md LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/granary)
