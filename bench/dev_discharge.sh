@@ -23,6 +23,7 @@ while [ $# -gt 0 ]; do
     esac
 done
 W=${W:-$HERE/liggghts/runs/vs/$CASE}
+[ -d "$W" ] && W=$(cd "$W" && pwd)   # mesh paths in a study are relative to the study file's folder
 CASES_JSON=$HERE/liggghts/cases.json
 K=$(python3 -c 'import json,sys; print([c.get("name") for c in json.load(open(sys.argv[1]))["cases"]].index(sys.argv[2]))' "$CASES_JSON" "$CASE")
 BED_FILE=$W/granary_settled.ckpt

@@ -1,6 +1,9 @@
 #pragma once
 // Shared by the bench programs: a study file read as JSON, changed by --set /pointer=value
-// overrides (value parsed as JSON, else taken as a string), then parsed and validated.
+// overrides (value parsed as JSON, else taken as a string), then parsed and validated. Mesh
+// files it names by local path (relative to the study file's folder) are read and attached to
+// the cases, as granary run does (server/mesh_files.hpp).
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -11,6 +14,8 @@
 
 #include "cli_options.hpp"
 
+#include "errors.hpp"
+#include "mesh_files.hpp"
 #include "silo/study.hpp"
 
 namespace granary::bench {
@@ -42,7 +47,15 @@ inline silo::Study load_study(const std::string& path, const std::vector<std::st
             throw std::invalid_argument("--set wants /pointer=value, got " + s);
         j[nlohmann::json::json_pointer(s.substr(0, eq))] = parse_set_value(s.substr(eq + 1));
     }
-    return silo::parse_study(j);
+    std::vector<server::MeshContent> meshes;
+    try {
+        meshes = server::resolve_mesh_files(j, std::filesystem::path(path).parent_path());
+    } catch (const server::ServiceError& e) {
+        throw silo::StudyError(e.field, e.reason);
+    }
+    silo::Study study = silo::parse_study(j);
+    server::attach_meshes(study, meshes);
+    return study;
 }
 
 // A case of the study: by name (and replicate, < 0: the first), else by index (< 0: the first).

@@ -21,6 +21,8 @@ public:
     virtual ~Backend() = default;
     virtual nlohmann::json submit(const std::string& text, const std::string& file_name,
                                   const std::optional<std::string>& idempotency_key) = 0;
+    // An STL file, stored by its SHA-256 (POST /api/meshes): {"sha256", "size_bytes", "triangles", "created"}.
+    virtual nlohmann::json upload_mesh(const std::string& stl_bytes) = 0;
     virtual nlohmann::json studies() = 0;
     virtual nlohmann::json study(std::int64_t id) = 0;
     virtual nlohmann::json job(std::int64_t id) = 0;

@@ -11,6 +11,7 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "exit_codes.hpp"
+#include "mesh_files.hpp"
 #include "printing.hpp"
 #include "run_command.hpp"
 #include "silo/silo_run.hpp"
@@ -27,7 +28,8 @@ using server::UsageError;
 const char* const kUsage =
     "usage: granary COMMAND [options]\n"
     "  run FILE [--db PATH] [--out DIR]   run a study here: local database, no server (see granary run --help)\n"
-    "  submit FILE [--key KEY]            submit a study file to the server; prints its id and jobs\n"
+    "  submit FILE [--key KEY]            submit a study file to the server (uploading the mesh files it\n"
+    "                                     names); prints its id and jobs\n"
     "  status [ID]                        all studies, or one study with its jobs, progress and ETA\n"
     "  job ID                             one job: state, attempts, progress, error, provenance\n"
     "  results ID [--csv] [--segregation] a study's results per case (table, or CSV)\n"
@@ -92,11 +94,14 @@ int dispatch(const std::string& command, const std::vector<std::string>& args) {
     };
     if (command == "submit") {
         if (pos.size() != 1) throw UsageError("granary submit needs one study FILE");
-        std::string text = read_file(pos[0]);
+        // Meshes the file names by local path are read here and uploaded; the study names them by hash.
+        const server::LocalStudy study =
+            server::resolve_mesh_files(read_file(pos[0]), std::filesystem::path(pos[0]).parent_path());
         // A fresh key per invocation: a retry after a lost reply cannot create the study twice.
         std::string key = cli.value("key").value_or("submit-" + server::random_hex(12));
         auto backend = connect(cli, true);
-        json out = backend->submit(text, std::filesystem::path(pos[0]).filename().string(), key);
+        for (const server::MeshContent& mesh : study.meshes) backend->upload_mesh(mesh.bytes);
+        json out = backend->submit(study.text, std::filesystem::path(pos[0]).filename().string(), key);
         std::string note = out["created"].get<bool>() ? "submitted" : "already submitted with this key";
         return print(cli, out, note + ": " + format_study(out));
     }

@@ -42,6 +42,9 @@ public:
         if (!file_name.empty()) path += "?file=" + httplib::detail::encode_query_param(file_name);
         return post_keyed(path, key, text);
     }
+    json upload_mesh(const std::string& bytes) override {
+        return as_json(checked(client_.Post("/api/meshes", bytes, "model/stl"), "/api/meshes"));
+    }
     json studies() override { return get_json("/api/studies"); }
     json study(std::int64_t id) override { return get_json("/api/studies/" + std::to_string(id)); }
     json job(std::int64_t id) override { return get_json("/api/jobs/" + std::to_string(id)); }

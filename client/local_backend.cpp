@@ -1,6 +1,7 @@
 #include "backend.hpp"
 #include "diagnosis_service.hpp"
 #include "measured_catalog.hpp"
+#include "mesh_catalog.hpp"
 #include "queue.hpp"
 #include "results_report.hpp"
 #include "store.hpp"
@@ -21,6 +22,7 @@ public:
                 const std::optional<std::string>& key) override {
         return StudyCatalog(store_).submit({text, file_name, key}, SubmitPolicy{});
     }
+    json upload_mesh(const std::string& bytes) override { return MeshCatalog(store_).upload(bytes, MeshLimits{}); }
     json studies() override { return StudyCatalog(store_).list(); }
     json study(std::int64_t id) override { return StudyCatalog(store_).study(id); }
     json job(std::int64_t id) override { return StudyCatalog(store_).job(id); }

@@ -12,6 +12,7 @@
 #include "errors.hpp"
 #include "exit_codes.hpp"
 #include "local_job_source.hpp"
+#include "mesh_files.hpp"
 #include "printing.hpp"
 #include "results_report.hpp"
 #include "stop_signals.hpp"
@@ -91,7 +92,9 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
     queue.lease_s = cli.number("lease", queue.lease_s, 1, 86400);
     server::WorkerOptions options;
     options.checkpoint_every_s = cli.number("checkpoint-every", options.checkpoint_every_s, 0.01, 86400);
-    const std::string text = read_file(file);
+    // Mesh files the study names by local path go into the database; the study names them by hash.
+    const server::LocalStudy local = server::resolve_mesh_files(read_file(file), fs::path(file).parent_path());
+    const std::string& text = local.text;
 
     std::atomic<bool> stop{false};
     server::StopSignals signals([&] {
@@ -102,6 +105,8 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
     std::int64_t study_id = 0;
     {
         server::Store store(db);
+        for (const server::MeshContent& mesh : local.meshes)
+            store.write([&] { server::MeshCatalog(store).insert(mesh); });
         std::optional<std::string> key;
         // The same file against the same database is the same study: re-running resumes it.
         if (!cli.flag("fresh")) key = "granary-run:" + server::sha256_hex(text);

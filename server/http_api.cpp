@@ -214,6 +214,23 @@ void HttpApi::install(httplib::Server& server) {
     job_routes(server);
     diagnosis_routes(server);
     worker_routes(server);
+    mesh_routes(server);
+}
+
+// Meshes by content: the body is the STL file itself; workers fetch it back by hash.
+void HttpApi::mesh_routes(httplib::Server& server) {
+    post(server, "/api/meshes", {}, [this](const Request& req, Response& res, Store& store, const Query&) {
+        json out = MeshCatalog(store).upload(req.body, config_.meshes);
+        send_json(res, out["created"].get<bool>() ? 201 : 200, out);
+    });
+    get(server, R"(/api/meshes/([^/]+))", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        const std::string sha = req.matches[1];
+        if (!silo::is_sha256_hex(sha)) throw bad_request("sha256", "must be 64 lowercase hex digits");
+        auto content = MeshCatalog(store).content(sha);
+        if (!content) throw not_found("sha256", "no mesh " + sha);
+        res.status = 200;
+        res.set_content(*content, "model/stl");
+    });
 }
 
 void HttpApi::service_routes(httplib::Server& server) {
@@ -233,7 +250,7 @@ void HttpApi::study_routes(httplib::Server& server) {
         sub.text = req.body;
         sub.source_name = q.get("file").value_or("");
         if (req.has_header("Idempotency-Key")) sub.idempotency_key = req.get_header_value("Idempotency-Key");
-        SubmitPolicy policy{config_.max_study_bytes, config_.queue.max_failures};
+        SubmitPolicy policy{config_.max_study_bytes, config_.queue.max_failures, config_.meshes};
         json out = StudyCatalog(store).submit(sub, policy);
         send_json(res, out["created"].get<bool>() ? 201 : 200, out);
     });

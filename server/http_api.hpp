@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "mesh_catalog.hpp"
 #include "queue.hpp"
 #include "store_pool.hpp"
 
@@ -21,6 +22,7 @@ struct ApiConfig {
     std::string token;                          // bearer token for writes and non-loopback reads
     std::size_t max_study_bytes = 1 << 20;      // POST /api/studies
     std::size_t max_body_bytes = 64 << 20;      // any request; results carry whole time series
+    MeshLimits meshes;                          // POST /api/meshes and inline meshes of a study
     QueueConfig queue;
 };
 
@@ -47,6 +49,7 @@ private:
     void diagnosis_routes(httplib::Server& server);
     void worker_routes(httplib::Server& server);
     void service_routes(httplib::Server& server);
+    void mesh_routes(httplib::Server& server);
 
     ApiConfig config_;
     StorePool pool_;

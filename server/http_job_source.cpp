@@ -76,4 +76,15 @@ LeaseOutcome HttpJobSource::release(const std::string& token) {
     return lease_call("/api/worker/release", {{"lease_token", token}});
 }
 
+std::optional<std::string> HttpJobSource::mesh(const std::string& sha256) {
+    const std::string path = "/api/meshes/" + sha256;
+    std::lock_guard lock(mutex_);
+    auto res = client_->Get(path.c_str());
+    if (!res) throw SourceUnavailable(url_ + path + ": " + httplib::to_string(res.error()));
+    if (res->status >= 500) throw SourceUnavailable(url_ + path + ": HTTP " + std::to_string(res->status));
+    if (res->status == 404) return std::nullopt;
+    if (res->status != 200) throw SourceRefused(url_ + path + ": HTTP " + std::to_string(res->status));
+    return std::move(res->body);
+}
+
 }  // namespace granary::server

@@ -22,6 +22,7 @@ public:
     LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) override;
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) override;
     LeaseOutcome release(const std::string& lease_token) override;
+    std::optional<std::string> mesh(const std::string& sha256) override;
     std::string describe() const override { return "server " + url_; }
 
 private:

@@ -34,6 +34,9 @@ public:
     virtual LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) = 0;
     virtual LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) = 0;
     virtual LeaseOutcome release(const std::string& lease_token) = 0;
+    // The stored bytes of the mesh with this SHA-256, unchecked (the worker checks the hash);
+    // nullopt when the source has no such mesh.
+    virtual std::optional<std::string> mesh(const std::string& sha256) = 0;
     virtual std::string describe() const = 0;   // for log lines
 };
 

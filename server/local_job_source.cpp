@@ -1,5 +1,7 @@
 #include "local_job_source.hpp"
 
+#include "mesh_catalog.hpp"
+
 namespace granary::server {
 
 LocalJobSource::LocalJobSource(const std::string& db_path, QueueConfig config, std::optional<std::int64_t> study_id,
@@ -38,6 +40,10 @@ LeaseOutcome LocalJobSource::fail(const std::string& token, const std::string& e
 }
 LeaseOutcome LocalJobSource::release(const std::string& token) {
     return locked([&] { return queue_.release(token); });
+}
+
+std::optional<std::string> LocalJobSource::mesh(const std::string& sha256) {
+    return locked([&] { return MeshCatalog(store_).content(sha256); });
 }
 
 }  // namespace granary::server

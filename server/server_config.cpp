@@ -17,7 +17,7 @@ std::string server_usage() {
            "  --port N              port (default 8080; 0 picks a free one)\n"
            "  --port-file PATH      write the bound port here once listening\n"
            "  --config FILE         JSON settings: db, host, port, token, threads, lease_s, max_failures,\n"
-           "                        retry_backoff_s, max_study_bytes, max_body_bytes\n"
+           "                        retry_backoff_s, max_study_bytes, max_body_bytes, max_mesh_bytes\n"
            "  --token TOKEN         bearer token for writes (default $GRANARY_TOKEN; else one is generated)\n"
            "  --lease S             seconds a claim lives without a heartbeat (default 30)\n"
            "  --max-failures N      failed attempts before a job is failed for good (default 3)\n"
@@ -45,6 +45,7 @@ void apply_config_file(const std::string& path, ServerConfig& c) {
         if (auto v = r.optional_number("retry_backoff_s")) c.api.queue.retry_backoff_s = *v;
         if (auto v = r.optional_integer("max_study_bytes")) c.api.max_study_bytes = static_cast<std::size_t>(*v);
         if (auto v = r.optional_integer("max_body_bytes")) c.api.max_body_bytes = static_cast<std::size_t>(*v);
+        if (auto v = r.optional_integer("max_mesh_bytes")) c.api.meshes.max_mesh_bytes = static_cast<std::size_t>(*v);
         r.finish();
     } catch (const ServiceError& e) {
         throw UsageError("--config " + path + ": " + e.field + ": " + e.reason);
@@ -84,6 +85,8 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     check(c.api.queue.retry_backoff_s >= 0, "retry_backoff_s must not be negative");
     check(c.api.max_study_bytes >= 1024 && c.api.max_body_bytes >= c.api.max_study_bytes,
           "need 1024 <= max_study_bytes <= max_body_bytes");
+    check(c.api.meshes.max_mesh_bytes >= 84 && c.api.meshes.max_mesh_bytes <= c.api.max_body_bytes,
+          "need 84 <= max_mesh_bytes <= max_body_bytes");
     if (c.api.token.empty()) {
         c.api.token = random_hex(16);
         c.token_generated = true;

@@ -13,6 +13,11 @@ struct sqlite3_stmt;
 
 namespace granary::server {
 
+// Bytes bound as a BLOB (bind(Blob{bytes})); read back with Statement::blob.
+struct Blob {
+    std::string_view bytes;
+};
+
 struct StoreError : std::runtime_error {
     int code;   // SQLite extended result code, 0 when not from SQLite
     StoreError(const std::string& what, int c) : std::runtime_error(what), code(c) {}
@@ -43,6 +48,7 @@ public:
     std::int64_t integer(int column) const;
     double real(int column) const;
     std::string text(int column) const;
+    std::string blob(int column) const;
     bool is_null(int column) const;
     std::optional<std::int64_t> opt_integer(int column) const;
     std::optional<double> opt_real(int column) const;
@@ -60,6 +66,8 @@ private:
             bind_null(index);
         } else if constexpr (is_optional<T>::value) {
             if (value) bind_one(index, *value); else bind_null(index);
+        } else if constexpr (std::is_same_v<T, Blob>) {
+            bind_blob(index, value.bytes);
         } else if constexpr (std::is_same_v<T, bool>) {
             bind_int(index, value ? 1 : 0);
         } else if constexpr (std::is_integral_v<T>) {
@@ -74,6 +82,7 @@ private:
     void bind_int(int index, std::int64_t value);
     void bind_real(int index, double value);
     void bind_text(int index, std::string_view value);
+    void bind_blob(int index, std::string_view value);
     void check(int rc, const char* what) const;
 
     sqlite3* db_;

@@ -54,13 +54,17 @@ std::optional<std::int64_t> StudyCatalog::find_by_key(const std::string& key, co
 }
 
 json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
-    if (sub.text.size() > policy.max_study_bytes)
-        throw ServiceError(ErrorKind::payload_too_large, "body",
-                           "study file is " + std::to_string(sub.text.size()) + " bytes; the limit is " +
-                               std::to_string(policy.max_study_bytes));
     if (sub.idempotency_key) check_token_text(*sub.idempotency_key, "Idempotency-Key", 200);
     if (!sub.source_name.empty()) check_token_text(sub.source_name, "file", 255);
-    const std::string sha = sha256_hex(sub.text);
+    check_json_depth(sub.text, "/");
+    // The stored study names its meshes by hash only, so its digest covers their content.
+    const StudyWithMeshes prepared = take_inline_meshes(sub.text, policy.meshes);
+    const std::string& text = prepared.text;
+    if (text.size() > policy.max_study_bytes)
+        throw ServiceError(ErrorKind::payload_too_large, "body",
+                           "study file is " + std::to_string(text.size()) + " bytes (inline meshes aside); the limit is " +
+                               std::to_string(policy.max_study_bytes));
+    const std::string sha = sha256_hex(text);
 
     auto existing_study = [&]() -> std::optional<std::int64_t> {
         if (!sub.idempotency_key) return std::nullopt;
@@ -74,14 +78,14 @@ json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
     if (auto id = store_.read(existing_study)) return reply(*id, false);
 
     // Parse outside the write transaction; a bad file is refused before anything is written.
-    check_json_depth(sub.text, "/");
     silo::Study parsed;
     try {
-        parsed = silo::parse_study_text(sub.text);
+        parsed = silo::parse_study_text(text);
     } catch (const silo::StudyError& e) {
         throw bad_request(e.field, e.reason);
     }
     if (parsed.cases.empty()) throw bad_request("/", "the study expands to no cases");
+    store_.read([&] { check_mesh_references(store_, text, prepared.inline_meshes); });
 
     auto [id, created] = store_.write([&]() -> std::pair<std::int64_t, bool> {
         if (auto id = existing_study()) return {*id, false};   // a concurrent twin won the race
@@ -89,9 +93,10 @@ json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
         store_
             .prepare("INSERT INTO studies (name, source_name, source_text, source_sha256, idempotency_key,"
                      " submitted_at) VALUES (?, ?, ?, ?, ?, ?)")
-            .bind(parsed.name, sub.source_name, sub.text, sha, sub.idempotency_key, now)
+            .bind(parsed.name, sub.source_name, text, sha, sub.idempotency_key, now)
             .run();
         std::int64_t study_id = store_.last_insert_id();
+        for (const MeshContent& mesh : prepared.inline_meshes) MeshCatalog(store_).insert(mesh);
         for (std::size_t i = 0; i < parsed.cases.size(); ++i)
             JobQueue::enqueue(store_, study_id, static_cast<std::int64_t>(i), parsed.cases[i], policy.max_failures, now);
         return {study_id, true};

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "mesh_catalog.hpp"
 #include "silo/study.hpp"
 #include "store.hpp"
 
@@ -20,8 +21,9 @@ struct Submission {
 };
 
 struct SubmitPolicy {
-    std::size_t max_study_bytes = 1 << 20;
+    std::size_t max_study_bytes = 1 << 20;         // the study without its inline meshes
     int max_failures = 3;                          // stored per job (QueueConfig::max_failures)
+    MeshLimits meshes;                             // each inline mesh
 };
 
 class StudyCatalog {
@@ -29,7 +31,9 @@ public:
     explicit StudyCatalog(Store& store) : store_(store) {}
 
     // {"created": bool, "study": <summary>, "jobs": [...]}. Throws ServiceError for bad input
-    // (nothing is written then) or an idempotency key reused for a different file.
+    // (nothing is written then) or an idempotency key reused for a different file. Inline
+    // meshes are stored with the study and replaced by their references in the stored text;
+    // a reference to a mesh the catalog lacks is refused by its field.
     nlohmann::json submit(const Submission& submission, const SubmitPolicy& policy);
 
     nlohmann::json list();                         // {"studies": [<summary>...]}

@@ -14,6 +14,7 @@
 #include "clock.hpp"
 #include "digest.hpp"
 #include "silo/study.hpp"
+#include "silo/study_meshes.hpp"
 #include "wire.hpp"
 
 #ifndef GRANARY_GIT_HASH
@@ -229,6 +230,26 @@ bool Worker::report(const char* what, Fn&& call) {
     }
 }
 
+// A case names its meshes by hash: each is fetched from the source, checked against its hash and
+// parsed here. One that cannot be had or does not verify fails the job for good
+// (std::invalid_argument) with a message that names the field and the hash, never the content;
+// an unreachable source is a passing fault (SourceUnavailable).
+void Worker::resolve_meshes(silo::SiloCase& c) {
+    for (const silo::CaseMesh& m : silo::case_meshes(c)) {
+        const std::string& sha = m.mesh->sha256;
+        std::optional<std::string> bytes = source_.mesh(sha);
+        if (!bytes) throw std::invalid_argument(m.field + ": mesh " + sha + " is not in " + source_.describe());
+        if (sha256_hex(*bytes) != sha)
+            throw std::invalid_argument(m.field + ": the content stored for mesh " + sha +
+                                        " does not match its SHA-256 (corrupted or altered); not run");
+        try {
+            m.mesh->triangles = silo::parse_mesh(*bytes, m.mesh->unit, "mesh " + sha);
+        } catch (const std::runtime_error&) {
+            throw std::invalid_argument(m.field + ": mesh " + sha + " is not a valid STL file");
+        }
+    }
+}
+
 void Worker::execute(const Claim& claim) {
     const std::string label = job_label(claim);
     std::string checkpoint;
@@ -267,6 +288,7 @@ void Worker::execute(const Claim& claim) {
         hooks.snapshot_dir = (fs::path(options_.snapshot_dir) / (c.name + "_r" + std::to_string(c.replicate))).string();
 
     try {
+        resolve_meshes(c);
         silo::SiloResult result = runner_(c, hooks);
         run.finish();
         if (run.lease_lost()) {

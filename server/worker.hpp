@@ -51,6 +51,7 @@ public:
 private:
     class JobRun;
     void execute(const Claim& claim);
+    void resolve_meshes(silo::SiloCase& c);
     template <class Fn>
     bool report(const char* what, Fn&& call);   // retries while the source is unavailable
     void wait(double seconds) const;

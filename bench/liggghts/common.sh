@@ -55,9 +55,11 @@ setup_case() {
     if [ "$scaled" = 0 ] && [ "${GRANARY_WALLS:-stl}" = stl ]; then
         # Same meshes in both codes (the study format refuses STL with scale_geometry).
         # Set on the case itself: other cases of the file may scale their geometry.
-        local k
+        # Absolute paths: a study's mesh paths are relative to the study file's folder.
+        local k geo
         k=$(case_index "$case")
-        SETS+=(--set "/cases/$k/geometry/bin_stl=$dir/geo/bin.stl" --set "/cases/$k/geometry/hopper_stl=$dir/geo/hopper.stl")
+        geo=$(cd "$dir/geo" && pwd)
+        SETS+=(--set "/cases/$k/geometry/bin_stl=$geo/bin.stl" --set "/cases/$k/geometry/hopper_stl=$geo/hopper.stl")
     fi
     "$RUN_CASE" "$CASES_JSON" --case "$case" "${SETS[@]}" --print-case > "$dir/case.json"
 }

@@ -23,7 +23,7 @@ constexpr std::size_t kHeaderBytes = 84;
 constexpr std::size_t kFacetBytes = 50;
 
 [[noreturn]] void fail(const std::string& name, const std::string& what) {
-    throw std::runtime_error("STL file '" + name + "': " + what);
+    throw std::runtime_error("STL " + name + ": " + what);
 }
 
 std::uint32_t read_u32_le(const char* p) {
@@ -61,17 +61,16 @@ bool is_ascii(std::string_view bytes) {
     return rest.size() >= 5 && iequals(rest.substr(0, 5), "solid") && text;
 }
 
-std::vector<Triangle> parse_binary(std::string_view bytes, const std::string& name) {
+// The facet count is content: errors state the mismatch, not the numbers.
+std::vector<Triangle> parse_binary(std::string_view bytes, const std::string& name, const StlLimits& limits) {
     if (bytes.size() < kHeaderBytes)
-        fail(name, "too short for a binary STL (" + std::to_string(bytes.size()) +
-                       " bytes) and not ASCII (no leading 'solid')");
+        fail(name, "too short for a binary STL (under 84 bytes) and not ASCII (no leading 'solid')");
     const std::uint64_t n = announced_facets(bytes);
     const std::uint64_t expected = kHeaderBytes + kFacetBytes * n;
-    const std::string announced = "the header announces " + std::to_string(n) + " facets (" +
-                                  std::to_string(expected) + " bytes), the file has " +
-                                  std::to_string(bytes.size());
-    if (bytes.size() < expected) fail(name, "truncated binary STL: " + announced);
-    if (bytes.size() > expected) fail(name, "binary STL with trailing bytes: " + announced);
+    if (bytes.size() < expected) fail(name, "truncated binary STL: shorter than its header's facet count needs");
+    if (bytes.size() > expected) fail(name, "binary STL with trailing bytes after the facets its header counts");
+    if (n > limits.max_triangles)
+        fail(name, "more than " + std::to_string(limits.max_triangles) + " triangles");
 
     std::vector<Triangle> triangles(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -104,7 +103,7 @@ public:
         const std::string_view w = word();
         if (w.empty()) fail("truncated: expected '" + std::string(keyword) + "', found the end of the file");
         if (!iequals(w, keyword))
-            fail("expected '" + std::string(keyword) + "', found '" + std::string(w) + "'");
+            fail("expected '" + std::string(keyword) + "'");
     }
 
     double number() {
@@ -114,7 +113,7 @@ public:
         double value = 0.0;
         const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
         if (error != std::errc() || end != digits.data() + digits.size())
-            fail("expected a number, found '" + std::string(w) + "'");
+            fail("expected a number");
         return value;
     }
 
@@ -132,8 +131,7 @@ public:
 
     [[noreturn]] void fail(const std::string& what) const {
         const std::string where = facet_ >= 0 ? ", bad facet " + std::to_string(facet_) : "";
-        throw std::runtime_error("STL file '" + name_ + "', line " + std::to_string(line_) + where +
-                                 ": " + what);
+        throw std::runtime_error("STL " + name_ + ", line " + std::to_string(line_) + where + ": " + what);
     }
 
 private:
@@ -170,7 +168,7 @@ Triangle read_facet(AsciiCursor& in, std::size_t index) {
 }
 
 // One "solid name ... endsolid name" block; a file may hold several.
-void read_solid(AsciiCursor& in, std::vector<Triangle>& triangles) {
+void read_solid(AsciiCursor& in, std::vector<Triangle>& triangles, const StlLimits& limits) {
     in.expect("solid");
     in.skip_line();  // the solid's name
     for (;;) {
@@ -180,25 +178,28 @@ void read_solid(AsciiCursor& in, std::vector<Triangle>& triangles) {
             in.skip_line();
             return;
         }
-        if (!iequals(w, "facet")) in.fail("expected 'facet' or 'endsolid', found '" + std::string(w) + "'");
+        if (!iequals(w, "facet")) in.fail("expected 'facet' or 'endsolid'");
+        if (triangles.size() >= limits.max_triangles)
+            in.fail("more than " + std::to_string(limits.max_triangles) + " triangles");
         triangles.push_back(read_facet(in, triangles.size()));
     }
 }
 
-std::vector<Triangle> parse_ascii(std::string_view text, const std::string& name) {
+std::vector<Triangle> parse_ascii(std::string_view text, const std::string& name, const StlLimits& limits) {
     AsciiCursor in(text, name);
-    std::vector<Triangle> triangles;
-    while (!in.at_end()) read_solid(in, triangles);
+    std::vector<Triangle> triangles;   // grows with the facets read: bounded by the byte length
+    while (!in.at_end()) read_solid(in, triangles, limits);
     return triangles;
 }
 
 }  // namespace
 
-std::vector<Triangle> parse_stl(std::string_view bytes, const std::string& name,
-                                const StlTransform& transform) {
+std::vector<Triangle> parse_stl(std::string_view bytes, const std::string& name, const StlTransform& transform,
+                                const StlLimits& limits) {
     if (!(std::isfinite(transform.scale) && transform.scale != 0.0 && transform.translate.allFinite()))
         fail(name, "the transform must have a finite non-zero scale and a finite translation");
-    std::vector<Triangle> triangles = is_ascii(bytes) ? parse_ascii(bytes, name) : parse_binary(bytes, name);
+    std::vector<Triangle> triangles =
+        is_ascii(bytes) ? parse_ascii(bytes, name, limits) : parse_binary(bytes, name, limits);
     for (Triangle& t : triangles)
         for (Vec3& p : t.v) p = transform.scale * p + transform.translate;
     return triangles;
@@ -206,16 +207,16 @@ std::vector<Triangle> parse_stl(std::string_view bytes, const std::string& name,
 
 std::vector<Triangle> read_stl(const std::string& path, const StlTransform& transform) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) fail(path, "cannot open");
+    if (!in) fail("file '" + path + "'", "cannot open");
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) fail(path, "read error");
-    return parse_stl(bytes, path, transform);
+    if (in.bad()) fail("file '" + path + "'", "read error");
+    return parse_stl(bytes, "file '" + path + "'", transform);
 }
 
 void write_stl_ascii(const std::string& path, std::span<const Triangle> triangles,
                      const std::string& solid_name) {
     std::ofstream out(path);
-    if (!out) fail(path, "cannot open for writing");
+    if (!out) fail("file '" + path + "'", "cannot open for writing");
     out.imbue(std::locale::classic());
     out.precision(std::numeric_limits<double>::max_digits10);  // doubles survive the round trip
     out << "solid " << solid_name << '\n';
@@ -229,7 +230,7 @@ void write_stl_ascii(const std::string& path, std::span<const Triangle> triangle
     }
     out << "endsolid " << solid_name << '\n';
     out.close();
-    if (!out) fail(path, "write error");
+    if (!out) fail("file '" + path + "'", "write error");
 }
 
 }  // namespace granary::dem

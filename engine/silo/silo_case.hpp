@@ -3,19 +3,43 @@
 // run_silo_case (silo_run.hpp) consumes. SI units throughout. Defaults: the thesis rig
 // (shared/docs/thesis-digest.md) with the Test 15 coefficients.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+namespace granary::dem {
+struct Triangle;
+}
+
 namespace granary::silo {
+
+enum class MeshUnit { m, mm };   // the unit of an STL file's coordinates
+
+// A wall mesh, named by its content: the SHA-256 of the STL file's bytes, so a case (and the
+// study's digest) pins the geometry, and no run ever names a file of the host it runs on.
+struct MeshRef {
+    std::string sha256;                 // 64 lowercase hex digits
+    MeshUnit unit = MeshUnit::m;
+    // The triangles in metres, attached by whoever resolved the content (the worker after
+    // checking the hash; a local tool that read the file). Not part of any payload: a run of a
+    // mesh without them is refused.
+    std::shared_ptr<const std::vector<dem::Triangle>> triangles;
+
+    // The same content in the same unit (the triangles follow from them).
+    friend bool operator==(const MeshRef& a, const MeshRef& b) { return a.sha256 == b.sha256 && a.unit == b.unit; }
+};
+
+double metres_per_unit(MeshUnit unit);
+bool is_sha256_hex(const std::string& s);   // 64 lowercase hex digits
 
 struct SiloGeometry {
     double bin_diameter_m = 0.150;
     double bin_height_m = 0.2165;           // cylinder walls from z = 0 to this height
     double hopper_angle_deg = 35.0;         // half-angle of the cone to the vertical
     double outlet_diameter_m = 0.029;       // outlet at z = -(R_bin - R_out)/tan(angle)
-    std::optional<std::string> bin_stl;     // optional meshes replacing the analytic walls
-    std::optional<std::string> hopper_stl;
+    std::optional<MeshRef> bin_stl;         // optional meshes replacing the analytic walls
+    std::optional<MeshRef> hopper_stl;
 };
 
 struct MaterialSpec {

@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include "dem/mesh_wall.hpp"
-#include "dem/stl_reader.hpp"
 #include "silo/grain_shape.hpp"
 
 namespace granary::silo {
@@ -57,17 +56,24 @@ double largest_diameter(const SpeciesSpec& s) {
     return s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_max_m;
 }
 
-void add_mesh_or(dem::System& sys, const std::optional<std::string>& stl, int type, const std::string& label,
+void add_mesh_or(dem::System& sys, const std::optional<MeshRef>& mesh, int type, const std::string& label,
                  std::unique_ptr<dem::Wall> analytic) {
-    if (stl) {
-        const std::vector<dem::Triangle> triangles = dem::read_stl(*stl);
-        sys.add_wall(std::make_unique<dem::MeshWall>(type, label, triangles));
+    if (mesh) {
+        sys.add_wall(std::make_unique<dem::MeshWall>(type, label, mesh_triangles(*mesh, "geometry." + label + "_stl")));
     } else {
         sys.add_wall(std::move(analytic));
     }
 }
 
 }  // namespace
+
+double metres_per_unit(MeshUnit unit) { return unit == MeshUnit::mm ? 1e-3 : 1.0; }
+
+const std::vector<dem::Triangle>& mesh_triangles(const MeshRef& mesh, const std::string& field) {
+    if (!mesh.triangles)
+        throw std::invalid_argument(field + ": mesh " + mesh.sha256 + " was not resolved to its content");
+    return *mesh.triangles;
+}
 
 SiloModel build_silo_model(const SiloCase& c) {
     if (c.species.empty() || c.species.size() > 2)

@@ -1,9 +1,11 @@
 #pragma once
 // The thesis rig as a DEM system: materials, walls (bin, hopper, stopper) and species.
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "dem/insertion.hpp"
+#include "dem/mesh_wall.hpp"
 #include "dem/system.hpp"
 #include "silo/silo_case.hpp"
 
@@ -36,5 +38,9 @@ struct SiloModel {
 SiloModel build_silo_model(const SiloCase& c);
 
 dem::RollingModel to_dem(RollingModel m);
+
+// The triangles attached to a mesh reference; std::invalid_argument naming `field` and the hash
+// when nobody resolved it (a run never falls back to reading a file).
+const std::vector<dem::Triangle>& mesh_triangles(const MeshRef& mesh, const std::string& field);
 
 }  // namespace granary::silo

@@ -4,7 +4,6 @@
 #include <filesystem>
 
 #include "dem/mesh_wall.hpp"
-#include "dem/stl_reader.hpp"
 #include "silo/silo_model.hpp"
 
 namespace granary::silo {
@@ -18,8 +17,10 @@ std::vector<dem::Triangle> silo_surface(const SiloCase& c) {
     const SiloLayout l = SiloLayout::from(c.geometry);
     const dem::SiloMesh mesh = dem::make_silo_mesh(l.bin_radius_m, 0.0, l.bin_top_z_m, l.outlet_radius_m, l.outlet_z_m,
                                                    kFacetsAround);
-    std::vector<dem::Triangle> bin = c.geometry.bin_stl ? dem::read_stl(*c.geometry.bin_stl) : mesh.bin;
-    const std::vector<dem::Triangle> hopper = c.geometry.hopper_stl ? dem::read_stl(*c.geometry.hopper_stl) : mesh.hopper;
+    std::vector<dem::Triangle> bin =
+        c.geometry.bin_stl ? mesh_triangles(*c.geometry.bin_stl, "geometry.bin_stl") : mesh.bin;
+    const std::vector<dem::Triangle>& hopper =
+        c.geometry.hopper_stl ? mesh_triangles(*c.geometry.hopper_stl, "geometry.hopper_stl") : mesh.hopper;
     bin.insert(bin.end(), hopper.begin(), hopper.end());
     return bin;
 }

@@ -44,6 +44,11 @@ const EnumNames<SizeDistribution>& enum_names(SizeDistribution) {
     return names;
 }
 
+const EnumNames<MeshUnit>& enum_names(MeshUnit) {
+    static const EnumNames<MeshUnit> names{{MeshUnit::m, "m"}, {MeshUnit::mm, "mm"}};
+    return names;
+}
+
 const EnumNames<FillingProtocol>& enum_names(FillingProtocol) {
     static const EnumNames<FillingProtocol> names{{FillingProtocol::stream, "stream"},
                                                   {FillingProtocol::batches, "batches"}};
@@ -163,11 +168,38 @@ Check<int> between(int lo, int hi) {
     };
 }
 
-Check<std::optional<std::string>> non_empty_path() {
-    return [](const std::optional<std::string>& v) -> std::optional<std::string> {
-        if (!v || !v->empty()) return std::nullopt;
-        return "must be a file path or null";
-    };
+// A path would make whoever runs the case open a file of its own host: meshes travel as content.
+void decode(const json& j, std::optional<MeshRef>& v, const std::string& where, const ReadMode& m) {
+    if (j.is_null()) {
+        v.reset();
+        return;
+    }
+    if (j.is_string())
+        fail(where, "a mesh is named by its content, {\"sha256\": \"<64 hex digits>\"[, \"unit\": \"mm\"]}, "
+                    "never by a path (granary submit and granary run upload the file a study file names)");
+    if (!j.is_object()) fail(where, "must be {\"sha256\": ...} or null");
+    MeshRef ref;
+    for (const auto& [key, value] : j.items()) {
+        const std::string at = where + "/" + escape_token(key);
+        if (key == "sha256") {
+            if (!value.is_string() || !is_sha256_hex(value.get<std::string>()))
+                fail(at, "must be the SHA-256 of the STL file: 64 lowercase hex digits");
+            ref.sha256 = value.get<std::string>();
+        } else if (key == "unit") {
+            decode(value, ref.unit, at, m);
+        } else if (key == "path") {
+            fail(at, "a path is read by granary submit and granary run only; send {\"sha256\": ...}");
+        } else {
+            fail(at, "unknown field (a mesh reference has sha256 and unit)");
+        }
+    }
+    if (ref.sha256.empty()) fail(where + "/sha256", "required");
+    v = std::move(ref);
+}
+
+json encode(const std::optional<MeshRef>& v) {
+    if (!v) return nullptr;
+    return {{"sha256", v->sha256}, {"unit", encode(v->unit)}};
 }
 
 }  // namespace granary::silo::detail

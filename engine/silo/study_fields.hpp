@@ -46,6 +46,7 @@ using EnumNames = std::vector<std::pair<E, std::string>>;
 const EnumNames<RollingModel>& enum_names(RollingModel);
 const EnumNames<SizeDistribution>& enum_names(SizeDistribution);
 const EnumNames<FillingProtocol>& enum_names(FillingProtocol);
+const EnumNames<MeshUnit>& enum_names(MeshUnit);
 
 void decode(const json& j, double& v, const std::string& where, const ReadMode& m);
 void decode(const json& j, int& v, const std::string& where, const ReadMode& m);
@@ -54,6 +55,8 @@ void decode(const json& j, std::uint64_t& v, const std::string& where, const Rea
 void decode(const json& j, bool& v, const std::string& where, const ReadMode& m);
 void decode(const json& j, std::string& v, const std::string& where, const ReadMode& m);
 void decode(const json& j, std::optional<std::string>& v, const std::string& where, const ReadMode& m);
+// A mesh: null, or {"sha256": "<64 lowercase hex>"[, "unit": "m" | "mm"]}. A path is refused.
+void decode(const json& j, std::optional<MeshRef>& v, const std::string& where, const ReadMode& m);
 
 json encode(double v);
 inline json encode(int v) { return v; }
@@ -62,6 +65,7 @@ inline json encode(std::uint64_t v) { return v; }
 inline json encode(bool v) { return v; }
 inline json encode(const std::string& v) { return v; }
 inline json encode(const std::optional<std::string>& v) { return v ? json(*v) : json(nullptr); }
+json encode(const std::optional<MeshRef>& v);
 
 template <class E>
     requires std::is_enum_v<E>
@@ -110,7 +114,6 @@ Check<double> non_negative();
 Check<double> greater_than(double lo);
 Check<int> at_least(int lo);
 Check<int> between(int lo, int hi);  // [lo, hi]
-Check<std::optional<std::string>> non_empty_path();
 
 // ---- fields and tables ----
 template <class T>

@@ -13,8 +13,8 @@ Table<SiloGeometry> geometry_table() {
             field<G>("/bin_height_m", AT(bin_height_m), positive()),
             field<G>("/hopper_angle_deg", AT(hopper_angle_deg), interval(0, 90, true, true)),
             field<G>("/outlet_diameter_m", AT(outlet_diameter_m), positive()),
-            field<G>("/bin_stl", AT(bin_stl), non_empty_path()),
-            field<G>("/hopper_stl", AT(hopper_stl), non_empty_path())};
+            field<G>("/bin_stl", AT(bin_stl)),
+            field<G>("/hopper_stl", AT(hopper_stl))};
 }
 
 // Ranges LIGGGHTS enforces (contact-model.md).

@@ -141,14 +141,16 @@ TEST(StlReader, BadFacetNamesFacetAndLine) {
     EXPECT_NE(message.find(path), std::string::npos) << message;
     EXPECT_NE(message.find("line 13"), std::string::npos) << message;
     EXPECT_NE(message.find("bad facet 1"), std::string::npos) << message;
-    EXPECT_NE(message.find("expected 'vertex', found 'ENDLOOP'"), std::string::npos) << message;
+    EXPECT_NE(message.find("expected 'vertex'"), std::string::npos) << message;
+    EXPECT_EQ(message.find("ENDLOOP"), std::string::npos) << "quotes the file: " << message;
 }
 
 TEST(StlReader, NotANumber) {
     std::string text = kAscii;
     text.replace(text.find("vertex 1 0 0"), 12, "vertex 1 x 0");
-    EXPECT_NE(error_of([&] { read_stl(write_file("word.stl", text)); }).find("expected a number, found 'x'"),
-              std::string::npos);
+    const std::string message = error_of([&] { read_stl(write_file("word.stl", text)); });
+    EXPECT_NE(message.find("expected a number"), std::string::npos) << message;
+    EXPECT_EQ(message.find("'x'"), std::string::npos) << "quotes the file: " << message;
 }
 
 TEST(StlReader, NonFiniteCornersAreErrors) {
@@ -167,6 +169,30 @@ TEST(StlReader, UnreadableOrEmptyFiles) {
     EXPECT_NE(error_of([] { read_stl(write_file("empty.stl", "")); }).find("too short"), std::string::npos);
     // An ASCII file without facets is a valid empty solid.
     EXPECT_TRUE(read_stl(write_file("no_facets.stl", "solid nothing\nendsolid nothing\n")).empty());
+}
+
+// The message may reach whoever sent the bytes: it says what is wrong, never what the bytes hold
+// (no words of the text, no facet count from the header, no sizes).
+TEST(StlReader, ParseErrorsQuoteNoContent) {
+    std::string shadow = "solid x\nroot:$6$secretsalt$hash:19000:0:99999:7:::\n";
+    std::string message = error_of([&] { parse_stl(shadow, "upload"); });
+    EXPECT_EQ(message.rfind("STL upload, line 2: ", 0), 0u) << message;
+    EXPECT_EQ(message.find("root"), std::string::npos) << message;
+
+    std::string bytes = binary_stl(kTwo, "header");
+    bytes[80] = '\x39';   // announces 0x39 = 57 facets
+    message = error_of([&] { parse_stl(bytes, "upload"); });
+    EXPECT_NE(message.find("truncated"), std::string::npos) << message;
+    for (const std::string& number : {std::string("57"), std::string("2934"), std::to_string(bytes.size())})
+        EXPECT_EQ(message.find(number), std::string::npos) << number << " in " << message;
+}
+
+TEST(StlReader, RefusesMoreTrianglesThanTheLimitBeforeAllocating) {
+    const StlLimits one{.max_triangles = 1};
+    EXPECT_NE(error_of([&] { parse_stl(binary_stl(kTwo, "h"), "upload", {}, one); }).find("more than 1 triangles"),
+              std::string::npos);
+    EXPECT_NE(error_of([&] { parse_stl(kAscii, "upload", {}, one); }).find("more than 1 triangles"), std::string::npos);
+    EXPECT_EQ(parse_stl(kAscii, "upload", {}, StlLimits{.max_triangles = 2}).size(), 2u);
 }
 
 }  // namespace

@@ -174,6 +174,7 @@ TEST_F(WorkerTest, AnUnreachableSourceIsRetriedNotFatal) {
         LeaseOutcome complete(const std::string&, const silo::SiloResult&) override { return {}; }
         LeaseOutcome fail(const std::string&, const std::string&, bool) override { return {}; }
         LeaseOutcome release(const std::string&) override { return {}; }
+        std::optional<std::string> mesh(const std::string&) override { throw SourceUnavailable("connection refused"); }
         std::string describe() const override { return "nowhere"; }
     } source;
     std::atomic<bool> stop{false};

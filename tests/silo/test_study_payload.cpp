@@ -21,7 +21,8 @@ SiloCase every_field_changed() {
     c.scale = 0.02;
     c.scale_geometry = true;
     c.fill_mass_kg = 0.04562;
-    c.geometry = {0.1, 0.2, 40.0, 0.031, "walls/bin.stl", "walls/hopper.stl"};
+    c.geometry = {0.1, 0.2, 40.0, 0.031, MeshRef{std::string(64, 'b'), MeshUnit::mm, nullptr},
+                  MeshRef{std::string(64, 'd'), MeshUnit::m, nullptr}};
     c.contact.rolling_model = RollingModel::epsd;
     c.contact.epsd_viscous_damping = 0.3;
     c.contact.coarse_coarse = {0.51, 0.41, 0.31};
@@ -149,7 +150,8 @@ SiloResult every_result_field_set() {
 TEST(StudyPayload, StructLayoutsAreTheOnesThisTestCovers) {
     // A new field in silo_case.hpp / silo_result.hpp must be added to the tables in
     // study_payload.cpp and to the helpers above; this fails as a reminder.
-    EXPECT_EQ(sizeof(SiloGeometry), 4 * sizeof(double) + 2 * sizeof(std::optional<std::string>));
+    EXPECT_EQ(sizeof(SiloGeometry), 4 * sizeof(double) + 2 * sizeof(std::optional<MeshRef>));
+    EXPECT_EQ(sizeof(MeshRef), sizeof(std::string) + 8 + sizeof(MeshRef::triangles));   // the payload: hash, unit
     EXPECT_EQ(sizeof(RunControl), 128u);   // x86-64 layouts
     EXPECT_EQ(sizeof(FillingSpec), 64u);
     EXPECT_EQ(sizeof(ContactSpec), 8 + 8 + 7 * sizeof(PairSpec) + sizeof(MaterialSpec));
@@ -174,12 +176,13 @@ TEST(StudyPayload, EveryCaseFieldRoundTripsExactly) {
 
 TEST(StudyPayload, AbsentStlIsNullAndComesBackAbsent) {
     SiloCase c;
-    c.geometry.hopper_stl = "h.stl";
+    c.geometry.hopper_stl = MeshRef{std::string(64, 'c'), MeshUnit::mm, nullptr};
     const json j = case_to_json(c);
     EXPECT_TRUE(j["geometry"]["bin_stl"].is_null());
+    EXPECT_EQ(j["geometry"]["hopper_stl"], json::parse(R"({"sha256": ")" + std::string(64, 'c') + R"(", "unit": "mm"})"));
     const SiloCase back = case_from_json(j);
     EXPECT_FALSE(back.geometry.bin_stl.has_value());
-    EXPECT_EQ(back.geometry.hopper_stl, "h.stl");
+    EXPECT_EQ(back.geometry.hopper_stl, c.geometry.hopper_stl);
 }
 
 TEST(StudyPayload, CaseFromJsonRejectsUnknownFieldsAndWrongTypes) {
