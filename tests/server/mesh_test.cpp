@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <fstream>
 #include <numbers>
 #include <thread>
 
@@ -222,6 +223,51 @@ TEST(Meshes, ATamperedOrMissingMeshFailsTheJobDeterministicallyQuotingNothing) {
     }
 }
 
+// A job whose payload names a host path (as jobs stored before meshes were content did) is never
+// run: the worker refuses the case before anything could open the path, for good, quoting nothing.
+TEST(Meshes, AJobPayloadNamingAHostPathFailsWithoutOpeningIt) {
+    TempDir dir;
+    const std::string db = dir.file("m.db"), fifo = dir.file("fifo.stl");
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);   // opening it would block the worker for ever
+    {
+        json study = study_with_hopper(nullptr);
+        study.erase("matrix");
+        server::Store store(db);
+        server::StudyCatalog(store).submit({study.dump(), "s.json", std::nullopt}, {});
+        server::Statement s = store.prepare("SELECT case_json FROM jobs WHERE id = 1");
+        ASSERT_TRUE(s.step());
+        json payload = json::parse(s.text(0));
+        payload["geometry"]["hopper_stl"] = fifo;
+        store.prepare("UPDATE jobs SET case_json = ? WHERE id = 1").bind(payload.dump()).run();
+    }
+    server::LocalJobSource source(db, {});
+    std::atomic<bool> stop{false};
+    server::WorkerOptions o;
+    o.exit_when_drained = true;
+    o.log = [](const std::string&) {};
+    const server::CaseRunner engine = [](const silo::SiloCase& c, const silo::RunHooks& h) {
+        return silo::run_silo_case(c, h);
+    };
+    std::atomic<bool> finished{false};
+    std::thread worker([&] {
+        server::Worker(source, engine, {"w1", "h", "v1"}, o, stop).run();
+        finished = true;
+    });
+    const bool returned = wait_until([&] { return finished.load(); }, 60);
+    if (!returned) {   // unblock the FIFO so the thread can be joined, then fail
+        std::ofstream(fifo) << "solid x\n";
+        stop = true;
+    }
+    worker.join();
+    ASSERT_TRUE(returned) << "the worker opened the FIFO";
+    server::Store store(db);
+    server::Statement s = store.prepare("SELECT state, error_kind, last_error FROM jobs WHERE id = 1");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.text(0), "failed");
+    EXPECT_EQ(s.text(1), "deterministic");
+    EXPECT_NE(s.text(2).find("/geometry/hopper_stl"), std::string::npos) << s.text(2);
+}
+
 // The client side: a study file names its meshes by paths relative to its own folder (here in
 // mm); they are read, checked and replaced by references. Devices and FIFOs are never opened.
 TEST(Meshes, TheClientResolvesARelativeMeshPathInMillimetres) {
@@ -317,6 +363,21 @@ TEST(Meshes, AMeshByHashRunsBitIdenticalToTheSameMeshReadFromItsFile) {
     stored.erase("wall_seconds");
     EXPECT_GT(stored["particle_count"].get<int>(), 100);
     EXPECT_EQ(stored, direct);
+    // granary run: reads the study's mesh file (relative to the study), stores it, runs it by hash.
+    json by_file = study;
+    by_file["geometry"]["hopper_stl"] = "walls/hopper.stl";
+    fs::create_directories(dir.path() / "walls");
+    write_text(dir.file("walls/hopper.stl"), stl);
+    write_text(dir.file("tiny-mesh.json"), by_file.dump());
+    auto run = run_command({client_binary(), "run", dir.file("tiny-mesh.json"), "--db", dir.file("run.db"), "--out",
+                            dir.file("out")},
+                           dir.file("run.log"), 600);
+    ASSERT_EQ(run.code, 0) << run.output;
+    server::Store run_store(dir.file("run.db"));
+    json by_run = silo::result_to_json(*server::ResultStore(run_store).load(1));
+    by_run.erase("wall_seconds");
+    EXPECT_EQ(by_run, direct);
+
     // The mesh shaped the run: the analytic cone gives another result.
     silo::SiloCase analytic = by_path;
     analytic.geometry.hopper_stl.reset();
