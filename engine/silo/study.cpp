@@ -91,6 +91,8 @@ std::string fraction_label(double f) {   // 0.3 -> "0.30"; more digits only when
 }
 
 std::string value_label(const json& v) {
+    // A mesh (matrix over geometry.bin_stl): the start of its hash keeps case names file-safe.
+    if (v.is_object() && v.contains("sha256") && v["sha256"].is_string()) return v["sha256"].get<std::string>().substr(0, 12);
     return v.is_number() ? format_number(v.get<double>()) : v.is_string() ? v.get<std::string>() : v.dump();
 }
 

@@ -50,6 +50,19 @@ TEST(StudyMatrix, PointerAxesSetAnyFieldAndNameTheCase) {
     EXPECT_EQ(s.cases[3].fines_fraction, 0.65);
 }
 
+// Meshes are objects; their case names take the start of the hash (names become file names).
+TEST(StudyMatrix, AMeshAxisNamesCasesByTheStartOfTheHash) {
+    const std::string a(64, 'a'), b = "0123456789ab" + std::string(52, 'f');
+    const Study s = parse_study_text(R"({"name": "m", "particles": {"fill_mass_kg": 0.2}, "matrix":
+        {"/geometry/hopper_stl": [null, {"sha256": ")" + a + R"("}, {"sha256": ")" + b + R"(", "unit": "mm"}]}})");
+    ASSERT_EQ(s.cases.size(), 3u);
+    EXPECT_EQ(s.cases[0].name, "mono_geometry.hopper_stlnull");
+    EXPECT_EQ(s.cases[1].name, "mono_geometry.hopper_stlaaaaaaaaaaaa");
+    EXPECT_EQ(s.cases[2].name, "mono_geometry.hopper_stl0123456789ab");
+    EXPECT_FALSE(s.cases[0].geometry.hopper_stl.has_value());
+    EXPECT_EQ(s.cases[2].geometry.hopper_stl->unit, MeshUnit::mm);
+}
+
 TEST(StudyMatrix, NamedCasesKeepTheirNameAndGetTheMatrixAppended) {
     const Study s = parse_study_text(R"({
         "name": "n", "particles": {"fill_mass_kg": 0.2, "diameter_ratio": 3, "fines_fraction": 0.3},
