@@ -29,6 +29,8 @@ const char* const kRunUsage =
     "Runs a study on this machine: local database, in-process worker, no server.\n"
     "Running the same file again against the same --db resumes it (finished jobs are kept);\n"
     "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
+    "Mesh files the study names by path (relative to FILE, optionally {\"path\", \"unit\": \"mm\"}) are\n"
+    "stored in the database by SHA-256 and run by hash.\n"
     "  --db PATH              database file (default granary.db)\n"
     "  --out DIR              where results go (default results): results.json, results.csv,\n"
     "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/,\n"
