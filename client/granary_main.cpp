@@ -11,6 +11,7 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "exit_codes.hpp"
+#include "mesh_files.hpp"
 #include "printing.hpp"
 #include "run_command.hpp"
 #include "silo/silo_run.hpp"
@@ -98,7 +99,7 @@ int run_client(int argc, char** argv) {
     auto* run = app.add_subcommand("run", "run a study here: local database, in-process worker, no server");
     add_run_options(*run, run_line);
 
-    auto* submit = app.add_subcommand("submit", "submit a study file to the server; prints its id and jobs");
+    auto* submit = app.add_subcommand("submit", "submit a study file to the server (uploading the mesh files it names); prints its id and jobs");
     submit->add_option("FILE", file, "the study file")->required()->type_name("");
     submit->add_option("--key", key, "idempotency key: the same key and file never make two studies")->type_name("KEY");
     add_connection_options(*submit, conn);
@@ -165,10 +166,14 @@ int run_client(int argc, char** argv) {
     if (*run) return run_command(run_line, engine);
     if (*worker) return server::run_worker("granary worker", worker_line, engine);
     if (*submit) {
-        std::string text = read_file(file);
+        // Meshes the file names by local path are read here and uploaded; the study names them by hash.
+        const server::LocalStudy study =
+            server::resolve_mesh_files(read_file(file), std::filesystem::path(file).parent_path());
         // A fresh key per invocation: a retry after a lost reply cannot create the study twice.
         if (key.empty()) key = "submit-" + server::random_hex(12);
-        json out = connect(conn, true)->submit(text, std::filesystem::path(file).filename().string(), key);
+        auto backend = connect(conn, true);
+        for (const server::MeshContent& mesh : study.meshes) backend->upload_mesh(mesh.bytes);
+        json out = backend->submit(study.text, std::filesystem::path(file).filename().string(), key);
         std::string note = out["created"].get<bool>() ? "submitted" : "already submitted with this key";
         return print(conn, out, note + ": " + format_study(out));
     }

@@ -11,6 +11,7 @@
 #include "errors.hpp"
 #include "exit_codes.hpp"
 #include "local_job_source.hpp"
+#include "mesh_files.hpp"
 #include "printing.hpp"
 #include "results_report.hpp"
 #include "stop_signals.hpp"
@@ -26,7 +27,9 @@ void add_run_options(CLI::App& run, RunCommandLine& r) {
     run.description(
         "Runs a study on this machine: local database, in-process worker, no server.\n"
         "Running the same file again against the same --db resumes it (finished jobs are kept);\n"
-        "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.");
+        "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
+        "Mesh files the study names by path (relative to FILE, optionally {\"path\", \"unit\": \"mm\"}) are\n"
+        "stored in the database by SHA-256 and run by hash.");
     run.add_option("FILE", r.file, "the study file (schema/study-format.md)")->required()->type_name("");
     run.add_option("--db", r.db, "database file (default granary.db)")->type_name("PATH");
     run.add_option("--out", r.out_dir,
@@ -88,7 +91,9 @@ int run_command(const RunCommandLine& r, const server::CaseRunner& runner) {
     const std::string& out_dir = r.out_dir;
     const server::QueueConfig queue = r.queue;
     server::WorkerOptions options = r.options;
-    const std::string text = read_file(file);
+    // Mesh files the study names by local path go into the database; the study names them by hash.
+    const server::LocalStudy local = server::resolve_mesh_files(read_file(file), fs::path(file).parent_path());
+    const std::string& text = local.text;
 
     std::atomic<bool> stop{false};
     server::StopSignals signals([&] {
@@ -99,6 +104,8 @@ int run_command(const RunCommandLine& r, const server::CaseRunner& runner) {
     std::int64_t study_id = 0;
     {
         server::Store store(db);
+        for (const server::MeshContent& mesh : local.meshes)
+            store.write([&] { server::MeshCatalog(store).insert(mesh); });
         std::optional<std::string> key;
         // The same file against the same database is the same study: re-running resumes it.
         if (!r.fresh) key = "granary-run:" + server::sha256_hex(text);

@@ -29,6 +29,7 @@ void apply_config_file(const std::string& path, ServerConfig& c) {
         if (auto v = r.optional_number("retry_backoff_s")) c.api.queue.retry_backoff_s = *v;
         if (auto v = r.optional_integer("max_study_bytes")) c.api.max_study_bytes = static_cast<std::size_t>(*v);
         if (auto v = r.optional_integer("max_body_bytes")) c.api.max_body_bytes = static_cast<std::size_t>(*v);
+        if (auto v = r.optional_integer("max_mesh_bytes")) c.api.meshes.max_mesh_bytes = static_cast<std::size_t>(*v);
         r.finish();
     } catch (const ServiceError& e) {
         throw cli::UsageError("--config " + path + ": " + e.field + ": " + e.reason);
@@ -55,7 +56,7 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     app.add_option("--port-file", flags.port_file, "write the bound port here once listening")->type_name("PATH");
     app.add_option("--config", config_file,
                    "JSON settings: db, host, port, token, threads, lease_s, max_failures, retry_backoff_s, "
-                   "max_study_bytes, max_body_bytes")
+                   "max_study_bytes, max_body_bytes, max_mesh_bytes")
         ->type_name("FILE");
     auto* token = app.add_option("--token", flags.api.token,
                                  "bearer token for writes (default $GRANARY_TOKEN; else one is generated)")
@@ -89,6 +90,8 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     check(c.api.queue.retry_backoff_s >= 0, "retry_backoff_s must not be negative");
     check(c.api.max_study_bytes >= 1024 && c.api.max_body_bytes >= c.api.max_study_bytes,
           "need 1024 <= max_study_bytes <= max_body_bytes");
+    check(c.api.meshes.max_mesh_bytes >= 84 && c.api.meshes.max_mesh_bytes <= c.api.max_body_bytes,
+          "need 84 <= max_mesh_bytes <= max_body_bytes");
     if (c.api.token.empty()) {
         c.api.token = random_hex(16);
         c.token_generated = true;
