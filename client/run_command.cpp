@@ -25,6 +25,7 @@ using nlohmann::json;
 
 const char* const kRunUsage =
     "usage: granary run FILE [--db PATH] [--out DIR] [--fresh] [--lease S] [--checkpoint-every S]\n"
+    "                        [--max-particle-steps X]\n"
     "Runs a study on this machine: local database, in-process worker, no server.\n"
     "Running the same file again against the same --db resumes it (finished jobs are kept);\n"
     "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
@@ -33,7 +34,9 @@ const char* const kRunUsage =
     "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/,\n"
     "                         vtk/CASE_rN/run.pvd (cases with run.vtk_interval_s > 0; open in ParaView)\n"
     "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
-    "  --lease S              lease of the in-process worker (default 30)\n";
+    "  --lease S              lease of the in-process worker (default 30)\n"
+    "  --max-particle-steps X refuse a case estimated above X particle-steps, particles x steps its\n"
+    "                         time limits allow (default 1e13, as granary-server; 0: no limit)\n";
 
 namespace {
 
@@ -78,7 +81,7 @@ void write_outputs(Backend& backend, long long study_id, const std::string& out_
 }
 
 int run_command(const std::vector<std::string>& args, const server::CaseRunner& runner) {
-    server::CliArgs cli(args, {"db", "out", "lease", "checkpoint-every"}, {"fresh", "help"});
+    server::CliArgs cli(args, {"db", "out", "lease", "checkpoint-every", "max-particle-steps"}, {"fresh", "help"});
     if (cli.flag("help")) {
         std::printf("%s", kRunUsage);
         return exit_code::ok;
@@ -91,6 +94,8 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
     queue.lease_s = cli.number("lease", queue.lease_s, 1, 86400);
     server::WorkerOptions options;
     options.checkpoint_every_s = cli.number("checkpoint-every", options.checkpoint_every_s, 0.01, 86400);
+    server::SubmitPolicy policy;
+    policy.max_particle_steps = cli.number("max-particle-steps", policy.max_particle_steps, 0, 1e30);
     const std::string text = read_file(file);
 
     std::atomic<bool> stop{false};
@@ -106,7 +111,7 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
         // The same file against the same database is the same study: re-running resumes it.
         if (!cli.flag("fresh")) key = "granary-run:" + server::sha256_hex(text);
         json submitted = server::StudyCatalog(store).submit(
-            {text, fs::path(file).filename().string(), key}, server::SubmitPolicy{});
+            {text, fs::path(file).filename().string(), key}, policy);
         study_id = submitted["id"].get<std::int64_t>();
         std::fprintf(stderr, "granary: study %lld (%s), %d jobs, %s%s\n", static_cast<long long>(study_id),
                      submitted["name"].get<std::string>().c_str(), submitted["jobs_total"].get<int>(),

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <fstream>
+#include <random>
 
 namespace granary::server {
 
@@ -31,6 +33,37 @@ std::string iso8601(double unix_seconds) {
 std::optional<std::string> iso8601(std::optional<double> unix_seconds) {
     if (!unix_seconds) return std::nullopt;
     return iso8601(*unix_seconds);
+}
+
+namespace {
+
+class SystemClock final : public Clock {
+public:
+    SystemClock() {
+        std::ifstream in("/proc/sys/kernel/random/boot_id");
+        std::getline(in, boot_id_);   // empty where unreadable: a reboot is then told by the clock going back
+    }
+    double wall_s() const override { return now_unix(); }
+    double monotonic_s() const override {
+        timespec ts{};
+        clock_gettime(CLOCK_MONOTONIC, &ts);   // one clock for every process of this machine
+        return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+    std::string boot_id() const override { return boot_id_; }
+    double uniform() const override {
+        thread_local std::mt19937_64 engine{std::random_device{}()};
+        return std::uniform_real_distribution<double>(0.0, 1.0)(engine);
+    }
+
+private:
+    std::string boot_id_;
+};
+
+}  // namespace
+
+const Clock& system_clock() {
+    static const SystemClock clock;
+    return clock;
 }
 
 }  // namespace granary::server

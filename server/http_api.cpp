@@ -4,6 +4,7 @@
 
 #include <charconv>
 
+#include "authorization.hpp"
 #include "diagnosis_service.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
@@ -84,10 +85,6 @@ void expect_empty_object(const Request& req) { FieldReader(parse_body(req.body, 
 
 }  // namespace
 
-bool is_loopback_address(const std::string& a) {
-    return a.rfind("127.", 0) == 0 || a == "::1" || a.rfind("::ffff:127.", 0) == 0;
-}
-
 // Query-string parameters, parsed from the request target itself (httplib would also merge
 // form-encoded bodies into its params, and a study file sent by "curl -d" is not a query).
 struct HttpApi::Query {
@@ -127,13 +124,6 @@ int HttpApi::reap_expired() {
     return JobQueue(*store, config_.queue).requeue_expired();
 }
 
-bool HttpApi::authorized(const Request& req) const {
-    const std::string header = req.get_header_value("Authorization");
-    const std::string prefix = "Bearer ";
-    if (config_.token.empty() || header.rfind(prefix, 0) != 0) return false;
-    return constant_time_equal(header.substr(prefix.size()), config_.token);
-}
-
 std::function<void(const Request&, Response&)> HttpApi::wrap(std::set<std::string> query_keys, Route route) {
     return [this, query_keys = std::move(query_keys), route = std::move(route)](const Request& req, Response& res) {
         try {
@@ -171,16 +161,17 @@ void HttpApi::post(httplib::Server& server, const std::string& pattern, std::set
 void HttpApi::install(httplib::Server& server) {
     server.set_payload_max_length(config_.max_body_bytes);
 
-    // Writes always need the token; reads need it only from outside this machine.
+    // Writes always need the token; reads need it from outside this machine, or always with
+    // protect_reads (authorization.hpp decides).
     server.set_pre_routing_handler([this](const Request& req, Response& res) {
-        bool read = req.method == "GET" || req.method == "HEAD";
-        if (req.path == "/healthz" || (read && is_loopback_address(req.remote_addr)) || authorized(req))
-            return httplib::Server::HandlerResponse::Unhandled;
-        res.set_header("WWW-Authenticate", "Bearer");
-        send_error(res, 401, "Authorization",
-                   req.has_header("Authorization") ? "wrong bearer token"
-                                                   : "missing 'Authorization: Bearer <token>' (the server's "
-                                                     "GRANARY_TOKEN)");
+        std::vector<std::string> credentials;
+        for (auto [it, end] = req.headers.equal_range("Authorization"); it != end; ++it)
+            credentials.push_back(it->second);
+        AuthDecision d = authorize({config_.token, config_.protect_reads}, req.method, req.path, req.remote_addr,
+                                   credentials);
+        if (d.allowed) return httplib::Server::HandlerResponse::Unhandled;
+        if (d.status == 401) res.set_header("WWW-Authenticate", "Bearer");
+        send_error(res, d.status, d.field, d.reason);
         return httplib::Server::HandlerResponse::Handled;
     });
 
@@ -233,7 +224,7 @@ void HttpApi::study_routes(httplib::Server& server) {
         sub.text = req.body;
         sub.source_name = q.get("file").value_or("");
         if (req.has_header("Idempotency-Key")) sub.idempotency_key = req.get_header_value("Idempotency-Key");
-        SubmitPolicy policy{config_.max_study_bytes, config_.queue.max_failures};
+        SubmitPolicy policy{config_.max_study_bytes, config_.queue.max_failures, config_.max_particle_steps};
         json out = StudyCatalog(store).submit(sub, policy);
         send_json(res, out["created"].get<bool>() ? 201 : 200, out);
     });

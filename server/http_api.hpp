@@ -6,7 +6,9 @@
 #include <set>
 #include <string>
 
+#include "authorization.hpp"
 #include "queue.hpp"
+#include "silo/study.hpp"
 #include "store_pool.hpp"
 
 namespace httplib {
@@ -19,6 +21,8 @@ namespace granary::server {
 
 struct ApiConfig {
     std::string token;                          // bearer token for writes and non-loopback reads
+    bool protect_reads = false;                 // reads need the token from loopback too (reverse proxy)
+    double max_particle_steps = silo::kDefaultMaxParticleSteps;   // per case, at submission
     std::size_t max_study_bytes = 1 << 20;      // POST /api/studies
     std::size_t max_body_bytes = 64 << 20;      // any request; results carry whole time series
     QueueConfig queue;
@@ -40,7 +44,6 @@ private:
     void post(httplib::Server& server, const std::string& pattern, std::set<std::string> query_keys, Route route);
     std::function<void(const httplib::Request&, httplib::Response&)> wrap(std::set<std::string> query_keys,
                                                                           Route route);
-    bool authorized(const httplib::Request& req) const;
 
     void study_routes(httplib::Server& server);
     void job_routes(httplib::Server& server);
@@ -51,7 +54,5 @@ private:
     ApiConfig config_;
     StorePool pool_;
 };
-
-bool is_loopback_address(const std::string& address);
 
 }  // namespace granary::server

@@ -15,6 +15,7 @@ namespace granary::server {
 namespace {
 
 constexpr std::size_t kMaxErrorLength = 4000;
+constexpr double kClockStepTolerance_s = 1.0;   // smaller differences are read jitter, not a step
 
 std::string clip(const std::string& text) {
     return text.size() <= kMaxErrorLength ? text : text.substr(0, kMaxErrorLength) + "...";
@@ -24,7 +25,7 @@ double finite_or(double x, double fallback) { return std::isfinite(x) ? x : fall
 
 // A user's retry: back in the queue with a clean slate (the attempts keep the history).
 constexpr const char* kRequeueForRetry =
-    "UPDATE jobs SET state = 'queued', failures = 0, not_before = 0, last_error = NULL, error_kind = NULL,"
+    "UPDATE jobs SET state = 'queued', failures = 0, lost_attempts = 0, not_before = 0, last_error = NULL, error_kind = NULL,"
     " finished_at = NULL, updated_at = ?1 WHERE state IN ('failed', 'cancelled') AND ";
 
 }  // namespace
@@ -35,15 +36,46 @@ const std::string& JobQueue::instance_id() {
 }
 
 double JobQueue::backoff_after(int failures) const {
-    double delay = config_.retry_backoff_s * std::pow(2.0, std::max(0, failures - 1));
-    return std::min(delay, config_.retry_backoff_max_s);
+    double nominal = std::min(config_.retry_backoff_s * std::pow(2.0, std::max(0, failures - 1)),
+                              config_.retry_backoff_max_s);
+    double jitter = std::clamp(config_.retry_jitter, 0.0, 0.5);
+    return nominal * (1.0 - jitter * clock().uniform());
+}
+
+double JobQueue::now_in_transaction() {
+    const Clock& c = clock();
+    const double wall = c.wall_s(), monotonic = c.monotonic_s();
+    const std::string boot = c.boot_id();
+    Statement last = store_.prepare("SELECT wall_s, monotonic_s, boot_id FROM queue_clock WHERE id = 1");
+    if (last.step() && last.text(2) == boot && monotonic >= last.real(1)) {
+        // Both clocks advance together; a difference is a step of the wall clock (NTP, an
+        // operator, a VM restored). Reading the two clocks is not atomic: tolerate a little.
+        const double step = (wall - last.real(0)) - (monotonic - last.real(1));
+        if (std::abs(step) > kClockStepTolerance_s) {
+            store_.prepare("UPDATE jobs SET lease_expires_at = lease_expires_at + ?1 WHERE state = 'running'")
+                .bind(step)
+                .run();
+            store_.prepare("UPDATE jobs SET not_before = not_before + ?1 WHERE state = 'queued' AND not_before > 0")
+                .bind(step)
+                .run();
+            store_.prepare("UPDATE attempts SET heartbeat_at = heartbeat_at + ?1 WHERE state = 'running'")
+                .bind(step)
+                .run();
+        }
+    }
+    store_
+        .prepare("INSERT INTO queue_clock (id, wall_s, monotonic_s, boot_id) VALUES (1, ?1, ?2, ?3)"
+                 " ON CONFLICT (id) DO UPDATE SET wall_s = ?1, monotonic_s = ?2, boot_id = ?3")
+        .bind(wall, monotonic, boot)
+        .run();
+    return wall;
 }
 
 std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<std::int64_t> study_id,
                                      std::optional<std::int64_t> diagnosis_id) {
     const std::string& instance = instance_id();
     return store_.write([&]() -> std::optional<Claim> {
-        double now = now_unix();
+        double now = now_in_transaction();
         requeue_expired_in_transaction(now);
         Claim c;
         c.lease_token = random_hex(16);
@@ -119,7 +151,7 @@ LeaseOutcome JobQueue::lost(const std::string& lease_token) {
 
 LeaseOutcome JobQueue::heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_unix();
+        double now = now_in_transaction();
         auto held = find_held(lease_token);
         if (!held) return lost(lease_token);
         store_.prepare("UPDATE jobs SET lease_expires_at = ?, updated_at = ? WHERE id = ?")
@@ -152,7 +184,7 @@ LeaseOutcome JobQueue::heartbeat(const std::string& lease_token, const std::opti
 
 LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::SiloResult& result) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_unix();
+        double now = now_in_transaction();
         auto held = find_held(lease_token);
         if (!held) return lost(lease_token);
         store_
@@ -178,7 +210,7 @@ LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::Silo
 
 LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& error, bool deterministic) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_unix();
+        double now = now_in_transaction();
         auto held = find_held(lease_token);
         if (!held) return lost(lease_token);
         int failures = held->failures + 1;
@@ -201,7 +233,7 @@ LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& e
 
 LeaseOutcome JobQueue::release(const std::string& lease_token) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_unix();
+        double now = now_in_transaction();
         auto held = find_held(lease_token);
         if (!held) return lost(lease_token);
         requeue_in_transaction(held->job_id, now);
@@ -221,39 +253,46 @@ void JobQueue::requeue_in_transaction(std::int64_t job_id, double now) {
 }
 
 int JobQueue::requeue_expired() {
-    return store_.write([&] { return requeue_expired_in_transaction(now_unix()); });
+    return store_.write([&] { return requeue_expired_in_transaction(now_in_transaction()); });
 }
 
 int JobQueue::requeue_expired_in_transaction(double now) {
     struct Expired {
         std::int64_t job_id, attempt_id;
-        int failures, max_failures;
+        int lost;
         std::string worker, host;
         double heartbeat_at;
     };
     std::vector<Expired> expired;
     {
         Statement s = store_.prepare(
-            "SELECT j.id, j.current_attempt_id, j.failures, j.max_failures, a.worker_id, a.host, a.heartbeat_at"
+            "SELECT j.id, j.current_attempt_id, j.lost_attempts, a.worker_id, a.host, a.heartbeat_at"
             " FROM jobs j JOIN attempts a ON a.id = j.current_attempt_id"
             " WHERE j.state = 'running' AND j.lease_expires_at < ?");
         s.bind(now);
         while (s.step())
-            expired.push_back({s.integer(0), s.integer(1), static_cast<int>(s.integer(2)),
-                               static_cast<int>(s.integer(3)), s.text(4), s.text(5), s.real(6)});
+            expired.push_back({s.integer(0), s.integer(1), static_cast<int>(s.integer(2)), s.text(3), s.text(4),
+                               s.real(5)});
     }
     for (const auto& e : expired) {
-        int failures = e.failures + 1;
-        bool final = failures >= e.max_failures;
+        // A lost worker is not the job's fault: failures stay as they are, and the job goes
+        // back at once (it resumes from its checkpoint). Only a job that loses every worker
+        // max_lost_attempts times (it kills them, or starves them) is stopped.
+        int lost = e.lost + 1;
+        bool final = lost >= config_.max_lost_attempts;
         char seconds[32];
         std::snprintf(seconds, sizeof seconds, "%.1f", now - e.heartbeat_at);
         std::string message = "lease expired: worker " + e.worker + " on " + e.host + " sent no heartbeat for " +
                               seconds + " s (crashed or cut off)";
+        std::string job_error = final ? message + "; " + std::to_string(lost) +
+                                            " attempts lost, the limit (max_lost_attempts) is " +
+                                            std::to_string(config_.max_lost_attempts)
+                                      : message;
         store_
-            .prepare("UPDATE jobs SET state = ?, failures = ?, lease_token = NULL, lease_expires_at = NULL,"
+            .prepare("UPDATE jobs SET state = ?, lost_attempts = ?, lease_token = NULL, lease_expires_at = NULL,"
                      " not_before = ?, last_error = ?, error_kind = 'lease_expired', finished_at = ?, updated_at = ?"
                      " WHERE id = ?")
-            .bind(final ? "failed" : "queued", failures, now, message,
+            .bind(final ? "failed" : "queued", lost, now, job_error,
                   final ? std::optional<double>(now) : std::nullopt, now, e.job_id)
             .run();
         store_.prepare("UPDATE attempts SET state = 'lease_expired', ended_at = ?, error = ? WHERE id = ?")
@@ -288,7 +327,7 @@ std::string JobQueue::cancel_job(std::int64_t job_id) {
         if (state == "cancelled") return state;   // cancelling twice is harmless
         if (state == "done" || state == "failed")
             throw conflict("state", "job " + std::to_string(job_id) + " is already " + state + "; nothing to cancel");
-        cancel_in_transaction(job_id, state, attempt, now_unix());
+        cancel_in_transaction(job_id, state, attempt, now_in_transaction());
         return "cancelled";
     });
 }
@@ -302,7 +341,7 @@ std::string JobQueue::retry_job(std::int64_t job_id) {
         if (state != "failed" && state != "cancelled")
             throw conflict("state", "job " + std::to_string(job_id) + " is " + state +
                                         "; only failed or cancelled jobs can be retried");
-        store_.prepare(std::string(kRequeueForRetry) + "id = ?2").bind(now_unix(), job_id).run();
+        store_.prepare(std::string(kRequeueForRetry) + "id = ?2").bind(now_in_transaction(), job_id).run();
         return "queued";
     });
 }
@@ -315,7 +354,7 @@ int JobQueue::cancel_open_jobs(const std::string& where, std::int64_t id) {
         s.bind(id);
         while (s.step()) open.emplace_back(s.integer(0), s.text(1), s.opt_integer(2));
     }
-    double now = now_unix();
+    double now = now_in_transaction();
     for (const auto& [job, state, attempt] : open) cancel_in_transaction(job, state, attempt, now);
     return static_cast<int>(open.size());
 }
@@ -357,7 +396,7 @@ int JobQueue::retry_study(std::int64_t study_id) {
         exists.bind(study_id);
         if (!exists.step()) throw not_found("study_id", "no study " + std::to_string(study_id));
         store_.prepare(std::string(kRequeueForRetry) + "study_id = ?2 AND diagnosis_id IS NULL")
-            .bind(now_unix(), study_id)
+            .bind(now_in_transaction(), study_id)
             .run();
         return store_.changes();
     });

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clock.hpp"
 #include "silo/silo_case.hpp"
 #include "silo/silo_result.hpp"
 #include "store.hpp"
@@ -17,9 +18,18 @@ namespace granary::server {
 
 struct QueueConfig {
     double lease_s = 30.0;              // an attempt without a heartbeat for this long is lost
-    int max_failures = 3;               // failed or lost attempts before a job is failed for good
+    int max_failures = 3;               // failed attempts before a job is failed for good
+    // Lost attempts (lease expired: the worker was killed, starved or cut off) are not the job's
+    // fault; they count apart, against this larger limit, which only stops a job that takes
+    // down every worker that runs it.
+    int max_lost_attempts = 10;
     double retry_backoff_s = 5.0;       // delay before the first retry; doubles per failure
     double retry_backoff_max_s = 300.0;
+    // Each delay is drawn from [1 - retry_jitter, 1] x its nominal value, so that jobs failed
+    // together by one outage do not all come back at the same instant. At most 0.5, so that
+    // each delay is still at least the previous one's nominal value.
+    double retry_jitter = 0.5;
+    const Clock* clock = nullptr;       // nullptr: system_clock()
 };
 
 struct WorkerIdentity {
@@ -73,7 +83,8 @@ public:
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic);
     // Gives the job back without counting a failure (the worker is shutting down).
     LeaseOutcome release(const std::string& lease_token);
-    // Requeues (or fails) jobs whose lease has expired; returns how many.
+    // Requeues jobs whose lease has expired (counted as lost attempts; failed once
+    // max_lost_attempts are lost); returns how many.
     int requeue_expired();
 
     // User actions. Throw ServiceError (not_found, conflict).
@@ -108,6 +119,10 @@ private:
     int cancel_open_jobs(const std::string& where, std::int64_t id);   // in the caller's transaction
     double backoff_after(int failures) const;
     const std::string& instance_id();
+    const Clock& clock() const { return config_.clock ? *config_.clock : system_clock(); }
+    // The wall-clock time for this transaction; first shifts every lease and back-off by any
+    // wall-clock step since the last queue transaction on this machine (see queue_clock).
+    double now_in_transaction();
 
     Store& store_;
     QueueConfig config_;

@@ -40,7 +40,7 @@ void ResultStore::save(std::int64_t job_id, std::int64_t attempt_id, const silo:
             " arteaga_tuzun_limit, jammed, mass_left_kg, porosity, bulk_density_kg_m3, particle_count,"
             " fill_time_s, settle_time_s, discharge_time_s, steps, wall_seconds, result_json, created_at)"
             " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
-        .bind(job_id, attempt_id, finite(r.flow.rate_kg_s), r.flow.valid, finite(r.flow.r_squared),
+        .bind(job_id, attempt_id, r.flow.valid ? finite(r.flow.rate_kg_s) : std::nullopt, r.flow.valid, finite(r.flow.r_squared),
               finite(r.beverloo_kg_s), finite(r.arteaga_tuzun_limit), r.jammed, finite(r.mass_left_kg),
               finite(r.porosity), finite(r.bulk_density_kg_m3), r.particle_count, finite(r.fill_time_s),
               finite(r.settle_time_s), finite(r.discharge_time_s), r.steps, finite(r.wall_seconds),

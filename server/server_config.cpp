@@ -1,5 +1,6 @@
 #include "server_config.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -16,11 +17,16 @@ std::string server_usage() {
            "  --host ADDR           address to bind (default 127.0.0.1; other hosts then need the token to read)\n"
            "  --port N              port (default 8080; 0 picks a free one)\n"
            "  --port-file PATH      write the bound port here once listening\n"
-           "  --config FILE         JSON settings: db, host, port, token, threads, lease_s, max_failures,\n"
-           "                        retry_backoff_s, max_study_bytes, max_body_bytes\n"
+           "  --config FILE         JSON settings: db, host, port, token, protect_reads, threads, lease_s,\n"
+           "                        max_failures, max_lost_attempts, retry_backoff_s, max_particle_steps,\n"
+           "                        max_study_bytes, max_body_bytes\n"
            "  --token TOKEN         bearer token for writes (default $GRANARY_TOKEN; else one is generated)\n"
+           "  --protect-reads       reads need the token from loopback too (behind a reverse proxy)\n"
            "  --lease S             seconds a claim lives without a heartbeat (default 30)\n"
            "  --max-failures N      failed attempts before a job is failed for good (default 3)\n"
+           "  --max-lost-attempts N attempts whose worker vanished (lease expired) before a job is failed\n"
+           "                        (default 10; they do not count as failures)\n"
+           "  --max-particle-steps X  refuse a case estimated above X particle-steps (default 1e13; 0: none)\n"
            "  --retry-backoff S     delay before the first retry of a failed job (default 5, doubling)\n"
            "  --threads N           request threads (default 8)\n";
 }
@@ -39,6 +45,9 @@ void apply_config_file(const std::string& path, ServerConfig& c) {
         if (auto v = r.optional_string("host")) c.host = *v;
         if (auto v = r.optional_integer("port")) c.port = static_cast<int>(*v);
         if (auto v = r.optional_string("token")) c.api.token = *v;
+        if (auto v = r.optional_boolean("protect_reads")) c.api.protect_reads = *v;
+        if (auto v = r.optional_integer("max_lost_attempts")) c.api.queue.max_lost_attempts = static_cast<int>(*v);
+        if (auto v = r.optional_number("max_particle_steps")) c.api.max_particle_steps = *v;
         if (auto v = r.optional_integer("threads")) c.threads = static_cast<int>(*v);
         if (auto v = r.optional_number("lease_s")) c.api.queue.lease_s = *v;
         if (auto v = r.optional_integer("max_failures")) c.api.queue.max_failures = static_cast<int>(*v);
@@ -60,8 +69,8 @@ void check(bool ok, const std::string& what) {
 ServerConfig load_server_config(const std::vector<std::string>& args) {
     CliArgs cli(args,
                 {"db", "host", "port", "port-file", "config", "token", "lease", "max-failures", "retry-backoff",
-                 "threads"},
-                {"help"});
+                 "threads", "max-lost-attempts", "max-particle-steps"},
+                {"help", "protect-reads"});
     if (cli.flag("help")) throw UsageError("");
     if (!cli.positionals().empty()) throw UsageError("unexpected argument '" + cli.positionals().front() + "'");
     ServerConfig c;
@@ -75,12 +84,20 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     c.api.queue.lease_s = cli.number("lease", c.api.queue.lease_s, 1, 86400);
     c.api.queue.max_failures = static_cast<int>(cli.integer("max-failures", c.api.queue.max_failures, 1, 1000));
     c.api.queue.retry_backoff_s = cli.number("retry-backoff", c.api.queue.retry_backoff_s, 0, 86400);
+    c.api.queue.max_lost_attempts =
+        static_cast<int>(cli.integer("max-lost-attempts", c.api.queue.max_lost_attempts, 1, 1000));
+    c.api.max_particle_steps = cli.number("max-particle-steps", c.api.max_particle_steps, 0, 1e30);
+    if (cli.flag("protect-reads")) c.api.protect_reads = true;
     c.threads = static_cast<int>(cli.integer("threads", c.threads, 1, 256));
 
     check(c.port >= 0 && c.port <= 65535, "port must be 0-65535");
     check(c.threads >= 1 && c.threads <= 256, "threads must be 1-256");
     check(c.api.queue.lease_s >= 1, "lease must be at least 1 s");
     check(c.api.queue.max_failures >= 1, "max_failures must be at least 1");
+    check(c.api.queue.max_lost_attempts >= 1 && c.api.queue.max_lost_attempts <= 1000,
+          "max_lost_attempts must be 1-1000");
+    check(std::isfinite(c.api.max_particle_steps) && c.api.max_particle_steps >= 0,
+          "max_particle_steps must be a finite number >= 0 (0: no limit)");
     check(c.api.queue.retry_backoff_s >= 0, "retry_backoff_s must not be negative");
     check(c.api.max_study_bytes >= 1024 && c.api.max_body_bytes >= c.api.max_study_bytes,
           "need 1024 <= max_study_bytes <= max_body_bytes");

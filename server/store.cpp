@@ -138,6 +138,8 @@ int Store::latest_schema_version() {
     return latest;
 }
 
+int Store::migration_count() { return static_cast<int>(std::size(generated::kMigrations)); }
+
 void Store::migrate() {
     write([&] {
         exec("CREATE TABLE IF NOT EXISTS schema_version ("

@@ -133,8 +133,10 @@ public:
         }
     }
 
-    // Latest schema version this build knows.
+    // Latest schema version this build knows, and how many migrations lead to it (versions
+    // may have gaps: each branch of the schema takes its own number).
     static int latest_schema_version();
+    static int migration_count();
 
 private:
     class Transaction {

@@ -77,7 +77,7 @@ json StudyCatalog::submit(const Submission& sub, const SubmitPolicy& policy) {
     check_json_depth(sub.text, "/");
     silo::Study parsed;
     try {
-        parsed = silo::parse_study_text(sub.text);
+        parsed = silo::parse_study_text(sub.text, {policy.max_particle_steps});
     } catch (const silo::StudyError& e) {
         throw bad_request(e.field, e.reason);
     }
@@ -204,8 +204,8 @@ json StudyCatalog::job(std::int64_t job_id) {
     return store_.read([&] {
         Statement s = store_.prepare(
             "SELECT study_id, case_name, replicate, diameter_ratio, fines_fraction, state, failures, max_failures,"
-            " last_error, error_kind, lease_expires_at, case_json, created_at, finished_at, diagnosis_id"
-            " FROM jobs WHERE id = ?");
+            " last_error, error_kind, lease_expires_at, case_json, created_at, finished_at, diagnosis_id,"
+            " lost_attempts FROM jobs WHERE id = ?");
         s.bind(job_id);
         if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
         json out = {{"id", job_id},
@@ -218,6 +218,7 @@ json StudyCatalog::job(std::int64_t job_id) {
                     {"state", s.text(5)},
                     {"failures", s.integer(6)},
                     {"max_failures", s.integer(7)},
+                    {"lost_attempts", s.integer(15)},   // leases that expired: not counted as failures
                     {"error", nullable(s.opt_text(8))},
                     {"error_kind", nullable(s.opt_text(9))},
                     {"lease_expires_at", nullable(iso8601(s.opt_real(10)))},
@@ -233,6 +234,7 @@ json StudyCatalog::job(std::int64_t job_id) {
         while (a.step())
             attempts.push_back({{"number", a.integer(0)},
                                 {"state", a.text(1)},
+                                {"lost", a.text(1) == "lease_expired"},   // its worker vanished; not a failure
                                 {"worker_id", a.text(2)},
                                 {"host", a.text(3)},
                                 {"engine_version", a.text(4)},
@@ -274,7 +276,8 @@ json StudyCatalog::job(std::int64_t job_id) {
             " mass_left_kg, porosity, bulk_density_kg_m3, particle_count, fill_time_s, settle_time_s,"
             " discharge_time_s, steps, wall_seconds FROM results WHERE job_id = ?");
         r.bind(job_id);
-        out["result"] = r.step() ? json{{"flow_rate_kg_s", nullable(r.opt_real(0))},
+        // A jammed run (or one whose fit failed) has no flow rate: null, never a number.
+        out["result"] = r.step() ? json{{"flow_rate_kg_s", r.integer(1) != 0 ? nullable(r.opt_real(0)) : json(nullptr)},
                                         {"flow_valid", r.integer(1) != 0},
                                         {"flow_r_squared", nullable(r.opt_real(2))},
                                         {"beverloo_kg_s", nullable(r.opt_real(3))},

@@ -22,6 +22,8 @@ struct Submission {
 struct SubmitPolicy {
     std::size_t max_study_bytes = 1 << 20;
     int max_failures = 3;                          // stored per job (QueueConfig::max_failures)
+    // A case estimated above this many particle-steps is refused (silo::estimated_cost); 0: no limit.
+    double max_particle_steps = silo::kDefaultMaxParticleSteps;
 };
 
 class StudyCatalog {

@@ -22,6 +22,8 @@ std::string worker_usage(const std::string& program) {
            "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
            "  --lease S              lease length with --db (default 30; the server sets its own)\n"
            "  --max-failures N       with --db: attempts that may fail before a job is failed (default 3)\n"
+           "  --max-lost-attempts N  with --db: attempts whose worker vanished (lease expired) before a job\n"
+           "                         is failed (default 10; not counted as failures)\n"
            "  --retry-backoff S      with --db: delay before the first retry (default 5)\n"
            "  --poll S               wait between claims when the queue is empty (default 1)\n"
            "  --progress-every S     wall seconds between progress reports (default 2)\n"
@@ -33,7 +35,7 @@ std::string worker_usage(const std::string& program) {
 int run_worker_cli(const std::string& program, const std::vector<std::string>& args, const CaseRunner& runner) {
     try {
         CliArgs cli(args,
-                    {"db", "server", "token", "checkpoint-dir", "checkpoint-every", "lease", "max-failures",
+                    {"db", "server", "token", "checkpoint-dir", "checkpoint-every", "lease", "max-failures", "max-lost-attempts",
                      "retry-backoff", "poll", "max-jobs", "worker-id", "progress-every"},
                     {"once", "help"});
         if (cli.flag("help")) {
@@ -50,6 +52,8 @@ int run_worker_cli(const std::string& program, const std::vector<std::string>& a
         QueueConfig queue;
         queue.lease_s = cli.number("lease", queue.lease_s, 1, 86400);
         queue.max_failures = static_cast<int>(cli.integer("max-failures", queue.max_failures, 1, 1000));
+        queue.max_lost_attempts =
+            static_cast<int>(cli.integer("max-lost-attempts", queue.max_lost_attempts, 1, 1000));
         queue.retry_backoff_s = cli.number("retry-backoff", queue.retry_backoff_s, 0, 86400);
 
         WorkerOptions options;

@@ -17,6 +17,7 @@
 #include "silo/outlet_counter.hpp"
 #include "silo/silo_model.hpp"
 #include "silo/snapshot_series.hpp"
+#include "silo/study.hpp"
 
 namespace granary::silo {
 
@@ -430,6 +431,11 @@ SiloResult SiloRun::run() {
 }  // namespace
 
 SiloResult run_silo_case(const SiloCase& c, const RunHooks& hooks) {
+    // A case payload is read without range checks; the thread count is the one that can take
+    // the process down (the OpenMP runtime crashes) instead of failing the case.
+    if (c.run.threads < 1 || c.run.threads > kMaxThreads)
+        throw StudyError("/run/threads", "must lie in [1, " + std::to_string(kMaxThreads) + "] (got " +
+                                             std::to_string(c.run.threads) + ")");
     SiloRun run(c, hooks);
     return run.run();
 }

@@ -25,6 +25,7 @@ using json = nlohmann::json;
 
 constexpr long long kMaxParticles = 5'000'000;   // ~1 KB each in the engine: about 5 GB, under 8 GiB
 constexpr std::size_t kMaxCases = 1000;
+constexpr double kMaxSamples = 1e6;              // mass-vs-time records of one discharge
 
 // What a study file describes before scaling and matrix expansion.
 struct Draft {
@@ -50,7 +51,7 @@ const detail::Codec<Draft>& study_codec() {
             field<Draft>("/particles/diameter_ratio", AT(c.diameter_ratio), detail::greater_than(1)),
             field<Draft>("/particles/fines_fraction", AT(c.fines_fraction),
                          detail::interval(0, 1, false, false)),
-            field<Draft>("/particles/fill_mass_kg", AT(fill_mass_kg), detail::positive()),
+            field<Draft>("/particles/fill_mass_kg", AT(fill_mass_kg), detail::interval(1e-6, 1e3, false, false)),
             field<Draft>("/run/replicates", AT(replicates), detail::at_least(1)),
             field<Draft>("/run/scale", AT(c.scale), detail::interval(0, 1, true, false)),
             field<Draft>("/run/scale_geometry", AT(c.scale_geometry))};
@@ -262,6 +263,13 @@ void check_run(const Draft& d, const SiloCase& c) {
         fail(d.at("/run/flow_fit_high"), "must be above flow_fit_low");
     if (c.run.sample_interval_s < c.run.time_step_s)
         fail(d.at("/run/sample_interval_s"), "is shorter than the time step");
+    if (c.run.max_discharge_time_s / c.run.sample_interval_s > kMaxSamples)
+        fail(d.at("/run/sample_interval_s"), "max_discharge_time_s / sample_interval_s is more than " +
+                                                 format_number(kMaxSamples) + " samples");
+    if (c.run.vtk_interval_s > 0 && c.run.vtk_interval_s < c.run.sample_interval_s)
+        fail(d.at("/run/vtk_interval_s"), "is shorter than sample_interval_s (0: no snapshots)");
+    if (c.run.segregation_slice_s > 0 && c.run.segregation_slice_s < c.run.sample_interval_s)
+        fail(d.at("/run/segregation_slice_s"), "is shorter than sample_interval_s (0: segregation_samples slices)");
     for (const SpeciesSpec& s : c.species) {
         const double t_r = rayleigh_time(smallest_sphere_diameter(s) / 2, s.material);
         if (c.run.time_step_s > t_r)
@@ -272,7 +280,30 @@ void check_run(const Draft& d, const SiloCase& c) {
     }
 }
 
-void check_case(const Draft& d, const SiloCase& c) {
+void check_cost(const Draft& d, const SiloCase& c, const StudyLimits& limits) {
+    if (!(limits.max_particle_steps > 0)) return;
+    const CaseCost cost = estimated_cost(c);
+    if (cost.particle_steps <= limits.max_particle_steps) return;
+    // Name the longest phase limit: the likeliest thing to lower.
+    std::string longest = "/run/max_discharge_time_s";
+    if (c.run.max_fill_time_s > std::max(c.run.max_settle_time_s, c.run.max_discharge_time_s))
+        longest = "/run/max_fill_time_s";
+    else if (c.run.max_settle_time_s > c.run.max_discharge_time_s)
+        longest = "/run/max_settle_time_s";
+    char numbers[160];
+    std::snprintf(numbers, sizeof numbers, "%.3g particle-steps (%lld particles x %.3g steps)", cost.particle_steps,
+                  cost.particles, cost.steps);
+    char limit[32];
+    std::snprintf(limit, sizeof limit, "%.3g", limits.max_particle_steps);
+    fail(d.at(longest), "case " + c.name + " may cost up to " + numbers + ": (max_fill_time_s " +
+                            format_number(c.run.max_fill_time_s) + " + max_settle_time_s " +
+                            format_number(c.run.max_settle_time_s) + " + max_discharge_time_s " +
+                            format_number(c.run.max_discharge_time_s) + ") / time_step_s " +
+                            format_number(c.run.time_step_s) + "; the limit is " + limit +
+                            " (max_particle_steps); lower the time limits, the fill mass or the scale");
+}
+
+void check_case(const Draft& d, const SiloCase& c, const StudyLimits& limits) {
     if (c.fines_fraction > 0 && c.diameter_ratio == 0)
         fail(d.at("/particles/diameter_ratio"), "required when fines_fraction > 0");
     check_species(d, c.species[0], "/particles/coarse");
@@ -285,6 +316,13 @@ void check_case(const Draft& d, const SiloCase& c) {
              "case " + c.name + " needs about " + std::to_string(n) + " particles (fill " +
                  format_number(c.fill_mass_kg) + " kg); the limit is " + std::to_string(kMaxParticles) +
                  " (~1 KB each); lower the fill mass or the scale");
+    if (n < 1)
+        fail(d.at("/particles/fill_mass_kg"), "case " + c.name + " fills " + format_number(c.fill_mass_kg) +
+                                                  " kg, less than one particle; raise the fill mass or the scale");
+    if (c.run.seed > static_cast<std::uint64_t>(INT64_MAX))
+        fail(d.at("/run/seed"), "case " + c.name + " (replicate " + std::to_string(c.replicate) + ") would run with seed " +
+                                    std::to_string(c.run.seed) + ", above 2^63 - 1 (the largest seed a case may have)");
+    check_cost(d, c, limits);
 }
 
 // ---- expansion ----
@@ -318,7 +356,8 @@ void for_each_point(const std::vector<Axis>& axes, Visit visit) {
     }
 }
 
-std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes) {
+std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes,
+                             const StudyLimits& limits) {
     const std::string count_at = axes.empty() ? "/run/replicates" : "/matrix";
     std::size_t points = 1;
     for (const Axis& a : axes) points = std::min(points * a.values.size(), kMaxCases + 1);
@@ -340,7 +379,7 @@ std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vecto
                      "more than " + std::to_string(kMaxCases) + " cases (matrix points x replicates)");
             for (int r = 0; r < d.replicates; ++r) {
                 SiloCase c = build_case(d, name, r);
-                check_case(d, c);
+                check_case(d, c, limits);
                 if (!seen.insert({c.name, r}).second)
                     fail(e.name ? e.where + "/name" : (axes.empty() ? e.where : "/matrix"),
                          "two cases are both named " + c.name);
@@ -358,7 +397,7 @@ std::vector<std::string> detail::study_field_paths() {
     return paths;
 }
 
-Study parse_study(const json& file) {
+Study parse_study(const json& file, const StudyLimits& limits) {
     if (!file.is_object()) fail("/", "a study file must be a JSON object");
     if (file.contains("format_version") && file["format_version"] != 1)
         fail("/format_version", "only format_version 1 is known");
@@ -368,18 +407,18 @@ Study parse_study(const json& file) {
     Draft base;
     study_codec().read(file, "", base, detail::kStudyMode, &base.origin, kTopLevelKeys);
     const std::vector<Axis> axes = read_matrix(file, base);
-    study.cases = expand(read_entries(file, base), axes);
+    study.cases = expand(read_entries(file, base), axes, limits);
     return study;
 }
 
-Study parse_study_text(const std::string& text) {
+Study parse_study_text(const std::string& text, const StudyLimits& limits) {
     json file;
     try {
         file = json::parse(text);
     } catch (const json::parse_error& e) {
         throw StudyError("/", std::string("malformed JSON: ") + e.what());
     }
-    return parse_study(file);
+    return parse_study(file, limits);
 }
 
 long long estimated_particle_count(const SiloCase& c) {
@@ -392,6 +431,19 @@ long long estimated_particle_count(const SiloCase& c) {
         n += c.fill_mass_kg * s.mass_fraction / m * spheres_per_grain(s);   // spheres, clump members included
     }
     return n >= static_cast<double>(LLONG_MAX) ? LLONG_MAX : static_cast<long long>(std::floor(n));
+}
+
+}  // namespace granary::silo
+
+namespace granary::silo {
+
+CaseCost estimated_cost(const SiloCase& c) {
+    CaseCost cost;
+    cost.particles = estimated_particle_count(c);
+    const double simulated_s = c.run.max_fill_time_s + c.run.max_settle_time_s + c.run.max_discharge_time_s;
+    cost.steps = c.run.time_step_s > 0 ? simulated_s / c.run.time_step_s : HUGE_VAL;
+    cost.particle_steps = static_cast<double>(cost.particles) * cost.steps;
+    return cost;
 }
 
 }  // namespace granary::silo

@@ -25,8 +25,32 @@ struct Study {
     std::vector<SiloCase> cases;    // one per matrix point and replicate
 };
 
-Study parse_study(const nlohmann::json& study_file);   // throws StudyError
-Study parse_study_text(const std::string& text);       // malformed JSON -> StudyError("/", ...)
+// The most threads a case may ask for: more only crash the OpenMP runtime.
+inline constexpr int kMaxThreads = 1024;
+
+// What a case can cost, as an upper bound: the particles its fill plans (clump members
+// included), times the steps its phase time limits allow at its time step.
+struct CaseCost {
+    long long particles = 0;
+    double steps = 0.0;              // (max_fill + max_settle + max_discharge time) / time step
+    double particle_steps = 0.0;     // particles x steps
+};
+CaseCost estimated_cost(const SiloCase& c);
+
+// Default cap on a case's particle-steps, at submission (granary-server max_particle_steps,
+// granary run --max-particle-steps). At the engine's 2-5 M particle-steps per second on a core,
+// 1e13 is one to two months of one core: above every shipped study (the thesis's full-size cases
+// A-H cost up to about 6e12), well below a case that could never finish.
+inline constexpr double kDefaultMaxParticleSteps = 1e13;
+
+// Checks beyond the file itself, chosen by whoever accepts the study.
+struct StudyLimits {
+    double max_particle_steps = 0.0;   // refuse a case whose estimated_cost is above; 0: no limit
+};
+
+// Throw StudyError. A stored study is re-read without limits, as it was accepted.
+Study parse_study(const nlohmann::json& study_file, const StudyLimits& limits = {});
+Study parse_study_text(const std::string& text, const StudyLimits& limits = {});   // malformed JSON -> "/"
 
 // Lossless round trip of a case (the job payload in the queue).
 nlohmann::json case_to_json(const SiloCase& c);

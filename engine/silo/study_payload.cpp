@@ -75,22 +75,25 @@ Table<FillingSpec> filling_table() {
 Table<RunControl> run_table() {
     using R = RunControl;
     const Check<double> fraction = interval(0, 1, false, false);
-    return {field<R>("/time_step_s", AT(time_step_s), positive()),
+    // Physically sane bounds: DEM time steps of grains from 0.1 mm upwards are 1e-8 s or more;
+    // a phase longer than 1000 s of simulated time is no silo discharge (a thesis case runs 30 s).
+    const Check<double> phase_time = interval(0, 1000, true, false);
+    return {field<R>("/time_step_s", AT(time_step_s), interval(1e-8, 1e-3, false, false)),
             field<R>("/max_time_step_fraction_of_rayleigh", AT(max_time_step_fraction_of_rayleigh),
                      interval(0, 1, true, false)),
             field<R>("/settle_kinetic_energy_per_particle_j", AT(settle_kinetic_energy_per_particle_j),
                      positive()),
-            field<R>("/max_fill_time_s", AT(max_fill_time_s), positive()),
-            field<R>("/max_settle_time_s", AT(max_settle_time_s), positive()),
-            field<R>("/max_discharge_time_s", AT(max_discharge_time_s), positive()),
-            field<R>("/jam_time_s", AT(jam_time_s), positive()),
+            field<R>("/max_fill_time_s", AT(max_fill_time_s), phase_time),
+            field<R>("/max_settle_time_s", AT(max_settle_time_s), phase_time),
+            field<R>("/max_discharge_time_s", AT(max_discharge_time_s), phase_time),
+            field<R>("/jam_time_s", AT(jam_time_s), phase_time),
             field<R>("/sample_interval_s", AT(sample_interval_s), positive()),
-            field<R>("/segregation_samples", AT(segregation_samples), at_least(1)),
+            field<R>("/segregation_samples", AT(segregation_samples), between(1, 10000)),
             field<R>("/segregation_slice_s", AT(segregation_slice_s), non_negative()),
             field<R>("/flow_fit_low", AT(flow_fit_low), fraction),
             field<R>("/flow_fit_high", AT(flow_fit_high), fraction),
             field<R>("/vtk_interval_s", AT(vtk_interval_s), non_negative()),
-            field<R>("/threads", AT(threads), at_least(1)),
+            field<R>("/threads", AT(threads), between(1, kMaxThreads)),
             field<R>("/force_lanes", AT(force_lanes), at_least(1)),
             field<R>("/speed_skin_cap", AT(speed_skin_cap), interval(1, 8, false, false)),
             field<R>("/seed", AT(seed))};

@@ -6,6 +6,7 @@
 
 #include "queue.hpp"
 #include "result_store.hpp"
+#include "study_catalog.hpp"
 #include "silo/study.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"
@@ -129,6 +130,86 @@ TEST(Processes, AWorkerKilledMidJobLosesNothingAndTheResumedResultIsIdentical) {
     EXPECT_EQ(first_steps[0], 0);
     EXPECT_GT(first_steps[1], steps * 4 / 10 - 2);
     EXPECT_TRUE(fs::is_empty(checkpoint_dir));
+}
+
+TEST(Processes, AJobWhoseWorkersAreKilledMoreOftenThanMaxFailuresStillSucceedsOnce) {
+    TempDir dir;
+    const std::string db = dir.file("lost.db");
+    json one_job = small_study_json("lost", 1);
+    one_job["matrix"] = {{"diameter_ratio", {2.16}}, {"fines_fraction", {0.1}}};
+    submit_to_db(db, one_job.dump());   // max_failures 3 (the default)
+    const int steps = 100;
+    auto env = fake_env(dir, steps, 0.02);   // 2 s uninterrupted
+    std::vector<std::string> argv{fake_worker_binary(), "--db", db, "--lease", "1", "--checkpoint-every", "0.05",
+                                  "--poll", "0.05"};
+
+    // kill -9 three times in a row, each victim a little further on (it resumes from the checkpoint).
+    for (int kill = 1; kill <= 3; ++kill) {
+        Child victim(argv, dir.file("victim" + std::to_string(kill) + ".log"), env);
+        const std::string beyond = "SELECT COUNT(*) FROM progress p JOIN attempts a ON a.id = p.attempt_id"
+                                   " WHERE a.number = " + std::to_string(kill) +
+                                   " AND p.fraction_done > " + std::to_string(0.2 * kill);
+        ASSERT_TRUE(wait_until([&] { return db_count(db, beyond) > 0; }, 30)) << victim.log();
+        victim.signal(SIGKILL);
+        ASSERT_TRUE(victim.wait(10));
+    }
+    argv.push_back("--once");
+    Child rescuer(argv, dir.file("rescuer.log"), env);
+    auto code = rescuer.wait(60);
+    ASSERT_TRUE(code) << rescuer.log();
+    EXPECT_EQ(*code, 0) << rescuer.log();
+
+    EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"), 1);
+    EXPECT_EQ(db_count(db, "SELECT failures FROM jobs"), 0);
+    EXPECT_EQ(db_count(db, "SELECT lost_attempts FROM jobs"), 3);
+    EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM attempts WHERE state = 'lease_expired'"), 3);
+    EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM attempts WHERE state = 'succeeded'"), 1);
+    EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM results"), 1);
+
+    // Bit-identical to an uninterrupted run, and each attempt went on from where the last stopped.
+    server::Store store(db);
+    server::Statement c = store.prepare("SELECT case_json FROM jobs WHERE id = 1");
+    c.step();
+    silo::SiloCase the_case = silo::case_from_json(json::parse(c.text(0)));
+    EXPECT_EQ(silo::result_to_json(*server::ResultStore(store).load(1)),
+              silo::result_to_json(FakeRunner({steps, 0, ""})(the_case, {})));
+    std::vector<int> first_steps;
+    for (const auto& s : fake_starts(dir.file("fake.log"))) first_steps.push_back(s.step);
+    ASSERT_EQ(first_steps.size(), 4u);
+    for (std::size_t i = 1; i < first_steps.size(); ++i) EXPECT_GT(first_steps[i], first_steps[i - 1]);
+    json job = server::StudyCatalog(store).job(1);
+    std::vector<bool> lost;
+    for (const auto& a : job["attempts"]) lost.push_back(a["lost"].get<bool>());
+    EXPECT_EQ(lost, (std::vector<bool>{true, true, true, false}));
+}
+
+TEST(Processes, GranaryRunRefusesAStudyThatCouldNeverFinishNamingTheField) {
+    TempDir dir;
+    struct Bad {
+        std::string pointer;
+        json value;
+    };
+    for (const Bad& b : std::vector<Bad>{{"/run/threads", 100000},
+                                        {"/run/time_step_s", 4.9e-324},
+                                        {"/run/max_discharge_time_s", 1.8e308},
+                                        {"/particles/fill_mass_kg", 4.9e-324}}) {
+        json study = small_study_json("never", 1);
+        study[json::json_pointer(b.pointer)] = b.value;
+        write_text(dir.file("never.json"), study.dump());
+        auto r = run_command({client_binary(), "run", dir.file("never.json"), "--db", dir.file("never.db"), "--out",
+                              dir.file("out")},
+                             dir.file("run.log"), 30);
+        EXPECT_EQ(r.code, 3) << r.output;
+        EXPECT_NE(r.output.find(b.pointer), std::string::npos) << r.output;
+    }
+    // Over the cost limit it is told: the default, or one given on the command line.
+    write_text(dir.file("ok.json"), small_study("tight", 1));
+    auto tight = run_command({client_binary(), "run", dir.file("ok.json"), "--db", dir.file("never.db"), "--out",
+                              dir.file("out"), "--max-particle-steps", "1000"},
+                             dir.file("tight.log"), 30);
+    EXPECT_EQ(tight.code, 3) << tight.output;
+    EXPECT_NE(tight.output.find("max_particle_steps"), std::string::npos) << tight.output;
+    EXPECT_EQ(db_count(dir.file("never.db"), "SELECT COUNT(*) FROM studies"), 0);
 }
 
 TEST(Processes, SigtermCheckpointsReleasesTheJobAndExitsCleanly) {

@@ -42,7 +42,7 @@ TEST(Store, ReopeningAppliesNothingTwiceAndKeepsTheInstanceId) {
     Store again(dir.file("g.db"));
     Statement s = again.prepare("SELECT COUNT(*) FROM schema_version");
     s.step();
-    EXPECT_EQ(s.integer(0), Store::latest_schema_version());
+    EXPECT_EQ(s.integer(0), Store::migration_count());
     EXPECT_EQ(again.instance_id(), id);
 }
 

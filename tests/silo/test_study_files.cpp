@@ -129,3 +129,13 @@ TEST(StudyFiles, SchemaAndFormatDocumentEveryField) {
         EXPECT_NE(doc.find("`" + key + "`"), std::string::npos) << key << " missing from study-format.md";
     }
 }
+
+TEST(StudyFiles, EveryShippedStudyPassesTheDefaultCostLimit) {
+    for (const char* name : {"thesis.json", "calibration.json", "quick.json"}) {
+        const Study s = parse_study_text(read_text(std::string("studies/") + name), {kDefaultMaxParticleSteps});
+        double most = 0;
+        for (const SiloCase& c : s.cases) most = std::max(most, estimated_cost(c).particle_steps);
+        EXPECT_LT(most, kDefaultMaxParticleSteps) << name;
+        std::printf("%s: the costliest case is estimated at %.3g particle-steps\n", name, most);
+    }
+}

@@ -131,6 +131,28 @@ std::vector<BadInput> bad_inputs() {
         {"empty matrix list", with(v, "/matrix/diameter_ratio", json::array()), "/matrix/diameter_ratio"},
         {"empty cases list", with(v, "/cases", json::array()), "/cases"},
         {"unknown format version", with(v, "/format_version", 2), "/format_version"},
+        // Inputs that could never finish, or crash every worker that runs them.
+        {"100000 threads", with(v, "/run/threads", 100000), "/run/threads"},
+        {"1025 threads", with(v, "/run/threads", 1025), "/run/threads"},
+        {"denormal time step", with(v, "/run/time_step_s", 4.9e-324), "/run/time_step_s"},
+        {"time step below 1e-8 s", with(v, "/run/time_step_s", 9e-9), "/run/time_step_s"},
+        {"huge discharge limit", with(v, "/run/max_discharge_time_s", 1.8e308), "/run/max_discharge_time_s"},
+        {"huge fill limit", with(v, "/run/max_fill_time_s", 1.8e308), "/run/max_fill_time_s"},
+        {"huge settle limit in a case entry",
+         with(v, "/cases", json::parse(R"([{"name": "slow", "run": {"max_settle_time_s": 1e300}}])")),
+         "/cases/0/run/max_settle_time_s"},
+        {"jam time above 1000 s", with(v, "/run/jam_time_s", 1001), "/run/jam_time_s"},
+        {"denormal fill mass", with(v, "/particles/fill_mass_kg", 4.9e-324), "/particles/fill_mass_kg"},
+        {"fill of less than one particle", with(v, "/particles/fill_mass_kg", 1e-6), "/particles/fill_mass_kg"},
+        {"fill mass above 1000 kg", with(v, "/particles/fill_mass_kg", 1001), "/particles/fill_mass_kg"},
+        {"seed above 2^63 - 1", with(v, "/run/seed", 18446744073709551615ULL), "/run/seed"},
+        {"a replicate's seed above 2^63 - 1",
+         with(with(v, "/run/seed", 9223372036854775807ULL), "/run/replicates", 2), "/run/seed"},
+        {"a million segregation samples", with(v, "/run/segregation_samples", 1000000), "/run/segregation_samples"},
+        {"snapshots faster than the samples", with(v, "/run/vtk_interval_s", 1e-5), "/run/vtk_interval_s"},
+        {"slices shorter than the samples", with(v, "/run/segregation_slice_s", 1e-5), "/run/segregation_slice_s"},
+        {"more than a million samples", with(with(v, "/run/time_step_s", 1e-6), "/run/sample_interval_s", 1e-5),
+         "/run/sample_interval_s"},
     };
 }
 
@@ -211,5 +233,51 @@ TEST(StudyValidation, ReasonsSayWhatIsWrong) {
     } catch (const StudyError& e) {
         EXPECT_NE(e.reason.find("Rayleigh"), std::string::npos) << e.reason;
         EXPECT_NE(e.reason.find("fines"), std::string::npos) << e.reason;
+    }
+}
+
+TEST(StudyValidation, TheLargestSeedIsKeptExactly) {
+    const std::uint64_t largest = 9223372036854775807ULL;   // 2^63 - 1
+    const Study s = parse_study(with(valid_study(), "/run/seed", largest));
+    ASSERT_EQ(s.cases.size(), 1u);
+    EXPECT_EQ(s.cases[0].run.seed, largest);
+    EXPECT_EQ(case_from_json(case_to_json(s.cases[0])).run.seed, largest);
+}
+
+TEST(StudyValidation, ThreadsUpTo1024AreAccepted) {
+    EXPECT_EQ(parse_study(with(valid_study(), "/run/threads", 1024)).cases[0].run.threads, 1024);
+}
+
+TEST(StudyCost, IsParticlesTimesTheStepsTheTimeLimitsAllow) {
+    const SiloCase c = parse_study(valid_study()).cases[0];
+    const CaseCost cost = estimated_cost(c);
+    EXPECT_EQ(cost.particles, estimated_particle_count(c));
+    EXPECT_GT(cost.particles, 1000);
+    const double steps = (c.run.max_fill_time_s + c.run.max_settle_time_s + c.run.max_discharge_time_s) / c.run.time_step_s;
+    EXPECT_DOUBLE_EQ(cost.steps, steps);
+    EXPECT_DOUBLE_EQ(cost.particle_steps, steps * static_cast<double>(cost.particles));
+}
+
+TEST(StudyCost, ACaseOverTheLimitIsRefusedNamingItsLongestPhaseLimit) {
+    const json v = valid_study();
+    const double cost = estimated_cost(parse_study(v).cases[0]).particle_steps;
+    EXPECT_NO_THROW(parse_study(v, {cost}));   // at the limit is allowed
+    EXPECT_NO_THROW(parse_study(v, {}));       // no limit: a stored study re-read
+    try {
+        parse_study(v, {cost / 2});
+        FAIL() << "accepted a case over the cost limit";
+    } catch (const StudyError& e) {
+        EXPECT_EQ(e.field, "/run/max_discharge_time_s");
+        EXPECT_NE(e.reason.find("particle-steps"), std::string::npos) << e.reason;
+        EXPECT_NE(e.reason.find("max_particle_steps"), std::string::npos) << e.reason;
+    }
+    // Where a case entry set the longest limit, the pointer leads there.
+    json entry = with(v, "/cases", json::parse(R"([{"name": "short"}, {"name": "long", "run": {"max_fill_time_s": 900}}])"));
+    try {
+        parse_study(entry, {cost * 2});
+        FAIL() << "accepted a case over the cost limit";
+    } catch (const StudyError& e) {
+        EXPECT_EQ(e.field, "/cases/1/run/max_fill_time_s") << e.reason;
+        EXPECT_NE(e.reason.find("case long"), std::string::npos) << e.reason;
     }
 }
