@@ -47,22 +47,23 @@ double JobQueue::now_in_transaction() {
     const double wall = c.wall_s(), monotonic = c.monotonic_s();
     const std::string boot = c.boot_id();
     Statement last = store_.prepare("SELECT wall_s, monotonic_s, boot_id FROM queue_clock WHERE id = 1");
-    if (last.step() && last.text(2) == boot && monotonic >= last.real(1)) {
-        // Both clocks advance together; a difference is a step of the wall clock (NTP, an
-        // operator, a VM restored). Reading the two clocks is not atomic: tolerate a little.
+    bool same_boot = last.step() && last.text(2) == boot && monotonic >= last.real(1);
+    if (same_boot) {
+        // Both clocks advance together (NTP slews both); a difference is a step of the wall
+        // clock (NTP, an operator, a VM restored). Reading the two is not atomic: tolerate a little.
         const double step = (wall - last.real(0)) - (monotonic - last.real(1));
-        if (std::abs(step) > kClockStepTolerance_s) {
-            store_.prepare("UPDATE jobs SET lease_expires_at = lease_expires_at + ?1 WHERE state = 'running'")
-                .bind(step)
-                .run();
-            store_.prepare("UPDATE jobs SET not_before = not_before + ?1 WHERE state = 'queued' AND not_before > 0")
-                .bind(step)
-                .run();
-            store_.prepare("UPDATE attempts SET heartbeat_at = heartbeat_at + ?1 WHERE state = 'running'")
-                .bind(step)
-                .run();
-        }
+        if (std::abs(step) <= kClockStepTolerance_s) return wall;   // the common case writes nothing
+        store_.prepare("UPDATE jobs SET lease_expires_at = lease_expires_at + ?1 WHERE state = 'running'")
+            .bind(step)
+            .run();
+        store_.prepare("UPDATE jobs SET not_before = not_before + ?1 WHERE state = 'queued' AND not_before > 0")
+            .bind(step)
+            .run();
+        store_.prepare("UPDATE attempts SET heartbeat_at = heartbeat_at + ?1 WHERE state = 'running'")
+            .bind(step)
+            .run();
     }
+    // A new reference: the first transaction, a reboot, or after shifting by a step.
     store_
         .prepare("INSERT INTO queue_clock (id, wall_s, monotonic_s, boot_id) VALUES (1, ?1, ?2, ?3)"
                  " ON CONFLICT (id) DO UPDATE SET wall_s = ?1, monotonic_s = ?2, boot_id = ?3")
@@ -151,9 +152,9 @@ LeaseOutcome JobQueue::lost(const std::string& lease_token) {
 
 LeaseOutcome JobQueue::heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_in_transaction();
         auto held = find_held(lease_token);
-        if (!held) return lost(lease_token);
+        if (!held) return lost(lease_token);   // refused: changes nothing
+        double now = now_in_transaction();
         store_.prepare("UPDATE jobs SET lease_expires_at = ?, updated_at = ? WHERE id = ?")
             .bind(now + config_.lease_s, now, held->job_id)
             .run();
@@ -184,9 +185,9 @@ LeaseOutcome JobQueue::heartbeat(const std::string& lease_token, const std::opti
 
 LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::SiloResult& result) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_in_transaction();
         auto held = find_held(lease_token);
-        if (!held) return lost(lease_token);
+        if (!held) return lost(lease_token);   // refused: changes nothing
+        double now = now_in_transaction();
         store_
             .prepare("UPDATE jobs SET state = 'done', lease_token = NULL, lease_expires_at = NULL, finished_at = ?,"
                      " updated_at = ?, last_error = NULL, error_kind = NULL WHERE id = ?")
@@ -210,9 +211,9 @@ LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::Silo
 
 LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& error, bool deterministic) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_in_transaction();
         auto held = find_held(lease_token);
-        if (!held) return lost(lease_token);
+        if (!held) return lost(lease_token);   // refused: changes nothing
+        double now = now_in_transaction();
         int failures = held->failures + 1;
         bool final = deterministic || failures >= held->max_failures;
         std::string state = final ? "failed" : "queued";
@@ -233,9 +234,9 @@ LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& e
 
 LeaseOutcome JobQueue::release(const std::string& lease_token) {
     return store_.write([&]() -> LeaseOutcome {
-        double now = now_in_transaction();
         auto held = find_held(lease_token);
-        if (!held) return lost(lease_token);
+        if (!held) return lost(lease_token);   // refused: changes nothing
+        double now = now_in_transaction();
         requeue_in_transaction(held->job_id, now);
         store_.prepare("UPDATE attempts SET state = 'interrupted', ended_at = ? WHERE id = ?")
             .bind(now, held->attempt_id)

@@ -39,8 +39,9 @@ CaseCost estimated_cost(const SiloCase& c);
 
 // Default cap on a case's particle-steps, at submission (granary-server max_particle_steps,
 // granary run --max-particle-steps). At the engine's 2-5 M particle-steps per second on a core,
-// 1e13 is one to two months of one core: above every shipped study (the thesis's full-size cases
-// A-H cost up to about 6e12), well below a case that could never finish.
+// 1e13 is one to two months of a core: above every shipped study (the costliest, a full-size
+// thesis case, is estimated at 4.5e12; calibration 2.6e12; quick 4e9), below a case that could
+// never finish.
 inline constexpr double kDefaultMaxParticleSteps = 1e13;
 
 // Checks beyond the file itself, chosen by whoever accepts the study.
