@@ -7,10 +7,11 @@
 -- not in failures. Reset, like failures, by a user's retry.
 ALTER TABLE jobs ADD COLUMN lost_attempts INTEGER NOT NULL DEFAULT 0;
 
--- One row: the wall and monotonic clocks as last read by a queue transaction on this machine.
--- When the wall clock moves by more than the monotonic one (a clock step), the next
--- transaction shifts every lease and back-off by the step, so no lease expires or outlives
--- its length because of it. boot_id tells a monotonic clock restarted by a reboot.
+-- One row: a reading of the wall and monotonic clocks of this machine, taken together. When
+-- the wall clock has since moved by more than the monotonic one (a clock step), the next queue
+-- transaction shifts every lease and back-off by the step and takes a new reading, so no lease
+-- expires or outlives its length because of it. boot_id tells a monotonic clock restarted by a
+-- reboot (a new reading, nothing shifted). jobs.failures now counts failed attempts only.
 CREATE TABLE queue_clock (
     id          INTEGER PRIMARY KEY CHECK (id = 1),
     wall_s      REAL NOT NULL,

@@ -119,9 +119,9 @@ TEST_F(LimitsOverHttp, InputsThatCouldNeverFinishAreRefusedByFieldAndStoreNothin
     const std::vector<Bad> bad{
         {study_with("/run/threads", 100000), "/run/threads"},
         {study_with("/run/time_step_s", 4.9e-324), "/run/time_step_s"},
-        {study_with("/run/max_discharge_time_s", 1.8e308), "/run/max_discharge_time_s"},
-        {study_with("/run/max_fill_time_s", 1.8e308), "/run/max_fill_time_s"},
-        {study_with("/run/max_settle_time_s", 1.8e308), "/run/max_settle_time_s"},
+        {study_with("/run/max_discharge_time_s", 1.79e308), "/run/max_discharge_time_s"},
+        {study_with("/run/max_fill_time_s", 1.79e308), "/run/max_fill_time_s"},
+        {study_with("/run/max_settle_time_s", 1.79e308), "/run/max_settle_time_s"},
         {study_with("/particles/fill_mass_kg", 4.9e-324), "/particles/fill_mass_kg"},
         {study_with("/run/seed", 9223372036854775808ULL), "/run/seed"},   // 2^63
         // Within every bound, but 1000 s of fill, settle and discharge at 1e-6 s is over the default cost limit.

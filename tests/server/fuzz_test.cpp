@@ -55,7 +55,7 @@ std::vector<BadRequest> study_mutations() {
         {[](json& s) { s["run"]["threads"] = 0; }, "threads"},
         {[](json& s) { s["run"]["threads"] = 100000; }, "threads"},
         {[](json& s) { s["run"]["time_step_s"] = 4.9e-324; }, "time_step_s"},
-        {[](json& s) { s["run"]["max_discharge_time_s"] = 1.8e308; }, "max_discharge_time_s"},
+        {[](json& s) { s["run"]["max_discharge_time_s"] = 1.79e308; }, "max_discharge_time_s"},
         {[](json& s) { s["particles"]["fill_mass_kg"] = 4.9e-324; }, "fill_mass_kg"},
         {[](json& s) { s["run"]["seed"] = 18446744073709551615ULL; }, "seed"},
         {[](json& s) { s["run"]["speed_skin_cap"] = 0.5; }, "speed_skin_cap"},

@@ -191,7 +191,7 @@ TEST(Processes, GranaryRunRefusesAStudyThatCouldNeverFinishNamingTheField) {
     };
     for (const Bad& b : std::vector<Bad>{{"/run/threads", 100000},
                                         {"/run/time_step_s", 4.9e-324},
-                                        {"/run/max_discharge_time_s", 1.8e308},
+                                        {"/run/max_discharge_time_s", 1.79e308},
                                         {"/particles/fill_mass_kg", 4.9e-324}}) {
         json study = small_study_json("never", 1);
         study[json::json_pointer(b.pointer)] = b.value;
