@@ -41,6 +41,9 @@ void add_run_options(CLI::App& run, RunCommandLine& r) {
     cli::add_number(run, "--checkpoint-every", r.options.checkpoint_every_s, 0.01, 86400,
                     "wall seconds between checkpoints");
     cli::add_number(run, "--lease", r.queue.lease_s, 1, 86400, "lease of the in-process worker");
+    cli::add_number(run, "--max-particle-steps", r.policy.max_particle_steps, 0, 1e30,
+                    "refuse a case estimated above this many particle-steps, particles x steps its time\n"
+                    "limits allow (as granary-server; 0: no limit)");
 }
 
 namespace {
@@ -94,6 +97,7 @@ int run_command(const RunCommandLine& r, const server::CaseRunner& runner) {
     // Mesh files the study names by local path go into the database; the study names them by hash.
     const server::LocalStudy local = server::resolve_mesh_files(read_file(file), fs::path(file).parent_path());
     const std::string& text = local.text;
+    const server::SubmitPolicy& policy = r.policy;
 
     std::atomic<bool> stop{false};
     server::StopSignals signals([&] {
@@ -110,7 +114,7 @@ int run_command(const RunCommandLine& r, const server::CaseRunner& runner) {
         // The same file against the same database is the same study: re-running resumes it.
         if (!r.fresh) key = "granary-run:" + server::sha256_hex(text);
         json submitted = server::StudyCatalog(store).submit(
-            {text, fs::path(file).filename().string(), key}, server::SubmitPolicy{});
+            {text, fs::path(file).filename().string(), key}, policy);
         study_id = submitted["id"].get<std::int64_t>();
         std::fprintf(stderr, "granary: study %lld (%s), %d jobs, %s%s\n", static_cast<long long>(study_id),
                      submitted["name"].get<std::string>().c_str(), submitted["jobs_total"].get<int>(),

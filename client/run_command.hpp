@@ -6,6 +6,7 @@
 
 #include "command_line.hpp"
 #include "queue.hpp"
+#include "study_catalog.hpp"
 #include "worker.hpp"
 
 namespace granary::client {
@@ -15,6 +16,7 @@ struct RunCommandLine {
     bool fresh = false;
     server::QueueConfig queue;
     server::WorkerOptions options;
+    server::SubmitPolicy policy;   // its cost limit (--max-particle-steps)
 };
 
 // "granary run"'s arguments and options on its subcommand.

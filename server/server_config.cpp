@@ -1,5 +1,6 @@
 #include "server_config.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -23,6 +24,9 @@ void apply_config_file(const std::string& path, ServerConfig& c) {
         if (auto v = r.optional_string("host")) c.host = *v;
         if (auto v = r.optional_integer("port")) c.port = static_cast<int>(*v);
         if (auto v = r.optional_string("token")) c.api.token = *v;
+        if (auto v = r.optional_boolean("protect_reads")) c.api.protect_reads = *v;
+        if (auto v = r.optional_integer("max_lost_attempts")) c.api.queue.max_lost_attempts = static_cast<int>(*v);
+        if (auto v = r.optional_number("max_particle_steps")) c.api.max_particle_steps = *v;
         if (auto v = r.optional_integer("threads")) c.threads = static_cast<int>(*v);
         if (auto v = r.optional_number("lease_s")) c.api.queue.lease_s = *v;
         if (auto v = r.optional_integer("max_failures")) c.api.queue.max_failures = static_cast<int>(*v);
@@ -55,8 +59,9 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     auto* port = cli::add_integer(app, "--port", flags.port, 0, 65535, "port (0 picks a free one)");
     app.add_option("--port-file", flags.port_file, "write the bound port here once listening")->type_name("PATH");
     app.add_option("--config", config_file,
-                   "JSON settings: db, host, port, token, threads, lease_s, max_failures, retry_backoff_s, "
-                   "max_study_bytes, max_body_bytes, max_mesh_bytes")
+                   "JSON settings: db, host, port, token, protect_reads, threads, lease_s, max_failures,\n"
+                   "max_lost_attempts, retry_backoff_s, max_particle_steps, max_study_bytes, max_body_bytes,\n"
+                   "max_mesh_bytes")
         ->type_name("FILE");
     auto* token = app.add_option("--token", flags.api.token,
                                  "bearer token for writes (default $GRANARY_TOKEN; else one is generated)")
@@ -65,6 +70,13 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
                                   "seconds a claim lives without a heartbeat");
     auto* max_failures = cli::add_integer(app, "--max-failures", flags.api.queue.max_failures, 1, 1000,
                                           "failed attempts before a job is failed for good");
+    auto* protect_reads = app.add_flag("--protect-reads", flags.api.protect_reads,
+                                       "reads need the token from loopback too (behind a reverse proxy)");
+    auto* max_lost = cli::add_integer(app, "--max-lost-attempts", flags.api.queue.max_lost_attempts, 1, 1000,
+                                      "attempts whose worker vanished (lease expired) before a job is failed;\n"
+                                      "they do not count as failures");
+    auto* max_cost = cli::add_number(app, "--max-particle-steps", flags.api.max_particle_steps, 0, 1e30,
+                                     "refuse a case estimated above this many particle-steps (0: no limit)");
     auto* backoff = cli::add_number(app, "--retry-backoff", flags.api.queue.retry_backoff_s, 0, 86400,
                                     "seconds before the first retry of a failed job, doubling");
     auto* threads = cli::add_integer(app, "--threads", flags.threads, 1, 256, "request threads");
@@ -80,6 +92,9 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     if (token->count()) c.api.token = flags.api.token;
     if (lease->count()) c.api.queue.lease_s = flags.api.queue.lease_s;
     if (max_failures->count()) c.api.queue.max_failures = flags.api.queue.max_failures;
+    if (protect_reads->count()) c.api.protect_reads = true;
+    if (max_lost->count()) c.api.queue.max_lost_attempts = flags.api.queue.max_lost_attempts;
+    if (max_cost->count()) c.api.max_particle_steps = flags.api.max_particle_steps;
     if (backoff->count()) c.api.queue.retry_backoff_s = flags.api.queue.retry_backoff_s;
     if (threads->count()) c.threads = flags.threads;
 
@@ -87,6 +102,10 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     check(c.threads >= 1 && c.threads <= 256, "threads must be 1-256");
     check(c.api.queue.lease_s >= 1, "lease must be at least 1 s");
     check(c.api.queue.max_failures >= 1, "max_failures must be at least 1");
+    check(c.api.queue.max_lost_attempts >= 1 && c.api.queue.max_lost_attempts <= 1000,
+          "max_lost_attempts must be 1-1000");
+    check(std::isfinite(c.api.max_particle_steps) && c.api.max_particle_steps >= 0,
+          "max_particle_steps must be a finite number >= 0 (0: no limit)");
     check(c.api.queue.retry_backoff_s >= 0, "retry_backoff_s must not be negative");
     check(c.api.max_study_bytes >= 1024 && c.api.max_body_bytes >= c.api.max_study_bytes,
           "need 1024 <= max_study_bytes <= max_body_bytes");

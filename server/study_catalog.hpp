@@ -24,6 +24,8 @@ struct SubmitPolicy {
     std::size_t max_study_bytes = 1 << 20;         // the study without its inline meshes
     int max_failures = 3;                          // stored per job (QueueConfig::max_failures)
     MeshLimits meshes;                             // each inline mesh
+    // A case estimated above this many particle-steps is refused (silo::estimated_cost); 0: no limit.
+    double max_particle_steps = silo::kDefaultMaxParticleSteps;
 };
 
 class StudyCatalog {

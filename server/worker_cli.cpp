@@ -28,6 +28,9 @@ void add_worker_options(CLI::App& app, WorkerCommandLine& w) {
     cli::add_number(app, "--lease", w.queue.lease_s, 1, 86400, "lease length with --db (the server sets its own)");
     cli::add_integer(app, "--max-failures", w.queue.max_failures, 1, 1000,
                      "with --db: attempts that may fail before a job is failed");
+    cli::add_integer(app, "--max-lost-attempts", w.queue.max_lost_attempts, 1, 1000,
+                     "with --db: attempts whose worker vanished (lease expired) before a job is failed;\n"
+                     "they do not count as failures");
     cli::add_number(app, "--retry-backoff", w.queue.retry_backoff_s, 0, 86400,
                     "with --db: seconds before the first retry, doubling");
     cli::add_number(app, "--poll", w.options.idle_poll_s, 0.01, 3600,
