@@ -39,6 +39,9 @@ add_custom_command(
   VERBATIM)
 
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The HTTP/1.1 connection layer granary-server serves the API with (server/http/http_server.hpp).
+file(GLOB HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp)
+list(APPEND SERVER_SOURCES ${HTTP_SOURCES})
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER})
 # The engine version recorded with every result (provenance); set by the top-level CMakeLists.

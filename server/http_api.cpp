@@ -5,6 +5,8 @@
 #include <charconv>
 
 #include "diagnosis_service.hpp"
+#include "http/percent_encoding.hpp"
+#include "http/router.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
 #include "json_fields.hpp"
@@ -45,29 +47,10 @@ void send_error(Response& res, int status, const std::string& field, const std::
     send_json(res, status, error_body(field, reason));
 }
 
-int hex_value(char c) {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-}
-
 std::string url_decode(const std::string& text, const std::string& field) {
-    std::string out;
-    for (std::size_t i = 0; i < text.size(); ++i) {
-        if (text[i] == '+') {
-            out.push_back(' ');
-        } else if (text[i] == '%') {
-            int hi = i + 2 < text.size() ? hex_value(text[i + 1]) : -1;
-            int lo = i + 2 < text.size() ? hex_value(text[i + 2]) : -1;
-            if (hi < 0 || lo < 0) throw bad_request(field, "malformed percent-encoding");
-            out.push_back(static_cast<char>(hi * 16 + lo));
-            i += 2;
-        } else {
-            out.push_back(text[i]);
-        }
-    }
-    return out;
+    auto decoded = http::percent_decode(text, true);
+    if (!decoded) throw bad_request(field, "malformed percent-encoding");
+    return *decoded;
 }
 
 // "/api/studies/12": the id must be a positive decimal integer.
@@ -158,35 +141,35 @@ std::function<void(const Request&, Response&)> HttpApi::wrap(std::set<std::strin
     };
 }
 
-void HttpApi::get(httplib::Server& server, const std::string& pattern, std::set<std::string> query_keys,
+void HttpApi::get(http::Router& server, const std::string& pattern, std::set<std::string> query_keys,
                   Route route) {
     server.Get(pattern, wrap(std::move(query_keys), std::move(route)));
 }
 
-void HttpApi::post(httplib::Server& server, const std::string& pattern, std::set<std::string> query_keys,
+void HttpApi::post(http::Router& server, const std::string& pattern, std::set<std::string> query_keys,
                    Route route) {
     server.Post(pattern, wrap(std::move(query_keys), std::move(route)));
 }
 
-void HttpApi::install(httplib::Server& server) {
+void HttpApi::install(http::Router& server) {
     server.set_payload_max_length(config_.max_body_bytes);
 
     // Writes always need the token; reads need it only from outside this machine.
     server.set_pre_routing_handler([this](const Request& req, Response& res) {
         bool read = req.method == "GET" || req.method == "HEAD";
         if (req.path == "/healthz" || (read && is_loopback_address(req.remote_addr)) || authorized(req))
-            return httplib::Server::HandlerResponse::Unhandled;
+            return http::Router::HandlerResponse::Unhandled;
         res.set_header("WWW-Authenticate", "Bearer");
         send_error(res, 401, "Authorization",
                    req.has_header("Authorization") ? "wrong bearer token"
                                                    : "missing 'Authorization: Bearer <token>' (the server's "
                                                      "GRANARY_TOKEN)");
-        return httplib::Server::HandlerResponse::Handled;
+        return http::Router::HandlerResponse::Handled;
     });
 
-    // httplib's own refusals (no route, body too large, unparsable request) get a JSON body too.
-    server.set_error_handler(httplib::Server::HandlerWithResponse([this](const Request& req, Response& res) {
-        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    // The router's own answers (no route, wrong method) get a JSON body too.
+    server.set_error_handler(http::Router::HandlerWithResponse([this](const Request& req, Response& res) {
+        if (!res.body.empty()) return http::Router::HandlerResponse::Unhandled;
         switch (res.status) {
             case 404: send_error(res, 404, "path", "no endpoint " + req.method + " " + req.path); break;
             case 413:
@@ -194,10 +177,15 @@ void HttpApi::install(httplib::Server& server) {
                            "request body is larger than " + std::to_string(config_.max_body_bytes) + " bytes");
                 break;
             case 400: send_error(res, 400, "request", "malformed HTTP request"); break;
+            case 405: send_error(res, 405, "method", res.reason); break;
             default: send_error(res, res.status, "request", "refused (HTTP " + std::to_string(res.status) + ")"); break;
         }
-        return httplib::Server::HandlerResponse::Handled;
+        return http::Router::HandlerResponse::Handled;
     }));
+    // Requests the connection layer refuses while reading them (limits, framing, deadlines).
+    server.set_refusal_handler([](const Request&, Response& res, const std::string& field, const std::string& reason) {
+        send_error(res, res.status, field, reason);
+    });
     server.set_exception_handler([](const Request&, Response& res, std::exception_ptr ep) {
         std::string what = "unknown exception";
         try {
@@ -216,7 +204,7 @@ void HttpApi::install(httplib::Server& server) {
     worker_routes(server);
 }
 
-void HttpApi::service_routes(httplib::Server& server) {
+void HttpApi::service_routes(http::Router& server) {
     get(server, "/healthz", {}, [](const Request&, Response& res, Store& store, const Query&) {
         send_json(res, 200,
                   {{"status", "ok"}, {"schema_version", store.schema_version()}, {"engine_version", engine_version()}});
@@ -227,7 +215,7 @@ void HttpApi::service_routes(httplib::Server& server) {
     });
 }
 
-void HttpApi::study_routes(httplib::Server& server) {
+void HttpApi::study_routes(http::Router& server) {
     post(server, "/api/studies", {"file"}, [this](const Request& req, Response& res, Store& store, const Query& q) {
         Submission sub;
         sub.text = req.body;
@@ -299,7 +287,7 @@ void HttpApi::study_routes(httplib::Server& server) {
     });
 }
 
-void HttpApi::diagnosis_routes(httplib::Server& server) {
+void HttpApi::diagnosis_routes(http::Router& server) {
     get(server, R"(/api/diagnoses/([^/]+))", {}, [](const Request& req, Response& res, Store& store, const Query&) {
         send_json(res, 200, DiagnosisCatalog(store).diagnosis(parse_id(req.matches[1], "diagnosis_id")));
     });
@@ -316,7 +304,7 @@ void HttpApi::diagnosis_routes(httplib::Server& server) {
          });
 }
 
-void HttpApi::job_routes(httplib::Server& server) {
+void HttpApi::job_routes(http::Router& server) {
     get(server, R"(/api/jobs/([^/]+))", {}, [](const Request& req, Response& res, Store& store, const Query&) {
         send_json(res, 200, StudyCatalog(store).job(parse_id(req.matches[1], "job_id")));
     });
@@ -340,7 +328,7 @@ void HttpApi::job_routes(httplib::Server& server) {
     });
 }
 
-void HttpApi::worker_routes(httplib::Server& server) {
+void HttpApi::worker_routes(http::Router& server) {
     // 200 with the lease's state, or 409 when the lease is no longer this attempt's.
     auto lease_reply = [](Response& res, const LeaseOutcome& out) {
         if (out.held) return send_json(res, 200, {{"state", out.job_state}});

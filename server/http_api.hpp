@@ -10,10 +10,13 @@
 #include "store_pool.hpp"
 
 namespace httplib {
-class Server;
 struct Request;
 struct Response;
 }  // namespace httplib
+
+namespace granary::server::http {
+class Router;
+}
 
 namespace granary::server {
 
@@ -28,25 +31,26 @@ class HttpApi {
 public:
     HttpApi(const std::string& db_path, ApiConfig config);
 
-    // Registers every route and the auth, error and size-limit handling on the server.
-    void install(httplib::Server& server);
+    // Registers every route and the auth, error and size-limit handling on the router
+    // (server/http/router.hpp), which the connection layer (server/http/http_server.hpp) serves.
+    void install(http::Router& server);
     // Gives jobs with expired leases back to the queue; the server calls it periodically.
     int reap_expired();
 
 private:
     struct Query;
     using Route = std::function<void(const httplib::Request&, httplib::Response&, Store&, const Query&)>;
-    void get(httplib::Server& server, const std::string& pattern, std::set<std::string> query_keys, Route route);
-    void post(httplib::Server& server, const std::string& pattern, std::set<std::string> query_keys, Route route);
+    void get(http::Router& server, const std::string& pattern, std::set<std::string> query_keys, Route route);
+    void post(http::Router& server, const std::string& pattern, std::set<std::string> query_keys, Route route);
     std::function<void(const httplib::Request&, httplib::Response&)> wrap(std::set<std::string> query_keys,
                                                                           Route route);
     bool authorized(const httplib::Request& req) const;
 
-    void study_routes(httplib::Server& server);
-    void job_routes(httplib::Server& server);
-    void diagnosis_routes(httplib::Server& server);
-    void worker_routes(httplib::Server& server);
-    void service_routes(httplib::Server& server);
+    void study_routes(http::Router& server);
+    void job_routes(http::Router& server);
+    void diagnosis_routes(http::Router& server);
+    void worker_routes(http::Router& server);
+    void service_routes(http::Router& server);
 
     ApiConfig config_;
     StorePool pool_;

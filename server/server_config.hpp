@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "http/limits.hpp"
 #include "http_api.hpp"
 
 namespace granary::server {
@@ -13,9 +14,10 @@ struct ServerConfig {
     std::string host = "127.0.0.1";
     int port = 8080;                    // 0: any free port (see port_file)
     std::string port_file;              // written with the bound port once listening
-    int threads = 8;                    // request threads
+    int threads = 8;                    // request threads for user routes (worker routes have http.worker_threads)
     bool token_generated = false;       // no token was configured: one was made for this run
     ApiConfig api;
+    http::Limits http;                  // the connection layer's deadlines and bounds (server/API.md, "Limits")
 };
 
 // Throws UsageError with the offending flag or config field.

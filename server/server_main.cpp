@@ -1,6 +1,4 @@
 // granary-server: the queue and results over HTTP.
-#include <httplib.h>
-
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -11,6 +9,7 @@
 
 #include "cli_args.hpp"
 #include "diagnosis_service.hpp"
+#include "http/http_server.hpp"
 #include "http_api.hpp"
 #include "server_config.hpp"
 #include "stop_signals.hpp"
@@ -28,33 +27,32 @@ int main(int argc, char** argv) {
         return help ? 0 : 2;
     }
     try {
-        httplib::Server http;
         std::mutex mutex;
         std::condition_variable stopped;
         bool stopping = false;
+        std::atomic<http::Server*> serving{nullptr};
+        // Before any other thread starts (they inherit its blocked signal mask).
         StopSignals signals([&] {
             {
                 std::lock_guard lock(mutex);
                 stopping = true;
             }
             stopped.notify_all();
-            http.stop();
+            if (auto* server = serving.load()) server->stop();
         });
 
         HttpApi api(config.db_path, config.api);   // opens the database and applies migrations
-        api.install(http);
-        http.new_task_queue = [threads = config.threads] { return new httplib::ThreadPool(threads); };
-        http.set_read_timeout(15, 0);   // a stalled client cannot hold a request thread for long
-        http.set_write_timeout(60, 0);
-
-        int port = config.port;
-        if (port == 0) {
-            port = http.bind_to_any_port(config.host);
-            if (port < 0) throw std::runtime_error("cannot bind " + config.host);
-        } else if (!http.bind_to_port(config.host, port)) {
-            throw std::runtime_error("cannot bind " + config.host + ":" + std::to_string(port) +
-                                     " (in use, or not an address of this machine)");
+        http::Router router;
+        api.install(router);
+        http::Limits limits = config.http;
+        limits.user_threads = config.threads;
+        http::Server http(router, limits);
+        serving = &http;
+        {
+            std::lock_guard lock(mutex);
+            if (stopping) http.stop();   // a signal came before the server existed
         }
+        const int port = http.bind(config.host, config.port);
         if (!config.port_file.empty()) {
             std::ofstream out(config.port_file + ".tmp");
             out << port << "\n";
@@ -90,7 +88,8 @@ int main(int argc, char** argv) {
         orchestrator_options.queue = config.api.queue;
         DiagnosisOrchestrator orchestrator(config.db_path, orchestrator_options);
         std::thread diagnoses([&] { orchestrator.run(stop_diagnoses); });
-        bool ok = http.listen_after_bind();
+        http.run();
+        serving = nullptr;
         {
             std::lock_guard lock(mutex);
             stopping = true;
@@ -100,7 +99,6 @@ int main(int argc, char** argv) {
         reaper.join();
         diagnoses.join();
         std::fprintf(stderr, "granary-server: stopped\n");
-        (void)ok;   // false after stop() too; a failed bind was reported above
         return 0;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "granary-server: %s\n", e.what());

@@ -1,9 +1,11 @@
 #pragma once
-// The HTTP API served from a thread of the test process, on a free loopback port.
+// The HTTP API served from a thread of the test process, on a free loopback port, by the
+// same connection layer as granary-server.
 #include <httplib.h>
 
 #include <thread>
 
+#include "http/http_server.hpp"
 #include "http_api.hpp"
 #include "test_env.hpp"
 
@@ -13,13 +15,11 @@ class InProcessServer {
 public:
     static constexpr const char* kToken = "in-process-token";
 
-    InProcessServer(const std::string& db_path, server::ApiConfig config = default_config())
-        : api_(db_path, config) {
-        api_.install(http_);
-        port_ = http_.bind_to_any_port("127.0.0.1");
-        if (port_ <= 0) throw std::runtime_error("cannot bind a loopback port");
-        thread_ = std::thread([this] { http_.listen_after_bind(); });
-        if (!wait_until([&] { return http_.is_running(); }, 10)) throw std::runtime_error("server did not start");
+    InProcessServer(const std::string& db_path, server::ApiConfig config = default_config(),
+                    server::http::Limits limits = {})
+        : api_(db_path, config), http_(install(api_, router_), limits) {
+        port_ = http_.bind("127.0.0.1", 0);   // listening from here: requests queue until run() takes them
+        thread_ = std::thread([this] { http_.run(); });
     }
     ~InProcessServer() {
         http_.stop();
@@ -39,8 +39,14 @@ public:
     server::HttpApi& api() { return api_; }
 
 private:
+    static const server::http::Router& install(server::HttpApi& api, server::http::Router& router) {
+        api.install(router);
+        return router;
+    }
+
     server::HttpApi api_;
-    httplib::Server http_;
+    server::http::Router router_;
+    server::http::Server http_;
     int port_ = 0;
     std::thread thread_;
 };
