@@ -176,7 +176,7 @@ void RequestReader::header_line(const std::string& line) {
     auto colon = line.find(':');
     if (colon == std::string::npos) return fail(400, "headers", "a header line without ':'");
     std::string name = line.substr(0, colon);
-    if (!is_token(name)) return fail(400, "headers", "'" + name.substr(0, 64) + "' is not a header name");
+    if (!is_token(name)) return fail(400, "headers", name.substr(0, 64).insert(0, 1, '\'') + "' is not a header name");
     std::string value = trim(line.substr(colon + 1));
     for (unsigned char c : value)
         if ((c < 0x20 && c != '\t') || c == 0x7f) return fail(400, name, "contains a control character");

@@ -8,6 +8,8 @@
 #include <sys/socket.h>
 
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"
@@ -188,6 +190,8 @@ TEST(ConnectionLayer, SixtyFourSlowClientsDelayNeitherHealthNorAWorkersLease) {
     auto code = worker.wait(30);
     ASSERT_TRUE(code) << worker.log();
     EXPECT_EQ(*code, 0) << worker.log();
+    std::printf("[ measured ] /healthz answered within 1 s: %d of %d; slow connections reopened: %d\n", fast, polls,
+                reconnects.load());
     EXPECT_GE(fast, polls * 95 / 100) << fast << " of " << polls << " health checks answered within 1 s";
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"), 4) << worker.log();
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM attempts WHERE state = 'lease_expired'"), 0) << server.process().log();
@@ -213,10 +217,13 @@ TEST(ConnectionLayer, ThreeHundredThousandHeadersGet431WhileReadAndTheServerStay
         },
         40 * kMiB, 20);
     auto [status, body] = c.response();
+    const std::size_t growth = peak_rss_bytes(server.process().pid()) - peak_before;
+    std::printf("[ measured ] %d header lines (%zu bytes) sent before the answer %d; peak RSS growth %zu KiB\n", header,
+                sent, status, growth >> 10);
     EXPECT_EQ(status, 431) << body;
     EXPECT_EQ(error_field(body), "headers") << body;
     EXPECT_LT(sent, 8 * kMiB) << "the server read far past its header limit before answering";
-    EXPECT_LT(peak_rss_bytes(server.process().pid()) - peak_before, 10 * kMiB);
+    EXPECT_LT(growth, 10 * kMiB);
     EXPECT_EQ(loopback_client(server.port()).Get("/healthz")->status, 200);
 }
 
@@ -233,10 +240,13 @@ TEST(ConnectionLayer, AHundredMebibyteChunkedBodyGets413WhileReadAndIsNeverBuffe
     const std::string chunk = "10000\r\n" + std::string(0x10000, 'x') + "\r\n";   // 64 KiB of data
     std::size_t sent = c.send_until_answered([&] { return chunk; }, 100 * kMiB, 20);
     auto [status, body] = c.response();
+    const std::size_t growth = peak_rss_bytes(server.process().pid()) - peak_before;
+    std::printf("[ measured ] %zu chunked bytes sent before the answer %d; peak RSS growth %zu KiB\n", sent, status,
+                growth >> 10);
     EXPECT_EQ(status, 413) << body;
     EXPECT_EQ(error_field(body), "body") << body;
     EXPECT_LT(sent, 50 * kMiB) << "the answer came only after most of the body";
-    EXPECT_LT(peak_rss_bytes(server.process().pid()) - peak_before, 10 * kMiB);
+    EXPECT_LT(growth, 10 * kMiB);
     EXPECT_EQ(loopback_client(server.port()).Get("/healthz")->status, 200);
 }
 
@@ -357,6 +367,76 @@ TEST(ConnectionLayer, MalformedFramingGets400And405NamesTheMethods) {
         EXPECT_EQ(error_field(body), k.field) << body;
     }
     EXPECT_EQ(server.reader().Get("/healthz")->status, 200);
+}
+
+TEST(ConnectionLayer, WorkerRoutesAnswerWhileEveryUserThreadIsBusyAndAFullQueueGets503) {
+    server::http::Router router;
+    std::mutex mutex;
+    std::condition_variable released;
+    bool release = false;
+    std::atomic<int> inside{0};
+    router.Get("/slow", [&](const httplib::Request&, httplib::Response& res) {
+        ++inside;
+        std::unique_lock lock(mutex);
+        released.wait_for(lock, std::chrono::seconds(10), [&] { return release; });
+        res.set_content("slow", "text/plain");
+    });
+    router.Post("/api/worker/heartbeat",
+                [](const httplib::Request&, httplib::Response& res) { res.set_content("beat", "text/plain"); });
+    router.set_refusal_handler([](const httplib::Request&, httplib::Response& res, const std::string& field,
+                                  const std::string&) { res.set_content(field, "text/plain"); });
+    server::http::Limits limits;
+    limits.user_threads = 2;
+    limits.worker_threads = 1;
+    limits.max_queued_requests = 1;
+    server::http::Server http(router, limits);
+    const int port = http.bind("127.0.0.1", 0);
+    std::thread serve([&] { http.run(); });
+
+    // Two requests hold both user threads, a third waits in the queue, a fourth is refused.
+    std::vector<std::unique_ptr<RawConnection>> slow;
+    for (int i = 0; i < 3; ++i) {
+        slow.push_back(std::make_unique<RawConnection>(port));
+        ASSERT_TRUE(slow.back()->send("GET /slow HTTP/1.1\r\nHost: a\r\n\r\n"));
+    }
+    ASSERT_TRUE(wait_until([&] { return inside == 2; }, 5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));   // the third is read and queued
+    RawConnection refused(port);
+    ASSERT_TRUE(refused.send("GET /slow HTTP/1.1\r\nHost: a\r\n\r\n"));
+    auto [busy, field] = refused.response(3);
+    EXPECT_EQ(busy, 503);
+    EXPECT_EQ(field, "server");
+
+    RawConnection worker(port);
+    auto asked = Clock::now();
+    ASSERT_TRUE(worker.send("POST /api/worker/heartbeat HTTP/1.1\r\nHost: a\r\nContent-Length: 0\r\n\r\n"));
+    auto [beat, body] = worker.response(3);
+    EXPECT_EQ(beat, 200);
+    EXPECT_EQ(body, "beat");
+    EXPECT_LT(seconds_since(asked), 1.0);
+
+    {
+        std::lock_guard lock(mutex);
+        release = true;
+    }
+    released.notify_all();
+    for (auto& c : slow) EXPECT_EQ(c->response(5), std::make_pair(200, std::string("slow")));
+    http.stop();
+    serve.join();
+}
+
+TEST(ConnectionLayer, AConnectionClosesAfterItsKeepAliveRequests) {
+    TempDir dir;
+    server::http::Limits limits;
+    limits.max_keep_alive_requests = 2;
+    InProcessServer server(dir.file("keepalive.db"), InProcessServer::default_config(), limits);
+    RawConnection c(server.port());
+    ASSERT_TRUE(c.send("GET /healthz HTTP/1.1\r\nHost: a\r\n\r\n"));
+    EXPECT_EQ(c.response().first, 200);
+    ASSERT_TRUE(c.send("GET /healthz HTTP/1.1\r\nHost: a\r\n\r\n"));
+    std::string last = c.until_closed(3);
+    EXPECT_EQ(last.rfind("HTTP/1.1 200 ", 0), 0u) << last;
+    EXPECT_NE(last.find("Connection: close\r\n"), std::string::npos) << last;
 }
 
 }  // namespace
