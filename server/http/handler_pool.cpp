@@ -3,6 +3,7 @@
 namespace granary::server::http {
 
 HandlerPool::HandlerPool(int threads, std::size_t max_queued) : max_queued_(max_queued) {
+    idle_ = static_cast<std::size_t>(threads);   // a thread not started yet is as free as one waiting
     for (int i = 0; i < threads; ++i)
         threads_.emplace_back([this] {
             for (;;) {
@@ -13,8 +14,11 @@ HandlerPool::HandlerPool(int threads, std::size_t max_queued) : max_queued_(max_
                     if (stopping_) return;
                     task = std::move(queue_.front());
                     queue_.pop_front();
+                    --idle_;
                 }
                 task();
+                std::lock_guard lock(mutex_);
+                ++idle_;
             }
         });
 }
@@ -24,7 +28,8 @@ HandlerPool::~HandlerPool() { shutdown(); }
 bool HandlerPool::submit(std::function<void()> task) {
     {
         std::lock_guard lock(mutex_);
-        if (stopping_ || queue_.size() >= max_queued_) return false;
+        // Tasks that idle threads are about to take do not count as waiting.
+        if (stopping_ || queue_.size() >= max_queued_ + idle_) return false;
         queue_.push_back(std::move(task));
     }
     ready_.notify_one();

@@ -28,6 +28,7 @@ private:
     std::mutex mutex_;
     std::condition_variable ready_;
     std::deque<std::function<void()>> queue_;
+    std::size_t idle_ = 0;   // threads waiting for a task
     bool stopping_ = false;
     std::vector<std::thread> threads_;
 };

@@ -55,6 +55,37 @@ TEST(ServerConfig, MistakesNameTheirSetting) {
     EXPECT_NE(message({"--config", dir.file("missing.json")}).find("cannot read"), std::string::npos);
 }
 
+TEST(ServerConfig, ConnectionLimitsComeFromTheFileAndAreChecked) {
+    unsetenv("GRANARY_TOKEN");
+    testing::TempDir dir;
+    testing::write_text(dir.file("c.json"), R"({"header_timeout_s": 2.5, "body_timeout_s": 30, "max_header_bytes": 4096,
+                                               "max_header_count": 20, "max_connections": 50,
+                                               "max_connections_per_client": 5, "worker_threads": 2})");
+    ServerConfig c = load_server_config({"--config", dir.file("c.json")});
+    EXPECT_EQ(c.http.header_timeout_s, 2.5);
+    EXPECT_EQ(c.http.body_timeout_s, 30);
+    EXPECT_EQ(c.http.max_header_bytes, 4096u);
+    EXPECT_EQ(c.http.max_header_count, 20u);
+    EXPECT_EQ(c.http.max_connections, 50);
+    EXPECT_EQ(c.http.max_connections_per_client, 5);
+    EXPECT_EQ(c.http.worker_threads, 2);
+    auto refusal = [&](const std::string& settings) {
+        testing::write_text(dir.file("bad.json"), settings);
+        try {
+            load_server_config({"--config", dir.file("bad.json")});
+        } catch (const UsageError& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    EXPECT_NE(refusal(R"({"header_timeout_s": 0})").find("header_timeout_s"), std::string::npos);
+    EXPECT_NE(refusal(R"({"max_header_bytes": -1})").find("max_header_bytes"), std::string::npos);
+    EXPECT_NE(refusal(R"({"max_connections": 4, "max_connections_per_client": 5})").find("max_connections_per_client"),
+              std::string::npos);
+    EXPECT_NE(refusal(R"({"worker_threads": 0})").find("worker_threads"), std::string::npos);
+    EXPECT_NE(refusal(R"({"body_timeout_s": "long"})").find("body_timeout_s"), std::string::npos);
+}
+
 TEST(Eta, FromRunningJobsAndTheMeanDurationOfFinishedOnes) {
     EXPECT_EQ(estimate_eta_s({}, 0, std::nullopt, 0), 0.0);
     EXPECT_FALSE(estimate_eta_s({}, 3, std::nullopt, 0));   // nothing to go on yet

@@ -392,6 +392,18 @@ TEST(ConnectionLayer, WorkerRoutesAnswerWhileEveryUserThreadIsBusyAndAFullQueueG
     server::http::Server http(router, limits);
     const int port = http.bind("127.0.0.1", 0);
     std::thread serve([&] { http.run(); });
+    struct Stop {   // also when an assertion returns early
+        std::function<void()> f;
+        ~Stop() { f(); }
+    } stop{[&] {
+        {
+            std::lock_guard lock(mutex);
+            release = true;
+        }
+        released.notify_all();
+        http.stop();
+        serve.join();
+    }};
 
     // Two requests hold both user threads, a third waits in the queue, a fourth is refused.
     std::vector<std::unique_ptr<RawConnection>> slow;
@@ -399,7 +411,7 @@ TEST(ConnectionLayer, WorkerRoutesAnswerWhileEveryUserThreadIsBusyAndAFullQueueG
         slow.push_back(std::make_unique<RawConnection>(port));
         ASSERT_TRUE(slow.back()->send("GET /slow HTTP/1.1\r\nHost: a\r\n\r\n"));
     }
-    ASSERT_TRUE(wait_until([&] { return inside == 2; }, 5));
+    ASSERT_TRUE(wait_until([&] { return inside == 2; }, 5)) << inside;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));   // the third is read and queued
     RawConnection refused(port);
     ASSERT_TRUE(refused.send("GET /slow HTTP/1.1\r\nHost: a\r\n\r\n"));
@@ -421,8 +433,6 @@ TEST(ConnectionLayer, WorkerRoutesAnswerWhileEveryUserThreadIsBusyAndAFullQueueG
     }
     released.notify_all();
     for (auto& c : slow) EXPECT_EQ(c->response(5), std::make_pair(200, std::string("slow")));
-    http.stop();
-    serve.join();
 }
 
 TEST(ConnectionLayer, AConnectionClosesAfterItsKeepAliveRequests) {
