@@ -319,7 +319,14 @@ void Server::read_some(Connection& c) {
     const int fd = c.fd;
     for (int i = 0; i < kReadsPerEvent; ++i) {
         ssize_t n = ::recv(fd, read_buffer_.data(), read_buffer_.size(), 0);
-        if (n == 0) return close_connection(fd);   // the client is gone (mid-request or idle)
+        if (n == 0) {
+            // The client finished sending. Between requests that is the end; mid-request it may
+            // still read (a half-close), so it is told what was wrong.
+            if (!c.reader || !c.reader->started()) return close_connection(fd);
+            return refuse(c, 400, "request",
+                          c.in_body ? "the connection ended before the body was complete"
+                                    : "the connection ended before the headers were complete");
+        }
         if (n < 0) {
             if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return;
             return close_connection(fd);

@@ -435,6 +435,27 @@ TEST(ConnectionLayer, WorkerRoutesAnswerWhileEveryUserThreadIsBusyAndAFullQueueG
     for (auto& c : slow) EXPECT_EQ(c->response(5), std::make_pair(200, std::string("slow")));
 }
 
+TEST(ConnectionLayer, AClientThatDoesNotReadItsResponseIsCutOffAtTheWriteDeadline) {
+    server::http::Router router;
+    const std::size_t big = 64 * kMiB;
+    router.Get("/big", [&](const httplib::Request&, httplib::Response& res) {
+        res.set_content(std::string(big, 'b'), "text/plain");
+    });
+    server::http::Limits limits;
+    limits.write_timeout_s = 1;
+    server::http::Server http(router, limits);
+    const int port = http.bind("127.0.0.1", 0);
+    std::thread serve([&] { http.run(); });
+    RawConnection c(port);
+    ASSERT_TRUE(c.send("GET /big HTTP/1.1\r\nHost: a\r\n\r\n"));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));   // reading nothing, past the deadline
+    std::size_t received = c.until_closed(10).size();
+    http.stop();
+    serve.join();
+    EXPECT_GT(received, 0u);
+    EXPECT_LT(received, big) << "the whole response was written: no write deadline";
+}
+
 TEST(ConnectionLayer, AConnectionClosesAfterItsKeepAliveRequests) {
     TempDir dir;
     server::http::Limits limits;
