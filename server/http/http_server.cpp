@@ -421,8 +421,17 @@ void Server::take_completions() {
 }
 
 void Server::refuse(Connection& c, int status, const std::string& field, const std::string& reason) {
-    httplib::Request partial;
-    if (c.reader) partial = c.reader->request();
+    httplib::Request partial;   // what the error handler may name: never the body
+    if (c.reader) {
+        const httplib::Request& read = c.reader->request();
+        partial.method = read.method;
+        partial.path = read.path;
+        partial.target = read.target;
+        partial.version = read.version;
+        partial.headers = read.headers;
+    }
+    partial.remote_addr = c.address;
+    partial.remote_port = c.port;
     httplib::Response res = router_.refusal(partial, status, field, reason);
     c.reader.reset();   // frees whatever was read of the request
     std::string head = response_head(res, res.body.size(), false);
