@@ -5,10 +5,10 @@
 #include <charconv>
 
 #include "diagnosis_service.hpp"
-#include "http/percent_encoding.hpp"
-#include "http/router.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
+#include "http/percent_encoding.hpp"
+#include "http/router.hpp"
 #include "json_fields.hpp"
 #include "measured_catalog.hpp"
 #include "metrics.hpp"
@@ -168,15 +168,10 @@ void HttpApi::install(http::Router& server) {
     });
 
     // The router's own answers (no route, wrong method) get a JSON body too.
-    server.set_error_handler(http::Router::HandlerWithResponse([this](const Request& req, Response& res) {
+    server.set_error_handler(http::Router::HandlerWithResponse([](const Request& req, Response& res) {
         if (!res.body.empty()) return http::Router::HandlerResponse::Unhandled;
         switch (res.status) {
             case 404: send_error(res, 404, "path", "no endpoint " + req.method + " " + req.path); break;
-            case 413:
-                send_error(res, 413, "body",
-                           "request body is larger than " + std::to_string(config_.max_body_bytes) + " bytes");
-                break;
-            case 400: send_error(res, 400, "request", "malformed HTTP request"); break;
             case 405: send_error(res, 405, "method", res.reason); break;
             default: send_error(res, res.status, "request", "refused (HTTP " + std::to_string(res.status) + ")"); break;
         }
