@@ -213,11 +213,13 @@ void Server::run() {
             last_sweep = Clock::now();
         }
     }
-    // Handlers still running finish (their completions are dropped); then every socket closes.
+    // Handlers still running finish and their answers get one write attempt (a worker's
+    // "complete" that was stored should not look lost); queued requests are dropped.
     ::close(listen_fd_);
     listen_fd_ = -1;
     worker_pool_->shutdown();
     user_pool_->shutdown();
+    take_completions();
     std::vector<int> fds;
     for (auto& [fd, c] : connections_) fds.push_back(fd);
     for (int fd : fds) close_connection(fd);

@@ -28,7 +28,8 @@ public:
 
     // Listens on host:port (0: any free port); returns the port. Connections queue from here on.
     int bind(const std::string& host, int port);
-    // Serves until stop(); then lets running handlers finish and closes every connection.
+    // Serves until stop(); then lets running handlers finish, sends their answers where the
+    // socket takes them at once, and closes every connection.
     void run();
     // From any thread.
     void stop();

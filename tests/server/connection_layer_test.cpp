@@ -456,6 +456,26 @@ TEST(ConnectionLayer, AClientThatDoesNotReadItsResponseIsCutOffAtTheWriteDeadlin
     EXPECT_LT(received, big) << "the whole response was written: no write deadline";
 }
 
+TEST(ConnectionLayer, StoppingLetsARunningHandlerAnswer) {
+    server::http::Router router;
+    std::atomic<bool> started{false};
+    router.Post("/api/worker/complete", [&](const httplib::Request&, httplib::Response& res) {
+        started = true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        res.set_content("stored", "text/plain");
+    });
+    server::http::Server http(router, {});
+    const int port = http.bind("127.0.0.1", 0);
+    std::thread serve([&] { http.run(); });
+    RawConnection c(port);
+    ASSERT_TRUE(c.send("POST /api/worker/complete HTTP/1.1\r\nHost: a\r\nContent-Length: 0\r\n\r\n"));
+    bool running = wait_until([&] { return started.load(); }, 5);
+    http.stop();
+    serve.join();
+    ASSERT_TRUE(running);
+    EXPECT_EQ(c.response(3), std::make_pair(200, std::string("stored")));
+}
+
 TEST(ConnectionLayer, AConnectionClosesAfterItsKeepAliveRequests) {
     TempDir dir;
     server::http::Limits limits;
