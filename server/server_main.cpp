@@ -1,4 +1,7 @@
 // granary-server: the queue and results over HTTP.
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -46,6 +49,14 @@ int main(int argc, char** argv) {
         api.install(router);
         http::Limits limits = config.http;
         limits.user_threads = config.threads;
+        // Room for every connection the limits allow, besides the database and log files.
+        if (rlimit files{}; getrlimit(RLIMIT_NOFILE, &files) == 0) {
+            rlim_t wanted = static_cast<rlim_t>(limits.max_connections) + 64;
+            if (files.rlim_cur < wanted) {
+                files.rlim_cur = std::min(wanted, files.rlim_max);
+                setrlimit(RLIMIT_NOFILE, &files);
+            }
+        }
         http::Server http(router, limits);
         serving = &http;
         {
