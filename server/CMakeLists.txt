@@ -38,9 +38,20 @@ add_custom_command(
   COMMENT "Embedding schema migrations"
   VERBATIM)
 
+# The web page's files are compiled in too (see embed_web.cmake).
+file(GLOB WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*)
+set(WEB_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/granary_web_assets.hpp)
+add_custom_command(
+  OUTPUT ${WEB_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web -DOUT=${WEB_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  DEPENDS ${WEB_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  COMMENT "Embedding the web page"
+  VERBATIM)
+
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
-add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER})
+add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER} ${WEB_HEADER})
 # The engine version recorded with every result (provenance); set by the top-level CMakeLists.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/worker.cpp PROPERTIES
                             COMPILE_DEFINITIONS "GRANARY_GIT_HASH=\"${GRANARY_GIT_HASH}\"")

@@ -13,6 +13,7 @@
 #include "results_report.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
+#include "web_views.hpp"
 #include "wire.hpp"
 #include "worker.hpp"
 
@@ -174,7 +175,10 @@ void HttpApi::install(httplib::Server& server) {
     // Writes always need the token; reads need it only from outside this machine.
     server.set_pre_routing_handler([this](const Request& req, Response& res) {
         bool read = req.method == "GET" || req.method == "HEAD";
-        if (req.path == "/healthz" || (read && is_loopback_address(req.remote_addr)) || authorized(req))
+        // The page's own files hold no data (it reads through the API, asking for the token when
+        // a read needs it), so they load from anywhere.
+        bool page_file = read && find_web_asset(req.path) != nullptr;
+        if (req.path == "/healthz" || page_file || (read && is_loopback_address(req.remote_addr)) || authorized(req))
             return httplib::Server::HandlerResponse::Unhandled;
         res.set_header("WWW-Authenticate", "Bearer");
         send_error(res, 401, "Authorization",
@@ -214,6 +218,7 @@ void HttpApi::install(httplib::Server& server) {
     job_routes(server);
     diagnosis_routes(server);
     worker_routes(server);
+    page_routes(server);
 }
 
 void HttpApi::service_routes(httplib::Server& server) {
@@ -400,6 +405,28 @@ void HttpApi::worker_routes(httplib::Server& server) {
              r.finish();
              lease_reply(res, JobQueue(store, config_.queue).release(token));
          });
+}
+
+void HttpApi::page_routes(httplib::Server& server) {
+    // The page's files, from memory; "/" is index.html.
+    auto serve = [](const Request& req, Response& res) {
+        const WebAsset* asset = find_web_asset(req.path);
+        if (!asset) return send_error(res, 404, "path", "no endpoint " + req.method + " " + req.path);
+        res.status = 200;
+        res.set_header("Content-Security-Policy", std::string(web_content_security_policy()));
+        res.set_header("X-Content-Type-Options", "nosniff");
+        res.set_header("Referrer-Policy", "no-referrer");
+        res.set_header("Cache-Control", "no-cache");
+        res.set_content(std::string(asset->body), std::string(asset->content_type));
+    };
+    server.Get("/", serve);
+    server.Get(R"(/[a-z0-9_-]+\.(?:html|js|css|svg))", serve);
+    get(server, R"(/api/studies/([^/]+)/matrix)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        send_json(res, 200, study_matrix_json(store, parse_id(req.matches[1], "study_id")));
+    });
+    get(server, R"(/api/jobs/([^/]+)/series)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        send_json(res, 200, job_series_json(store, parse_id(req.matches[1], "job_id")));
+    });
 }
 
 }  // namespace granary::server

@@ -47,6 +47,7 @@ private:
     void diagnosis_routes(httplib::Server& server);
     void worker_routes(httplib::Server& server);
     void service_routes(httplib::Server& server);
+    void page_routes(httplib::Server& server);   // the web page (server/web) and the views it draws from
 
     ApiConfig config_;
     StorePool pool_;

@@ -294,7 +294,7 @@ json StudyCatalog::job(std::int64_t job_id) {
     });
 }
 
-std::string StudyCatalog::timeseries_csv(std::int64_t job_id) {
+silo::SiloResult StudyCatalog::done_result(std::int64_t job_id) {
     return store_.read([&] {
         Statement s = store_.prepare("SELECT state FROM jobs WHERE id = ?");
         s.bind(job_id);
@@ -303,25 +303,30 @@ std::string StudyCatalog::timeseries_csv(std::int64_t job_id) {
         if (!result)
             throw conflict("state", "job " + std::to_string(job_id) + " is " + s.text(0) +
                                         "; its time series exists once it is done");
-        std::ostringstream out;
-        out << "time_s,discharged_kg,inside_kg,particles_inside";
-        for (const auto& f : result->fill) out << ",discharged_kg_" << f.name;
-        for (const auto& f : result->fill) out << ",inside_kg_" << f.name;
-        out << "\n";
-        for (const auto& t : result->series) {
-            double discharged = 0.0, inside = 0.0;
-            for (double v : t.discharged_kg) discharged += v;
-            for (double v : t.inside_kg) inside += v;
-            out << csv_number(t.time_s) << ',' << csv_number(discharged) << ',' << csv_number(inside) << ','
-                << t.particles_inside;
-            for (std::size_t i = 0; i < result->fill.size(); ++i)
-                out << ',' << (i < t.discharged_kg.size() ? csv_number(t.discharged_kg[i]) : "");
-            for (std::size_t i = 0; i < result->fill.size(); ++i)
-                out << ',' << (i < t.inside_kg.size() ? csv_number(t.inside_kg[i]) : "");
-            out << "\n";
-        }
-        return out.str();
+        return std::move(*result);
     });
+}
+
+std::string StudyCatalog::timeseries_csv(std::int64_t job_id) {
+    const silo::SiloResult result = done_result(job_id);
+    std::ostringstream out;
+    out << "time_s,discharged_kg,inside_kg,particles_inside";
+    for (const auto& f : result.fill) out << ",discharged_kg_" << f.name;
+    for (const auto& f : result.fill) out << ",inside_kg_" << f.name;
+    out << "\n";
+    for (const auto& t : result.series) {
+        double discharged = 0.0, inside = 0.0;
+        for (double v : t.discharged_kg) discharged += v;
+        for (double v : t.inside_kg) inside += v;
+        out << csv_number(t.time_s) << ',' << csv_number(discharged) << ',' << csv_number(inside) << ','
+            << t.particles_inside;
+        for (std::size_t i = 0; i < result.fill.size(); ++i)
+            out << ',' << (i < t.discharged_kg.size() ? csv_number(t.discharged_kg[i]) : "");
+        for (std::size_t i = 0; i < result.fill.size(); ++i)
+            out << ',' << (i < t.inside_kg.size() ? csv_number(t.inside_kg[i]) : "");
+        out << "\n";
+    }
+    return out.str();
 }
 
 silo::Study StudyCatalog::parsed_study(std::int64_t study_id) {

@@ -36,6 +36,8 @@ public:
     nlohmann::json study(std::int64_t study_id);   // <summary> + "jobs"
     nlohmann::json job(std::int64_t job_id);       // state, attempts, progress, error, provenance, result
     std::string timeseries_csv(std::int64_t job_id);
+    // A done job's result; not_found, or conflict naming the job's state when it has none.
+    silo::SiloResult done_result(std::int64_t job_id);
     // The study file as parsed (its cases expanded); not_found when there is no such study.
     silo::Study parsed_study(std::int64_t study_id);
 

@@ -318,14 +318,15 @@ void for_each_point(const std::vector<Axis>& axes, Visit visit) {
     }
 }
 
-std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes) {
+// Fills study.cases, and study.matrix_values with each case's point.
+void expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes, Study& study) {
     const std::string count_at = axes.empty() ? "/run/replicates" : "/matrix";
     std::size_t points = 1;
     for (const Axis& a : axes) points = std::min(points * a.values.size(), kMaxCases + 1);
     if (points * entries.size() > kMaxCases)
         fail(count_at, "more than " + std::to_string(kMaxCases) + " cases");
 
-    std::vector<SiloCase> cases;
+    std::vector<SiloCase>& cases = study.cases;
     std::set<std::pair<std::string, int>> seen;
     for (const Entry& e : entries)
         for_each_point(axes, [&](const std::vector<std::size_t>& point) {
@@ -345,9 +346,11 @@ std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vecto
                     fail(e.name ? e.where + "/name" : (axes.empty() ? e.where : "/matrix"),
                          "two cases are both named " + c.name);
                 cases.push_back(std::move(c));
+                std::vector<json> values;
+                for (std::size_t k = 0; k < axes.size(); ++k) values.push_back(axes[k].values[point[k]]);
+                study.matrix_values.push_back(std::move(values));
             }
         });
-    return cases;
 }
 
 }  // namespace
@@ -364,11 +367,12 @@ Study parse_study(const json& file) {
         fail("/format_version", "only format_version 1 is known");
     if (!file.contains("name")) fail("/name", "required");
     check_description(file, "");
-    Study study{read_name(file, "/name"), file, {}};
+    Study study{read_name(file, "/name"), file, {}, {}, {}};
     Draft base;
     study_codec().read(file, "", base, detail::kStudyMode, &base.origin, kTopLevelKeys);
     const std::vector<Axis> axes = read_matrix(file, base);
-    study.cases = expand(read_entries(file, base), axes);
+    for (const Axis& a : axes) study.matrix_axes.push_back(a.path);
+    expand(read_entries(file, base), axes, study);
     return study;
 }
 

@@ -23,6 +23,10 @@ struct Study {
     std::string name;
     nlohmann::json source;          // the study file as submitted
     std::vector<SiloCase> cases;    // one per matrix point and replicate
+    // The matrix axes (JSON pointers of study fields, in case-name order) and, per case, the
+    // value each axis gave it: what a results table shows as its columns. Empty without a matrix.
+    std::vector<std::string> matrix_axes;
+    std::vector<std::vector<nlohmann::json>> matrix_values;
 };
 
 Study parse_study(const nlohmann::json& study_file);   // throws StudyError
