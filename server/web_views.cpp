@@ -22,7 +22,7 @@ const WebAsset* find_web_asset(std::string_view path) {
 }
 
 std::string_view web_content_security_policy() {
-    return "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; connect-src 'self'; "
+    return "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; "
            "base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
 }
 

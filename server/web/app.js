@@ -59,6 +59,7 @@ function fmtDuration(s) {
   if (s < 3600) return `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`;
   return `${Math.floor(s / 3600)} h ${Math.round((s % 3600) / 60)} min`;
 }
+function when(iso) { return iso ? iso.replace("T", " ").replace(/\.\d+Z$/, " UTC") : "–"; }
 function badge(state) { return el("span", {class: `badge ${state}`}, state); }
 function progressBar(fraction, big) {
   const f = Math.max(0, Math.min(1, fraction || 0));
@@ -153,7 +154,8 @@ async function api(method, path, {body, contentType, text} = {}) {
 // A line/marker chart drawn as SVG. series: [{label, x: [], y: [], markers?, dashed?, colour?}].
 function chart({title, xLabel, yLabel, series, width = 480, height = 300, xMin, xMax, yMin, yMax, zeroLine,
                 band}) {
-  const m = {left: 58, right: 14, top: 26, bottom: 42};
+  const rows = Math.ceil(series.reduce((n, s) => n + 26 + 6.2 * String(s.label).length, 0) / (width - 72));
+  const m = {left: 58, right: 14, top: 30 + 13 * rows, bottom: 42};
   const pts = series.flatMap((s) => s.x.map((x, i) => [x, s.y[i]])).filter(([x, y]) => isFinite(x) && isFinite(y) &&
                                                                                        x !== null && y !== null);
   const xs = pts.map((p) => p[0]), ys = pts.map((p) => p[1]);
@@ -200,12 +202,15 @@ function chart({title, xLabel, yLabel, series, width = 480, height = 300, xMin, 
       for (const [x, y] of p) g.append(svg("circle", {cx: px(x).toFixed(1), cy: py(y).toFixed(1), r: 3.2, fill: colour}));
     root.append(g);
   });
-  // Legend, top right, one line per series.
+  // Legend: one row under the title, wrapping; kept off the data.
+  let lx = m.left, ly = 32;
   series.forEach((s, k) => {
     const colour = s.colour || COLOURS[k % COLOURS.length];
-    const y = m.top + 12 + 14 * k;
-    root.append(svg("rect", {x: m.left + W - 150, y: y - 8, width: 10, height: s.markers ? 8 : 3, fill: colour}));
-    root.append(svg("text", {x: m.left + W - 136, y}, s.label));
+    const w = 18 + 6.2 * String(s.label).length;
+    if (lx + w > width - m.right) { lx = m.left; ly += 13; }
+    root.append(svg("rect", {x: lx, y: ly - (s.markers ? 7 : 5), width: 10, height: s.markers ? 7 : 3, fill: colour}));
+    root.append(svg("text", {x: lx + 13, y: ly}, s.label));
+    lx += w + 8;
   });
   return root;
 }
@@ -297,7 +302,7 @@ async function studiesView(main) {
          el("td", {class: "num"}, s.counts.queued),
          el("td", {class: "num"}, s.counts.failed),
          el("td", {class: "num eta"}, fmtDuration(s.eta_s)),
-         el("td", {class: "muted"}, s.submitted_at.replace("T", " ").replace(/\.\d+Z$/, " UTC")))) :
+         el("td", {class: "muted"}, when(s.submitted_at)))) :
       el("tr", {}, el("td", {colspan: 10, class: "muted"}, "No studies yet: submit one with `granary submit FILE`.")));
     return list.some((s) => !finished(s.state));
   };
@@ -315,7 +320,7 @@ async function studyView(main, id) {
   const measuredBox = el("div", {class: "card", id: "measured"});
   const diagBox = el("div", {class: "card", id: "diagnoses"});
   replace(main, el("div", {class: "crumbs"}, link("#/", "Studies"), " / ", `study ${id}`),
-          el("h1", {id: "study-title"}, `Study ${id}`), head, casesBox, plotsBox, jobsBox, measuredBox, diagBox);
+          el("h1", {id: "study-title"}, `Study ${id}`), head, jobsBox, casesBox, plotsBox, measuredBox, diagBox);
 
   const matrix = await api("GET", `/api/studies/${id}/matrix`);
   const jobCache = new Map();     // job id -> {job, series}: a done job's result never changes
@@ -343,7 +348,7 @@ async function studyView(main, id) {
                        onclick: () => act("Retry study", `/api/studies/${id}/retry`)}, "Retry failed / cancelled")),
       el("div", {class: "facts"},
          ...Object.entries(study.counts).map(([k, v]) => fact(k, el("strong", {}, v))),
-         fact("file", study.source_name || "–"), fact("submitted", study.submitted_at)));
+         fact("file", study.source_name || "–"), fact("submitted", when(study.submitted_at))));
 
     // Finished jobs' results, each fetched once.
     await Promise.all(study.jobs.filter((j) => j.state === "done" && !jobCache.has(j.id)).map(async (j) => {
@@ -470,7 +475,7 @@ async function studyView(main, id) {
     try {
       measured = await api("GET", `/api/studies/${id}/measured`);
       replace(current, el("p", {}, `Version ${measured.version} of ${measured.versions}`,
-                         measured.source_name ? `, ${measured.source_name}` : "", `, uploaded ${measured.uploaded_at}`),
+                         measured.source_name ? `, ${measured.source_name}` : "", `, uploaded ${when(measured.uploaded_at)}`),
         el("table", {id: "measured-mixtures"}, el("thead", {}, el("tr", {}, ["Mixture", "DR", "Fines fraction", "Case",
                                                                           "Quantities (points)"].map((h) => el("th", {}, h)))),
            el("tbody", {}, measured.mixtures.map((m) => el("tr", {},
@@ -580,7 +585,7 @@ async function jobView(main, id) {
       ["#", "State", "Worker", "Host", "Resumed", "Started", "Ended", "Error"].map((h) => el("th", {}, h)))),
       el("tbody", {}, j.attempts.map((a) => el("tr", {}, el("td", {}, a.number), el("td", {}, badge(a.state)),
         el("td", {}, a.worker_id), el("td", {}, a.host), el("td", {}, a.resumed_from_checkpoint ? "yes" : "no"),
-        el("td", {}, a.started_at), el("td", {}, a.ended_at || "–"), el("td", {class: "error"}, a.error || ""))))));
+        el("td", {}, when(a.started_at)), el("td", {}, when(a.ended_at)), el("td", {class: "error"}, a.error || ""))))));
     if (j.state === "done" && !plotted) {
       plotted = true;
       const s = await api("GET", `/api/jobs/${id}/series`);

@@ -23,15 +23,16 @@ import urllib.request
 
 TOKEN = "web-page-test-token"
 
-# Two cases (DR 2.16, fines 0.1 and 0.3) of studies/quick.json at its 2 % scale: two species,
-# so a segregation curve, and a matrix of two axes; a few seconds each.
+# Two cases (DR 2.16, fines 0.1 and 0.3) of studies/quick.json's materials at 0.5 % of the thesis
+# fill in the full-size rig (a few hundred grains each): two species, so a segregation curve,
+# and a matrix of two axes; seconds per case.
 TINY_STUDY = {
     "format_version": 1,
     "name": "web-tiny",
     "particles": {"fill_mass_kg": 2.28},
     "matrix": {"diameter_ratio": [2.16], "fines_fraction": [0.1, 0.3]},
-    "run": {"scale": 0.02, "scale_geometry": True, "max_fill_time_s": 0.6, "max_settle_time_s": 0.4,
-            "max_discharge_time_s": 2.5, "jam_time_s": 0.5, "segregation_samples": 10, "seed": 1,
+    "run": {"scale": 0.005, "scale_geometry": False, "max_fill_time_s": 0.3, "max_settle_time_s": 0.2,
+            "max_discharge_time_s": 1.5, "jam_time_s": 0.3, "segregation_samples": 8, "seed": 1,
             "replicates": 1, "threads": 2},
 }
 # Line 3 names a mixture that matches no case (DR 2.5): the server refuses "line 3, column dr".
@@ -195,6 +196,14 @@ def svg_points(session, css):
         return n;""", css)
 
 
+def click(session, css):
+    """Clicks the element css names as it is now (the page re-renders its tables while it polls)."""
+    def attempt():
+        session.find(css)[0].click()
+        return True
+    wait_for(f"a clickable {css}", attempt, 10)
+
+
 def dialog_open(session):
     return session.js("return document.getElementById('token-dialog').open;")
 
@@ -202,7 +211,7 @@ def dialog_open(session):
 def give_token(session):
     wait_for("the token dialog", lambda: dialog_open(session), 10)
     session.find("#token-input")[0].send_keys(TOKEN)
-    session.find("#token-ok")[0].click()
+    click(session, "#token-ok")
     wait_for("the token dialog to close", lambda: not dialog_open(session), 10)
 
 
@@ -288,18 +297,18 @@ def run(session):
     b.get(f"{session.url}/#/study/{second['id']}")
     job_row = f"#jobs tr[data-job='{second['jobs'][0]['id']}']"
     wait_for("the second study's jobs", lambda: session.find(job_row + " button[data-action=cancel]"), 20)
-    session.find(job_row + " button[data-action=cancel]")[0].click()
+    click(session, job_row + " button[data-action=cancel]")
     wait_for("the token dialog on cancel", lambda: dialog_open(session), 10)
     session.shot("06-token-dialog")
-    session.find("#token-cancel")[0].click()   # declined: nothing changes
+    click(session, "#token-cancel")   # declined: nothing changes
     wait_for("the dialog to close", lambda: not dialog_open(session), 10)
     time.sleep(0.5)
     if json.loads(http("GET", f"{session.url}/api/jobs/{second['jobs'][0]['id']}")[1])["state"] != "queued":
         fail("declining the token dialog still changed the job")
-    session.find(job_row + " button[data-action=cancel]")[0].click()
+    click(session, job_row + " button[data-action=cancel]")
     give_token(session)
     wait_for("the job cancelled", lambda: session.find(job_row)[0].get_attribute("data-state") == "cancelled", 20)
-    session.find(job_row + " button[data-action=retry]")[0].click()
+    click(session, job_row + " button[data-action=retry]")
     time.sleep(0.3)
     if dialog_open(session):
         fail("the page asked for the token a second time")
@@ -311,7 +320,7 @@ def run(session):
     b.get(f"{session.url}/#/study/{study_id}")
     wait_for("the measured-data form", lambda: session.find("#measured-text"), 20)
     session.js("document.getElementById('measured-text').value = arguments[0];", BAD_CSV)
-    session.find("#measured-upload")[0].click()
+    click(session, "#measured-upload")
     wait_for("the upload's error", lambda: session.find("li.csv-error"), 20)
     err = session.find("li.csv-error")[0]
     if err.get_attribute("data-error-line") != "3" or "line 3, column dr" not in err.text:
@@ -327,7 +336,7 @@ def run(session):
         fail(f"the refused upload was stored (GET measured: {status})")
 
     session.js("document.getElementById('measured-text').value = arguments[0];", GOOD_CSV)
-    session.find("#measured-upload")[0].click()
+    click(session, "#measured-upload")
     wait_for("the upload accepted", lambda: session.find("#measured-feedback .ok-box"), 20)
     wait_for("the measured mixtures listed", lambda: len(session.find("#measured-mixtures tbody tr")) == 2, 20)
     wait_for("the measured points beside the simulated curves",
