@@ -489,7 +489,7 @@ async function studyView(main, id) {
 
   // ---- diagnoses
   const diagList = el("div", {id: "diagnosis-list"});
-  const options = el("textarea", {id: "diagnosis-options", spellcheck: "false"});
+  const options = el("textarea", {id: "diagnosis-options", class: "short", spellcheck: "false"});
   options.value = '{"baseline_replicates": 2, "fit_replicates": 1}';
   const diagFeedback = el("div");
   const startDiagnosis = async () => {
@@ -535,7 +535,7 @@ function uploadError(body, e) {
   const first = Math.max(1, bad - 3), last = Math.min(Math.max(lines.length, bad), bad + 3);
   const list = el("ol", {class: "csv-lines", start: first});
   for (let n = first; n <= last; ++n) {
-    list.append(el("li", {class: n === bad ? "bad-line" : null, "data-line": n}, lines[n - 1] ?? ""));
+    list.append(el("li", {class: n === bad ? "bad-line" : null, "data-line": n, value: n}, lines[n - 1] ?? ""));
     if (n === bad) list.append(el("li", {class: "csv-error", "data-error-line": n}, `${e.field}: ${e.reason}`));
   }
   box.append(el("div", {class: "error-box"}, `Refused, nothing stored: ${e.field}`), list);

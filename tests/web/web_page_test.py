@@ -121,12 +121,12 @@ class Session:
         wait_for("granary-server /healthz", lambda: http("GET", self.url + "/healthz")[0] == 200, 30)
         log(f"server at {self.url}")
 
-    def start_worker(self):
+    def start_worker(self, once=True):
         env = dict(os.environ, GRANARY_TOKEN=TOKEN)
-        self.worker_log = open(os.path.join(self.work, "worker.log"), "w")
+        self.worker_log = open(os.path.join(self.work, "worker.log"), "a")
         self.worker = subprocess.Popen(
-            [self.args.worker, "--server", self.url, "--once", "--checkpoint-dir", os.path.join(self.work, "ckpt"),
-             "--progress-every", "0.5", "--poll", "0.2"],
+            [self.args.worker, "--server", self.url, "--checkpoint-dir", os.path.join(self.work, "ckpt"),
+             "--progress-every", "0.5", "--poll", "0.2"] + (["--once"] if once else []),
             env=env, stdout=self.worker_log, stderr=subprocess.STDOUT)
         self.procs.append(self.worker)
 
@@ -343,6 +343,35 @@ def run(session):
              lambda: session.js("return document.querySelectorAll('#measured-vs-simulated svg circle').length") == 6, 20)
     session.js("document.getElementById('plots').scrollIntoView();")
     session.shot("08-measured-good")
+
+    # 7. A diagnosis against those data, started from the page (a worker runs its jobs): its
+    #    stages while it runs, then its report with measured vs simulated and residual plots.
+    session.start_worker(once=False)
+    options = {"candidates": ["pair_rolling"], "baseline_replicates": 2, "fit_replicates": 1,
+               "probes_per_parameter": 1, "refine_steps": 0}
+    session.js("document.getElementById('diagnosis-options').value = arguments[0];", json.dumps(options))
+    click(session, "#diagnose")
+    wait_for("the diagnosis page", lambda: "#/diagnosis/" in b.current_url and session.find("#diagnosis-head .badge"), 20)
+    stages = set()
+
+    def diagnosis_done():
+        head = session.find("#diagnosis-head")[0].text
+        stages.add(head.split("stage ", 1)[1].split(":", 1)[0] if "stage " in head else "")
+        status = session.find("#diagnosis-head .badge")[0].text
+        if status in ("failed", "cancelled"):
+            fail(f"the diagnosis ended {status}: {head!r}")
+        return status == "done"
+
+    wait_for("the diagnosis to finish", diagnosis_done, 300, 0.5)
+    log(f"diagnosis stages seen: {sorted(stages)}")
+    if len(stages - {"", "–"}) < 1:
+        fail(f"the diagnosis page showed no stage while it ran: {stages}")
+    wait_for("the diagnosis report's plots", lambda: session.js(
+        "return [...document.querySelectorAll('#diagnosis-report svg.chart')].filter("
+        "s => s.querySelectorAll('circle').length > 0).length") >= 4, 20)
+    if "Verdict" not in session.find("#diagnosis-report")[0].text:
+        fail("the diagnosis report shows no verdict")
+    session.shot("09-diagnosis")
     log("all checks passed")
 
 
