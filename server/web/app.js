@@ -165,7 +165,9 @@ function chart({title, xLabel, yLabel, series, width = 480, height = 300, xMin, 
   if (zeroLine) { y0 = Math.min(y0, 0); y1 = Math.max(y1, 0); }
   if (x1 === x0) { x1 = x0 + 1; }
   if (y1 === y0) { y0 -= 0.5; y1 += 0.5; }
+  // A margin where the data set the range, so points at its ends are not drawn on an axis.
   const pad = (y1 - y0) * 0.05; if (yMin === undefined) y0 -= pad; if (yMax === undefined) y1 += pad;
+  const xpad = (x1 - x0) * 0.03; if (xMin === undefined) x0 -= xpad; if (xMax === undefined) x1 += xpad;
   const W = width - m.left - m.right, H = height - m.top - m.bottom;
   const px = (x) => m.left + ((x - x0) / (x1 - x0)) * W;
   const py = (y) => m.top + H - ((y - y0) / (y1 - y0)) * H;
@@ -402,7 +404,7 @@ async function studyView(main, id) {
     const axisName = (a) => a.replace(/^\/particles\//, "").replace(/^\//, "");
     replace(casesBox, el("h2", {}, "Matrix and results per case"),
       el("div", {class: "table-scroll"}, el("table", {id: "matrix"},
-        el("thead", {}, el("tr", {}, el("th", {}, "Case"), matrix.axes.map((a) => el("th", {class: "axis"}, axisName(a))),
+        el("thead", {}, el("tr", {}, el("th", {}, "Case"), matrix.axes.map((a) => el("th", {class: "axis num"}, axisName(a))),
           ["Done", "Flow rate (kg/s)", "Beverloo (kg/s)", "Porosity", "Jammed", "4/(4+DR)", "Mean φF/φF0"].map(
             (h, i) => el("th", {class: i < 6 ? "num" : null}, h)))),
         el("tbody", {}, results.cases.map((c) => el("tr", {"data-case": c.case},
@@ -477,7 +479,7 @@ async function studyView(main, id) {
       replace(current, el("p", {}, `Version ${measured.version} of ${measured.versions}`,
                          measured.source_name ? `, ${measured.source_name}` : "", `, uploaded ${when(measured.uploaded_at)}`),
         el("table", {id: "measured-mixtures"}, el("thead", {}, el("tr", {}, ["Mixture", "DR", "Fines fraction", "Case",
-                                                                          "Quantities (points)"].map((h) => el("th", {}, h)))),
+          "Quantities (points)"].map((h, i) => el("th", {class: i === 1 || i === 2 ? "num" : null}, h)))),
            el("tbody", {}, measured.mixtures.map((m) => el("tr", {},
              el("td", {}, m.mixture), el("td", {class: "num"}, fmt(m.dr, 4)), el("td", {class: "num"}, fmt(m.fines_fraction, 3)),
              el("td", {}, m.case), el("td", {}, Object.entries(m.quantities).map(([q, n]) => `${q} (${n})`).join(", ")))))));

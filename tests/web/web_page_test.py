@@ -35,10 +35,11 @@ TINY_STUDY = {
             "max_discharge_time_s": 1.5, "jam_time_s": 0.3, "segregation_samples": 8, "seed": 1,
             "replicates": 1, "threads": 2},
 }
-# Line 3 names a mixture that matches no case (DR 2.5): the server refuses "line 3, column dr".
+# Line 3 names a mixture that matches no case (DR 2.5): the server refuses "line 3, column dr",
+# quoting the mixture's name, which is markup here and must stay text on the page.
 BAD_CSV = ("mixture,dr,fines_fraction,quantity,x,y\n"
            "A,2.16,0.1,fines_ratio,0.2,1.3\n"
-           "B,2.5,0.1,fines_ratio,0.2,1.1\n"
+           "B<img src=x id=injected>,2.5,0.1,fines_ratio,0.2,1.1\n"
            "A,2.16,0.1,fines_ratio,0.5,0.9\n")
 GOOD_CSV = ("mixture,dr,fines_fraction,quantity,x,y\n"
             "A,2.16,0.1,fines_ratio,0.2,1.25\n"
@@ -327,8 +328,10 @@ def run(session):
         fail(f"the error is not at line 3 naming its column: line {err.get_attribute('data-error-line')}, {err.text!r}")
     before = session.js("const e = document.querySelector('li.csv-error').previousElementSibling;"
                         "return [e.getAttribute('data-line'), e.textContent];")
-    if before[0] != "3" or not before[1].startswith("B,2.5"):
+    if before[0] != "3" or not before[1].startswith("B<img src=x id=injected>,2.5"):
         fail(f"the error does not follow the line it names: {before}")
+    if "B<img src=x id=injected>" not in err.text or session.js("return document.getElementById('injected') !== null"):
+        fail(f"the mixture name in the error was not shown as text: {err.text!r}")
     session.js("document.getElementById('measured').scrollIntoView();")
     session.shot("07-measured-bad")
     status, _ = http("GET", f"{session.url}/api/studies/{study_id}/measured")
