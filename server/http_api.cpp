@@ -409,7 +409,7 @@ void HttpApi::worker_routes(httplib::Server& server) {
 
 void HttpApi::page_routes(httplib::Server& server) {
     // The page's files, from memory; "/" is index.html.
-    auto serve = [](const Request& req, Response& res) {
+    auto serve = [](const Request& req, Response& res, Store&, const Query&) {
         const WebAsset* asset = find_web_asset(req.path);
         if (!asset) return send_error(res, 404, "path", "no endpoint " + req.method + " " + req.path);
         res.status = 200;
@@ -419,8 +419,8 @@ void HttpApi::page_routes(httplib::Server& server) {
         res.set_header("Cache-Control", "no-cache");
         res.set_content(std::string(asset->body), std::string(asset->content_type));
     };
-    server.Get("/", serve);
-    server.Get(R"(/[a-z0-9_-]+\.(?:html|js|css|svg))", serve);
+    get(server, "/", {}, serve);
+    get(server, R"(/[a-z0-9_-]+\.(?:html|js|css|svg))", {}, serve);
     get(server, R"(/api/studies/([^/]+)/matrix)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
         send_json(res, 200, study_matrix_json(store, parse_id(req.matches[1], "study_id")));
     });

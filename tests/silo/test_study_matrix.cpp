@@ -146,3 +146,23 @@ TEST(StudyMatrix, SourceIsKeptAndNothingLeaksFromAFailedParse) {
     EXPECT_EQ(kept.name, "k");
     EXPECT_EQ(kept.cases.size(), 1u);
 }
+
+TEST(StudyMatrix, EachCaseKeepsTheValueEveryAxisGaveIt) {
+    const Study s = parse_study_text(R"({
+        "name": "v", "particles": {"fill_mass_kg": 0.2, "diameter_ratio": 3, "fines_fraction": 0.3},
+        "cases": [{"name": "A"}, {"name": "B"}],
+        "matrix": {"/contact/coarse_hopper/rolling_friction": [0.6, 0.8], "fines_fraction": [0.1, 0.3]},
+        "run": {"replicates": 2}})");
+    // Axes in case-name order (fines before the pointer axis), whatever the key order in the file.
+    EXPECT_EQ(s.matrix_axes,
+              (std::vector<std::string>{"/particles/fines_fraction", "/contact/coarse_hopper/rolling_friction"}));
+    ASSERT_EQ(s.matrix_values.size(), s.cases.size());
+    ASSERT_EQ(s.cases.size(), 2u * 2u * 2u * 2u);
+    for (std::size_t i = 0; i < s.cases.size(); ++i) {
+        ASSERT_EQ(s.matrix_values[i].size(), 2u);
+        EXPECT_EQ(s.matrix_values[i][0].get<double>(), s.cases[i].fines_fraction) << s.cases[i].name;
+    }
+    EXPECT_EQ(s.cases[11].name, "B_f0.10_coarse_hopper.rolling_friction0.8");
+    EXPECT_EQ(s.matrix_values[11], (std::vector<json>{0.1, 0.8}));
+    EXPECT_TRUE(parse_study_text(R"({"name": "plain", "particles": {"fill_mass_kg": 0.2}})").matrix_values[0].empty());
+}
