@@ -289,7 +289,8 @@ async function studiesView(main) {
           el("div", {class: "card"}, el("div", {class: "table-scroll"},
              el("table", {id: "studies"},
                 el("thead", {}, el("tr", {}, ["Study", "Name", "State", "Progress", "Jobs done", "Running",
-                                              "Queued", "Failed", "ETA", "Submitted"].map((h) => el("th", {}, h)))),
+                                              "Queued", "Failed", "ETA", "Submitted"].map(
+                                              (h, i) => el("th", {class: i >= 4 && i <= 8 ? "num" : null}, h)))),
                 body))));
   const refresh = async () => {
     const list = (await api("GET", "/api/studies")).studies;
