@@ -38,12 +38,23 @@ add_custom_command(
   COMMENT "Embedding schema migrations"
   VERBATIM)
 
+# The web page's files are compiled in too (see embed_web.cmake).
+file(GLOB WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*)
+set(WEB_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/granary_web_assets.hpp)
+add_custom_command(
+  OUTPUT ${WEB_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web -DOUT=${WEB_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  DEPENDS ${WEB_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  COMMENT "Embedding the web page"
+  VERBATIM)
+
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # The HTTP/1.1 connection layer granary-server serves the API with (server/http/http_server.hpp).
 file(GLOB HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp)
 list(APPEND SERVER_SOURCES ${HTTP_SOURCES})
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
-add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER})
+add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER} ${WEB_HEADER})
 target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(granary_server PUBLIC granary_silo SQLite::SQLite3 nlohmann_json::nlohmann_json

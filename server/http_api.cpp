@@ -16,6 +16,7 @@
 #include "results_report.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
+#include "web_views.hpp"
 #include "wire.hpp"
 #include "worker.hpp"
 
@@ -147,6 +148,10 @@ void HttpApi::install(http::Router& server) {
     // Writes always need the token; reads need it from outside this machine, or always with
     // protect_reads (authorization.hpp decides).
     server.set_pre_routing_handler([this](const Request& req, Response& res) {
+        // The page's own files hold no data (it reads through the API, asking for the token when
+        // a read needs it), so they load from anywhere.
+        if ((req.method == "GET" || req.method == "HEAD") && find_web_asset(req.path) != nullptr)
+            return http::Router::HandlerResponse::Unhandled;
         std::vector<std::string> credentials;
         for (auto [it, end] = req.headers.equal_range("Authorization"); it != end; ++it)
             credentials.push_back(it->second);
@@ -189,6 +194,7 @@ void HttpApi::install(http::Router& server) {
     diagnosis_routes(server);
     worker_routes(server);
     mesh_routes(server);
+    page_routes(server);
 }
 
 // Meshes by content: the body is the STL file itself; workers fetch it back by hash.
@@ -392,6 +398,28 @@ void HttpApi::worker_routes(http::Router& server) {
              r.finish();
              lease_reply(res, JobQueue(store, config_.queue).release(token));
          });
+}
+
+void HttpApi::page_routes(http::Router& server) {
+    // The page's files, from memory; "/" is index.html.
+    auto serve = [](const Request& req, Response& res, Store&, const Query&) {
+        const WebAsset* asset = find_web_asset(req.path);
+        if (!asset) return send_error(res, 404, "path", "no endpoint " + req.method + " " + req.path);
+        res.status = 200;
+        res.set_header("Content-Security-Policy", std::string(web_content_security_policy()));
+        res.set_header("X-Content-Type-Options", "nosniff");
+        res.set_header("Referrer-Policy", "no-referrer");
+        res.set_header("Cache-Control", "no-cache");
+        res.set_content(std::string(asset->body), std::string(asset->content_type));
+    };
+    get(server, "/", {}, serve);
+    get(server, R"(/[a-z0-9_-]+\.(?:html|js|css|svg))", {}, serve);
+    get(server, R"(/api/studies/([^/]+)/matrix)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        send_json(res, 200, study_matrix_json(store, parse_id(req.matches[1], "study_id")));
+    });
+    get(server, R"(/api/jobs/([^/]+)/series)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        send_json(res, 200, job_series_json(store, parse_id(req.matches[1], "job_id")));
+    });
 }
 
 }  // namespace granary::server

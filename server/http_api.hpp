@@ -57,6 +57,7 @@ private:
     void worker_routes(http::Router& server);
     void service_routes(http::Router& server);
     void mesh_routes(http::Router& server);
+    void page_routes(http::Router& server);   // the web page (server/web) and the views it draws from
 
     ApiConfig config_;
     StorePool pool_;
