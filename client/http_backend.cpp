@@ -52,6 +52,9 @@ public:
     std::string plot_svg(std::int64_t id, const std::string& name) override {
         return get("/api/studies/" + std::to_string(id) + "/plots/" + name + ".svg");
     }
+    std::string plot(std::int64_t id, const std::string& name, const std::string& format) override {
+        return get("/api/studies/" + std::to_string(id) + "/plots/" + name + "." + format);
+    }
     std::string timeseries_csv(std::int64_t id) override {
         return get("/api/jobs/" + std::to_string(id) + "/timeseries.csv");
     }

@@ -32,7 +32,10 @@ public:
     std::string plot_svg(std::int64_t id, const std::string& name) override {
         return ResultsReport::load(store_, id).plot_svg(store_, name);
     }
-    std::string timeseries_csv(std::int64_t job_id) override { return StudyCatalog(store_).timeseries_csv(job_id); }
+    std::string plot(std::int64_t id, const std::string& name, const std::string& format) override {
+        return ResultsReport::load(store_, id).plot(store_, name, format);
+    }
+    std::string timeseries_csv(std::int64_t job_id) override { return ResultsReport::timeseries_csv(store_, job_id); }
     json cancel_job(std::int64_t id) override {
         JobQueue(store_).cancel_job(id);
         return job(id);

@@ -169,6 +169,10 @@ std::string format_results(const json& results) {
                mean_spread(c["porosity"], 4), number(c["arteaga_tuzun_limit"], 3)});
     }
     out << t.str();
+    bool any_spread = false;
+    for (const auto& c : results["cases"])
+        any_spread = any_spread || (c["flow_rate_kg_s"].is_object() && c["flow_rate_kg_s"]["spread"].is_number());
+    if (any_spread) out << "± sample standard deviation over the replicates done; - where there is no figure\n";
     return out.str();
 }
 

@@ -30,7 +30,7 @@ const char* const kRunUsage =
     "--fresh submits it as a new study instead. Ctrl-C checkpoints the running job.\n"
     "  --db PATH              database file (default granary.db)\n"
     "  --out DIR              where results go (default results): results.json, results.csv,\n"
-    "                         segregation.csv, plots/{discharge,segregation,flowrate}.svg, timeseries/,\n"
+    "                         segregation.csv, plots/{discharge,segregation,flowrate}.{svg,csv}, timeseries/,\n"
     "                         vtk/CASE_rN/run.pvd (cases with run.vtk_interval_s > 0; open in ParaView)\n"
     "  --checkpoint-every S   wall seconds between checkpoints (default 60)\n"
     "  --lease S              lease of the in-process worker (default 30)\n";
@@ -68,8 +68,10 @@ void write_outputs(Backend& backend, long long study_id, const std::string& out_
                json{{"study", study}, {"results", backend.results(study_id)}, {"jobs", jobs}}.dump(2) + "\n");
     write_file(out / "results.csv", backend.results_csv(study_id, "cases"));
     write_file(out / "segregation.csv", backend.results_csv(study_id, "segregation"));
-    for (const auto& name : server::ResultsReport::plot_names())
-        write_file(out / "plots" / (name + ".svg"), backend.plot_svg(study_id, name));
+    for (const auto& name : server::ResultsReport::plot_names()) {
+        write_file(out / "plots" / (name + ".svg"), backend.plot(study_id, name, "svg"));
+        write_file(out / "plots" / (name + ".csv"), backend.plot(study_id, name, "csv"));   // to restyle it
+    }
     for (const auto& j : study["jobs"]) {
         if (j["state"] != "done") continue;
         std::string file = j["case"].get<std::string>() + "_r" + std::to_string(j["replicate"].get<int>()) + ".csv";
@@ -135,7 +137,7 @@ int run_command(const std::vector<std::string>& args, const server::CaseRunner& 
     std::printf("%s", format_results(backend->results(study_id)).c_str());
     std::fflush(stdout);   // the table before the log lines that follow on stderr
     write_outputs(*backend, study_id, out_dir);
-    std::fprintf(stderr, "granary: wrote %s/results.json, results.csv, segregation.csv, plots/*.svg, timeseries/\n",
+    std::fprintf(stderr, "granary: wrote %s/results.json, results.csv, segregation.csv, plots/*.{svg,csv}, timeseries/\n",
                  out_dir.c_str());
     int unfinished = study["counts"]["failed"].get<int>() + study["counts"]["cancelled"].get<int>();
     if (unfinished > 0) {

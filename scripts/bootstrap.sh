@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages Granary builds with, only those missing. Idempotent.
 set -euo pipefail
-packages=(build-essential cmake libeigen3-dev libsqlite3-dev libcpp-httplib-dev nlohmann-json3-dev libgtest-dev sqlite3 curl)
+packages=(build-essential cmake libeigen3-dev libsqlite3-dev libcpp-httplib-dev nlohmann-json3-dev libgtest-dev sqlite3 curl librsvg2-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

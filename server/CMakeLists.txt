@@ -49,6 +49,11 @@ target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(granary_server PUBLIC granary_silo SQLite::SQLite3 nlohmann_json::nlohmann_json
                                             Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto)
 
+# PNG renderings of the plots (svg_png.cpp): librsvg and cairo, through pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBRSVG REQUIRED IMPORTED_TARGET librsvg-2.0)
+target_link_libraries(granary_server PRIVATE PkgConfig::LIBRSVG)
+
 add_executable(granary-server server_main.cpp)
 target_link_libraries(granary-server PRIVATE granary_server)
 add_executable(granary-worker worker_main.cpp)

@@ -255,12 +255,19 @@ void HttpApi::study_routes(httplib::Server& server) {
             res.status = 200;
             res.set_content(table == "cases" ? report.cases_csv() : report.segregation_csv(), "text/csv");
         });
-    get(server, R"(/api/studies/([^/]+)/plots/([^/]+)\.svg)", {},
-        [](const Request& req, Response& res, Store& store, const Query&) {
+    // plots/NAME.svg, .png or .csv (the plotted data), or plots/NAME?format=svg|png|csv.
+    get(server, R"(/api/studies/([^/]+)/plots/([^/.]+)(?:\.([^/]+))?)", {"format"},
+        [](const Request& req, Response& res, Store& store, const Query& q) {
+            const std::string extension = req.matches[3];
+            std::string format = q.get("format").value_or(extension.empty() ? "svg" : extension);
+            if (!extension.empty() && format != extension)
+                throw bad_request("format", "'" + format.substr(0, 20) + "' contradicts the path's ." + extension.substr(0, 20));
+            if (!extension.empty() && extension != "svg" && extension != "png" && extension != "csv")
+                throw bad_request("path", "a plot is .svg, .png or .csv, not ." + extension.substr(0, 20));
             auto report = ResultsReport::load(store, parse_id(req.matches[1], "study_id"));
-            std::string svg = report.plot_svg(store, std::string(req.matches[2]));
+            std::string body = report.plot(store, std::string(req.matches[2]), format);
             res.status = 200;
-            res.set_content(svg, "image/svg+xml");
+            res.set_content(body, ResultsReport::plot_content_type(format));
         });
     post(server, R"(/api/studies/([^/]+)/cancel)", {},
          [this](const Request& req, Response& res, Store& store, const Query&) {
@@ -322,7 +329,7 @@ void HttpApi::job_routes(httplib::Server& server) {
     });
     get(server, R"(/api/jobs/([^/]+)/timeseries\.csv)", {},
         [](const Request& req, Response& res, Store& store, const Query&) {
-            std::string csv = StudyCatalog(store).timeseries_csv(parse_id(req.matches[1], "job_id"));
+            std::string csv = ResultsReport::timeseries_csv(store, parse_id(req.matches[1], "job_id"));
             res.status = 200;
             res.set_content(csv, "text/csv");
         });

@@ -12,6 +12,7 @@
 #include "json_fields.hpp"
 #include "queue.hpp"
 #include "result_store.hpp"
+#include "results_report.hpp"
 #include "silo/study.hpp"
 
 namespace granary::server {
@@ -270,7 +271,10 @@ json StudyCatalog::job(std::int64_t job_id) {
                              {"ended_at", nullable(iso8601(v.opt_real(8)))}};
 
         Statement r = store_.prepare(
-            "SELECT flow_rate_kg_s, flow_valid, flow_r_squared, beverloo_kg_s, arteaga_tuzun_limit, jammed,"
+            // Results of older engines gave 0 for a Beverloo figure without porosity and for the limit of
+            // one species: absent, as now.
+            "SELECT flow_rate_kg_s, flow_valid, flow_r_squared, CASE WHEN porosity IS NULL THEN NULL ELSE beverloo_kg_s END,"
+            " CASE WHEN (SELECT diameter_ratio FROM jobs WHERE id = job_id) > 0 THEN arteaga_tuzun_limit END, jammed,"
             " mass_left_kg, porosity, bulk_density_kg_m3, particle_count, fill_time_s, settle_time_s,"
             " discharge_time_s, steps, wall_seconds FROM results WHERE job_id = ?");
         r.bind(job_id);
@@ -294,35 +298,7 @@ json StudyCatalog::job(std::int64_t job_id) {
     });
 }
 
-std::string StudyCatalog::timeseries_csv(std::int64_t job_id) {
-    return store_.read([&] {
-        Statement s = store_.prepare("SELECT state FROM jobs WHERE id = ?");
-        s.bind(job_id);
-        if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
-        auto result = ResultStore(store_).load(job_id);
-        if (!result)
-            throw conflict("state", "job " + std::to_string(job_id) + " is " + s.text(0) +
-                                        "; its time series exists once it is done");
-        std::ostringstream out;
-        out << "time_s,discharged_kg,inside_kg,particles_inside";
-        for (const auto& f : result->fill) out << ",discharged_kg_" << f.name;
-        for (const auto& f : result->fill) out << ",inside_kg_" << f.name;
-        out << "\n";
-        for (const auto& t : result->series) {
-            double discharged = 0.0, inside = 0.0;
-            for (double v : t.discharged_kg) discharged += v;
-            for (double v : t.inside_kg) inside += v;
-            out << csv_number(t.time_s) << ',' << csv_number(discharged) << ',' << csv_number(inside) << ','
-                << t.particles_inside;
-            for (std::size_t i = 0; i < result->fill.size(); ++i)
-                out << ',' << (i < t.discharged_kg.size() ? csv_number(t.discharged_kg[i]) : "");
-            for (std::size_t i = 0; i < result->fill.size(); ++i)
-                out << ',' << (i < t.inside_kg.size() ? csv_number(t.inside_kg[i]) : "");
-            out << "\n";
-        }
-        return out.str();
-    });
-}
+std::string StudyCatalog::timeseries_csv(std::int64_t job_id) { return ResultsReport::timeseries_csv(store_, job_id); }
 
 silo::Study StudyCatalog::parsed_study(std::int64_t study_id) {
     Statement s = store_.prepare("SELECT source_text FROM studies WHERE id = ?");

@@ -112,14 +112,66 @@ std::string_view trim(std::string_view s) {
     return s.substr(first, s.find_last_not_of(" \t\r") - first + 1);
 }
 
-std::vector<std::string_view> split_cells(std::string_view line) {
-    std::vector<std::string_view> cells;
-    for (std::size_t start = 0;;) {
-        const std::size_t comma = line.find(',', start);
-        cells.push_back(trim(line.substr(start, comma - start)));
-        if (comma == std::string_view::npos) return cells;
-        start = comma + 1;
+// One CSV record (RFC 4180): cells separated by commas; a cell in double quotes may hold commas,
+// line breaks and doubled quotes (""). Unquoted cells are trimmed of spaces and tabs, as are the
+// spaces around a quoted one.
+struct Record {
+    std::size_t line = 0;             // where it starts, from 1
+    std::vector<std::string> cells;
+    bool blank() const { return cells.size() == 1 && cells[0].empty(); }
+};
+
+std::vector<Record> read_records(std::string_view text) {
+    std::vector<Record> records;
+    std::size_t line = 1, i = 0;
+    while (i <= text.size()) {
+        Record record;
+        record.line = line;
+        while (true) {   // one cell per pass
+            const std::string location = "line " + std::to_string(line);
+            while (i < text.size() && (text[i] == ' ' || text[i] == '\t')) ++i;
+            std::string cell;
+            if (i < text.size() && text[i] == '"') {
+                const std::size_t opened_on = line;
+                for (++i;; ++i) {
+                    if (i >= text.size())
+                        throw DataError("line " + std::to_string(opened_on), "a quoted cell is never closed");
+                    if (text[i] == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+                        cell += '"';
+                        ++i;
+                    } else if (text[i] == '"') {
+                        ++i;
+                        break;
+                    } else {
+                        if (text[i] == '\n') ++line;
+                        cell += text[i];
+                    }
+                }
+                while (i < text.size() && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r')) ++i;
+                if (i < text.size() && text[i] != ',' && text[i] != '\n')
+                    throw DataError("line " + std::to_string(line), "text after the closing quote of a cell");
+            } else {
+                const std::size_t end = std::min(text.find_first_of(",\n", i), text.size());
+                const std::string_view raw = trim(text.substr(i, end - i));
+                if (raw.find('"') != std::string_view::npos)
+                    throw DataError(location, "a quote inside an unquoted cell (quote the whole cell and double the "
+                                              "quote: \"a \"\"b\"\"\")");
+                cell = std::string(raw);
+                i = end;
+            }
+            record.cells.push_back(std::move(cell));
+            if (i < text.size() && text[i] == ',') {
+                ++i;
+                continue;
+            }
+            break;   // end of line or of text
+        }
+        records.push_back(std::move(record));
+        if (i >= text.size()) break;
+        ++i;   // the newline
+        ++line;
     }
+    return records;
 }
 
 double parse_number(std::string_view cell, const std::string& field) {
@@ -131,8 +183,7 @@ double parse_number(std::string_view cell, const std::string& field) {
     return value;
 }
 
-bool has_error_column(std::string_view header_line, const std::string& field) {
-    const std::vector<std::string_view> header = split_cells(header_line);
+bool has_error_column(const std::vector<std::string>& header, const std::string& field) {
     const bool plain = header.size() == kColumns.size();
     const bool with_error = header.size() == kColumns.size() + 1 && header.back() == kErrorColumn;
     if (!(plain || with_error) || !std::equal(kColumns.begin(), kColumns.end(), header.begin()))
@@ -140,7 +191,7 @@ bool has_error_column(std::string_view header_line, const std::string& field) {
     return with_error;
 }
 
-Row row_from_cells(const std::vector<std::string_view>& cells, std::size_t line_number, bool with_error) {
+Row row_from_cells(const std::vector<std::string>& cells, std::size_t line_number, bool with_error) {
     Row row;
     row.location = "line " + std::to_string(line_number) + ", column ";
     row.mixture = std::string(cells[0]);
@@ -206,25 +257,17 @@ const MeasuredSeries* MeasuredCase::find(Quantity quantity) const {
 MeasuredDataset parse_measured_csv(std::string_view text) {
     if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);   // UTF-8 byte-order mark (spreadsheet exports)
     std::vector<Row> rows;
-    std::optional<bool> with_error;   // set once the header is read
-    std::size_t line_number = 0;
-    for (std::size_t start = 0; start <= text.size();) {
-        const std::size_t newline = std::min(text.find('\n', start), text.size());
-        const std::string_view line = text.substr(start, newline - start);
-        start = newline + 1;
-        ++line_number;
-        const std::string location = "line " + std::to_string(line_number);
-        if (!with_error) {
-            with_error = has_error_column(line, location);
-            continue;
-        }
-        if (trim(line).empty()) continue;
-        const std::vector<std::string_view> cells = split_cells(line);
-        const std::size_t expected = kColumns.size() + (*with_error ? 1 : 0);
-        if (cells.size() != expected)
-            throw DataError(location, "has " + std::to_string(cells.size()) + " columns, expected " +
+    const std::vector<Record> records = read_records(text);
+    const bool with_error = has_error_column(records.front().cells, "line 1");
+    for (std::size_t r = 1; r < records.size(); ++r) {
+        const Record& record = records[r];
+        if (record.blank()) continue;
+        const std::string location = "line " + std::to_string(record.line);
+        const std::size_t expected = kColumns.size() + (with_error ? 1 : 0);
+        if (record.cells.size() != expected)
+            throw DataError(location, "has " + std::to_string(record.cells.size()) + " columns, expected " +
                                           std::to_string(expected));
-        rows.push_back(row_from_cells(cells, line_number, *with_error));
+        rows.push_back(row_from_cells(record.cells, record.line, with_error));
     }
     return group_rows(rows);
 }

@@ -3,7 +3,8 @@
 // validated fully and grouped per mixture.
 //
 // CSV: header exactly  mixture,dr,fines_fraction,quantity,x,y  with an optional ,y_err column
-// (an empty y_err cell means no error bar). No quoting; blank lines are ignored.
+// (an empty y_err cell means no error bar). RFC 4180: a cell in double quotes may hold commas,
+// line breaks and doubled quotes ("A" is the mixture A); blank lines are ignored.
 // JSON: {"rows": [{"mixture": "A", "dr": 2.16, "fines_fraction": 0.1, "quantity": "fines_ratio",
 //                  "x": 0.05, "y": 1.3, "y_err": 0.1}, ...]}   (y_err optional, no other keys).
 //

@@ -1,5 +1,6 @@
 #include "analysis/svg_plot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -12,7 +13,8 @@ namespace {
 
 constexpr const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
                                     "#9467bd", "#8c564b", "#e377c2", "#17becf"};
-constexpr double kMarginLeft = 70, kMarginRight = 170, kMarginTop = 40, kMarginBottom = 55;
+constexpr double kMarginLeft = 70, kMarginTop = 40, kNoteHeight = 16, kMarginBottom = 55;
+constexpr double kFontPx = 12, kTitleFontPx = 15;
 constexpr int kTargetTicks = 6;
 
 std::string format(const char* pattern, double value) {
@@ -49,7 +51,17 @@ struct Axis {
     double fraction(double v) const { return (v - min) / (max - min); }
 };
 
-Axis make_axis(const std::optional<AxisRange>& fixed, double data_low, double data_high, const char* name) {
+Axis make_axis(const std::optional<AxisRange>& fixed, double data_low, double data_high, const char* name,
+               const std::vector<TickLabel>& labelled = {}) {
+    if (!labelled.empty()) {   // categories: the range holds every tick with half a step to spare
+        std::vector<double> at;
+        for (const TickLabel& t : labelled) at.push_back(t.at);
+        const auto [lo, hi] = std::minmax_element(at.begin(), at.end());
+        const double low = fixed ? fixed->min : *lo - 0.5, high = fixed ? fixed->max : *hi + 0.5;
+        if (!std::isfinite(low) || !std::isfinite(high) || !(low < high))
+            throw DataError("x_ticks", "need finite tick positions");
+        return {low, high, at};
+    }
     if (fixed) {
         if (!std::isfinite(fixed->min) || !std::isfinite(fixed->max) || !(fixed->min < fixed->max))
             throw DataError(name, "range needs finite min < max");
@@ -66,8 +78,11 @@ Axis make_axis(const std::optional<AxisRange>& fixed, double data_low, double da
     return {low, high, ticks_with_step(low, high, step)};
 }
 
+double top_margin(const Plot& plot) { return kMarginTop + (plot.note.empty() ? 0.0 : kNoteHeight); }
+
 void validate(const Plot& plot) {
-    if (plot.width < kMarginLeft + kMarginRight + 50 || plot.height < kMarginTop + kMarginBottom + 50)
+    if (plot.legend_width < 0) throw DataError("legend_width", "must not be negative");
+    if (plot.width < kMarginLeft + plot.legend_width + 50 || plot.height < top_margin(plot) + kMarginBottom + 50)
         throw DataError("width", "plot too small for its margins");
     for (std::size_t s = 0; s < plot.series.size(); ++s) {
         const PlotSeries& series = plot.series[s];
@@ -101,9 +116,9 @@ Canvas layout(const Plot& plot) {
             y_low = std::min(y_low, s.y[i] - error_at(s, i));
             y_high = std::max(y_high, s.y[i] + error_at(s, i));
         }
-    return {make_axis(plot.x_range, x_low, x_high, "x_range"), make_axis(plot.y_range, y_low, y_high, "y_range"),
-            kMarginLeft, kMarginTop, plot.width - kMarginLeft - kMarginRight,
-            plot.height - kMarginTop - kMarginBottom};
+    return {make_axis(plot.x_range, x_low, x_high, "x_range", plot.x_ticks),
+            make_axis(plot.y_range, y_low, y_high, "y_range"), kMarginLeft, top_margin(plot),
+            plot.width - kMarginLeft - plot.legend_width, plot.height - top_margin(plot) - kMarginBottom};
 }
 
 std::string line(double x1, double y1, double x2, double y2, const std::string& attributes) {
@@ -111,19 +126,81 @@ std::string line(double x1, double y1, double x2, double y2, const std::string& 
            attributes + "/>\n";
 }
 
-std::string text(double x, double y, const std::string& content, const std::string& attributes) {
-    return "<text x=\"" + px(x) + "\" y=\"" + px(y) + "\" " + attributes + ">" + escape_xml(content) + "</text>\n";
+// A label's "_{...}" and "^{...}" as tspans shifted off the baseline and back.
+std::string rich_text(std::string_view label, double font_px) {
+    std::string out;
+    double shift = 0.0;   // px below the baseline of the text so far
+    for (std::size_t i = 0; i < label.size();) {
+        const bool marked = (label[i] == '_' || label[i] == '^') && i + 1 < label.size() && label[i + 1] == '{' &&
+                            label.find('}', i + 2) != std::string_view::npos;
+        if (!marked) {
+            const std::size_t next = std::min(label.find_first_of("_^", i + 1), label.size());
+            const std::string_view run = label.substr(i, next - i);
+            out += shift != 0.0 ? "<tspan dy=\"" + px(-shift) + "\">" + escape_xml(run) + "</tspan>" : escape_xml(run);
+            shift = 0.0;
+            i = next;
+            continue;
+        }
+        const std::size_t close = label.find('}', i + 2);
+        const double to = label[i] == '_' ? 0.3 * font_px : -0.4 * font_px;
+        out += "<tspan dy=\"" + px(to - shift) + "\" font-size=\"" + px(0.75 * font_px) + "\">" +
+               escape_xml(label.substr(i + 2, close - i - 2)) + "</tspan>";
+        shift = to;
+        i = close + 1;
+    }
+    return out;
+}
+
+std::string text(double x, double y, const std::string& content, const std::string& attributes,
+                 double font_px = kFontPx) {
+    return "<text x=\"" + px(x) + "\" y=\"" + px(y) + "\" " + attributes + ">" + rich_text(content, font_px) +
+           "</text>\n";
+}
+
+std::string stroke_of(const PlotSeries& s, const std::string& color) {
+    std::string out = "stroke=\"" + color + "\" stroke-width=\"" + px(s.line_width) + "\"";
+    if (s.dashed) out += " stroke-dasharray=\"6 4\"";
+    return out;
+}
+
+std::string marker(double x, double y, const PlotSeries& s, const std::string& color) {
+    const std::string paint = s.dashed ? "fill=\"white\" stroke=\"" + color + "\" stroke-width=\"1.5\""
+                                       : "fill=\"" + color + "\"";
+    return "<circle cx=\"" + px(x) + "\" cy=\"" + px(y) + "\" r=\"" + (s.dashed ? "3.5" : "3") + "\" " + paint +
+           "/>\n";
+}
+
+bool has_segment(const PlotSeries& s) {
+    for (std::size_t i = 1; i < s.x.size(); ++i)
+        if (is_drawable(s, i - 1) && is_drawable(s, i)) return true;
+    return false;
+}
+
+std::string color_of(const Plot& plot, std::size_t index) {
+    return plot.series[index].color.empty() ? palette_color(index) : plot.series[index].color;
 }
 
 std::string draw_axes(const Plot& plot, const Canvas& c) {
     const double bottom = c.top + c.height, right = c.left + c.width;
     std::string out = "<rect x=\"" + px(c.left) + "\" y=\"" + px(c.top) + "\" width=\"" + px(c.width) +
                       "\" height=\"" + px(c.height) + "\" fill=\"none\" stroke=\"black\"/>\n";
-    for (double t : c.x.ticks) {
-        const double at = c.to_px_x(t);
+    // Category labels that would not fit side by side are slanted.
+    std::size_t longest = 0;
+    for (const TickLabel& t : plot.x_ticks) longest = std::max(longest, plain_label(t.text).size());
+    const bool slanted = !plot.x_ticks.empty() &&
+                         0.6 * kFontPx * static_cast<double>(longest) * static_cast<double>(plot.x_ticks.size()) >
+                             0.9 * c.width;
+    for (std::size_t i = 0; i < c.x.ticks.size(); ++i) {
+        const double at = c.to_px_x(c.x.ticks[i]);
         out += line(at, c.top, at, bottom, "stroke=\"#e0e0e0\"");
         out += line(at, bottom, at, bottom + 5, "stroke=\"black\"");
-        out += text(at, bottom + 18, format("%g", t), "text-anchor=\"middle\"");
+        if (plot.x_ticks.empty())
+            out += text(at, bottom + 18, format("%g", c.x.ticks[i]), "text-anchor=\"middle\"");
+        else if (!slanted)
+            out += text(at, bottom + 18, plot.x_ticks[i].text, "text-anchor=\"middle\"");
+        else
+            out += text(at, bottom + 14, plot.x_ticks[i].text,
+                        "text-anchor=\"end\" transform=\"rotate(-25 " + px(at) + " " + px(bottom + 14) + ")\"");
     }
     for (double t : c.y.ticks) {
         const double at = c.to_px_y(t);
@@ -135,18 +212,21 @@ std::string draw_axes(const Plot& plot, const Canvas& c) {
     const double y_mid = c.top + c.height / 2;
     out += text(18, y_mid, plot.y_label,
                 "text-anchor=\"middle\" transform=\"rotate(-90 18 " + px(y_mid) + ")\"");
-    out += text(plot.width / 2.0, 24, plot.title, "text-anchor=\"middle\" font-size=\"15\"");
+    out += text(plot.width / 2.0, 24, plot.title, "text-anchor=\"middle\" font-size=\"15\"", kTitleFontPx);
+    if (!plot.note.empty()) out += text(plot.width / 2.0, 24 + kNoteHeight, plot.note, "text-anchor=\"middle\" fill=\"#444\"");
     return out;
 }
 
-// One polyline per run of drawable points, so a non-finite point breaks the line.
+// One polyline per run of drawable points, so a non-finite point breaks the line. A run of one
+// point gets a marker when the series draws none of its own.
 std::string draw_line(const PlotSeries& s, const Canvas& c, const std::string& color) {
     std::string out, points;
-    std::size_t run = 0;
+    std::size_t run = 0, last = 0;
     const auto flush = [&] {
         if (run >= 2)
-            out += "<polyline fill=\"none\" stroke=\"" + color + "\" stroke-width=\"1.5\" points=\"" + points +
-                   "\"/>\n";
+            out += "<polyline fill=\"none\" " + stroke_of(s, color) + " points=\"" + points + "\"/>\n";
+        else if (run == 1 && s.style == SeriesStyle::Line)
+            out += marker(c.to_px_x(s.x[last]), c.to_px_y(s.y[last]), s, color);
         points.clear();
         run = 0;
     };
@@ -157,13 +237,14 @@ std::string draw_line(const PlotSeries& s, const Canvas& c, const std::string& c
         }
         if (run++) points += ' ';
         points += px(c.to_px_x(s.x[i])) + ',' + px(c.to_px_y(s.y[i]));
+        last = i;
     }
     flush();
     return out;
 }
 
 std::string draw_series(const PlotSeries& s, const Canvas& c, const std::string& color) {
-    std::string out = "<g>\n<title>" + escape_xml(s.name) + "</title>\n";
+    std::string out = "<g>\n<title>" + escape_xml(plain_label(s.name)) + "</title>\n";
     for (std::size_t i = 0; i < s.x.size(); ++i)
         if (is_drawable(s, i) && error_at(s, i) > 0.0)
             out += line(c.to_px_x(s.x[i]), c.to_px_y(s.y[i] - error_at(s, i)), c.to_px_x(s.x[i]),
@@ -171,9 +252,7 @@ std::string draw_series(const PlotSeries& s, const Canvas& c, const std::string&
     if (s.style != SeriesStyle::Markers) out += draw_line(s, c, color);
     if (s.style != SeriesStyle::Line)
         for (std::size_t i = 0; i < s.x.size(); ++i)
-            if (is_drawable(s, i))
-                out += "<circle cx=\"" + px(c.to_px_x(s.x[i])) + "\" cy=\"" + px(c.to_px_y(s.y[i])) +
-                       "\" r=\"3\" fill=\"" + color + "\"/>\n";
+            if (is_drawable(s, i)) out += marker(c.to_px_x(s.x[i]), c.to_px_y(s.y[i]), s, color);
     return out + "</g>\n";
 }
 
@@ -181,18 +260,37 @@ std::string draw_legend(const Plot& plot, const Canvas& c) {
     std::string out;
     const double x = c.left + c.width + 15;
     for (std::size_t i = 0; i < plot.series.size(); ++i) {
-        const std::string color = kPalette[i % std::size(kPalette)];
+        const PlotSeries& s = plot.series[i];
+        const std::string color = color_of(plot, i);
         const double y = c.top + 10 + 18.0 * static_cast<double>(i);
-        if (plot.series[i].style == SeriesStyle::Markers)
-            out += "<circle cx=\"" + px(x + 10) + "\" cy=\"" + px(y) + "\" r=\"3\" fill=\"" + color + "\"/>\n";
-        else
-            out += line(x, y, x + 20, y, "stroke=\"" + color + "\" stroke-width=\"1.5\"");
-        out += text(x + 26, y + 4, plot.series[i].name, "");
+        const bool as_line = s.style != SeriesStyle::Markers && (has_segment(s) || s.x.empty());
+        if (as_line) out += line(x, y, x + 20, y, stroke_of(s, color));
+        if (!as_line) out += marker(x + 10, y, s, color);   // markers only, or single points
+        out += text(x + 26, y + 4, s.name, "");
     }
     return out;
 }
 
 }  // namespace
+
+std::string palette_color(std::size_t index) { return kPalette[index % std::size(kPalette)]; }
+
+std::string plain_label(std::string_view label) {
+    std::string out;
+    for (std::size_t i = 0; i < label.size(); ++i) {
+        const bool marked = (label[i] == '_' || label[i] == '^') && i + 1 < label.size() && label[i + 1] == '{' &&
+                            label.find('}', i + 2) != std::string_view::npos;
+        if (!marked) {
+            out += label[i];
+            continue;
+        }
+        const std::size_t close = label.find('}', i + 2);
+        if (label[i] == '^') out += '^';
+        out += label.substr(i + 2, close - i - 2);
+        i = close;
+    }
+    return out;
+}
 
 std::vector<double> nice_ticks(double low, double high, int max_ticks) {
     if (!std::isfinite(low) || !std::isfinite(high) || !(low < high)) throw DataError("low", "need finite low < high");
@@ -226,8 +324,7 @@ std::string render_svg(const Plot& plot) {
            px(c.width) + "\" height=\"" + px(c.height) + "\"/></clipPath></defs>\n";
     svg += draw_axes(plot, c);
     svg += "<g clip-path=\"url(#plot-area)\">\n";
-    for (std::size_t i = 0; i < plot.series.size(); ++i)
-        svg += draw_series(plot.series[i], c, kPalette[i % std::size(kPalette)]);
+    for (std::size_t i = 0; i < plot.series.size(); ++i) svg += draw_series(plot.series[i], c, color_of(plot, i));
     svg += "</g>\n";
     svg += draw_legend(plot, c);
     return svg + "</svg>\n";

@@ -47,8 +47,8 @@ struct SiloResult {
     double porosity = 0.0;                // settled bed, interior box
     double bulk_density_kg_m3 = 0.0;
     FlowRateFit flow;
-    double beverloo_kg_s = 0.0;           // C = 0.58, k = 1.5, measured bulk density
-    double arteaga_tuzun_limit = 0.0;     // 4 / (4 + DR); 0 for one species
+    double beverloo_kg_s = 0.0;           // C = 0.58, k = 1.5, measured bulk density; NaN without porosity
+    double arteaga_tuzun_limit = 0.0;     // 4 / (4 + DR); NaN for one species
     std::vector<TimeSample> series;
     std::vector<SegregationSample> segregation;
     long long steps = 0;

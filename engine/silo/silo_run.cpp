@@ -368,6 +368,9 @@ SiloResult SiloRun::collect_results(double wall_seconds) const {
         diameters.push_back(s.diameter_m);
         fractions.push_back(s.mass_fraction);
     }
+    // What a run cannot give is NaN (stored as NULL, shown empty), never a zero that reads as a figure.
+    r.beverloo_kg_s = std::nan("");
+    r.arteaga_tuzun_limit = std::nan("");
     if (state_.porosity.valid) {
         try {
             r.beverloo_kg_s = analysis::beverloo_flow_rate(r.bulk_density_kg_m3, case_.geometry.outlet_diameter_m,

@@ -318,7 +318,8 @@ void for_each_point(const std::vector<Axis>& axes, Visit visit) {
     }
 }
 
-std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes) {
+std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes,
+                             std::vector<std::vector<json>>& axis_values) {
     const std::string count_at = axes.empty() ? "/run/replicates" : "/matrix";
     std::size_t points = 1;
     for (const Axis& a : axes) points = std::min(points * a.values.size(), kMaxCases + 1);
@@ -345,6 +346,9 @@ std::vector<SiloCase> expand(const std::vector<Entry>& entries, const std::vecto
                     fail(e.name ? e.where + "/name" : (axes.empty() ? e.where : "/matrix"),
                          "two cases are both named " + c.name);
                 cases.push_back(std::move(c));
+                std::vector<json> values;
+                for (std::size_t k = 0; k < axes.size(); ++k) values.push_back(axes[k].values[point[k]]);
+                axis_values.push_back(std::move(values));
             }
         });
     return cases;
@@ -364,11 +368,16 @@ Study parse_study(const json& file) {
         fail("/format_version", "only format_version 1 is known");
     if (!file.contains("name")) fail("/name", "required");
     check_description(file, "");
-    Study study{read_name(file, "/name"), file, {}};
+    Study study;
+    study.name = read_name(file, "/name");
+    study.source = file;
     Draft base;
     study_codec().read(file, "", base, detail::kStudyMode, &base.origin, kTopLevelKeys);
     const std::vector<Axis> axes = read_matrix(file, base);
-    study.cases = expand(read_entries(file, base), axes);
+    study.cases = expand(read_entries(file, base), axes, study.axis_values);
+    for (const Axis& a : axes)
+        study.axes.push_back({a.label == "dr" ? "diameter_ratio" : a.label == "f" ? "fines_fraction" : a.label, a.path,
+                              a.values});
     return study;
 }
 

@@ -19,10 +19,20 @@ struct StudyError : std::invalid_argument {
         : std::invalid_argument(f + ": " + r), field(std::move(f)), reason(std::move(r)) {}
 };
 
+// A matrix axis as the results name it: "diameter_ratio", "fines_fraction", or the last two
+// tokens of its pointer ("coarse_hopper.rolling_friction", as in case names).
+struct StudyAxis {
+    std::string name;
+    std::string pointer;            // "/particles/diameter_ratio", "/contact/coarse_hopper/rolling_friction"
+    nlohmann::json values;          // as the file lists them
+};
+
 struct Study {
     std::string name;
     nlohmann::json source;          // the study file as submitted
     std::vector<SiloCase> cases;    // one per matrix point and replicate
+    std::vector<StudyAxis> axes;    // in expansion order (DR, fines fraction, pointer axes by key)
+    std::vector<std::vector<nlohmann::json>> axis_values;   // per case, its value on each axis
 };
 
 Study parse_study(const nlohmann::json& study_file);   // throws StudyError

@@ -139,3 +139,27 @@ TEST(MatchCase, RefusesToChooseBetweenTwoMatchingMixtures) {
     const MeasuredDataset d = parse_measured_csv(kHeader + "A,2,0.1,porosity,0,0.4\nA2,2,0.1,porosity,0,0.41\n");
     EXPECT_EQ(data_error_field([&] { match_case(d, 2, 0.1); }), "dataset");
 }
+
+TEST(MeasuredCsv, ReadsQuotedCellsAsRfc4180) {
+    const std::string csv = "\"mixture\",\"dr\",\"fines_fraction\",\"quantity\",\"x\",\"y\"\n"
+                            "\"A\",\"2.16\",0.1,\"fines_ratio\",0.05,1.3\n"
+                            "\"lab \"\"B\"\", wet\",3,0.1,fines_ratio, \"0.1\" ,1.2\n"
+                            "\"line\nbreak\",3,0.3,porosity,0,0.44\n"
+                            "C,3,0.5,porosity,0,0.45\n";
+    const MeasuredDataset d = parse_measured_csv(csv);
+    ASSERT_EQ(d.cases.size(), 4u);
+    EXPECT_EQ(d.cases[0].mixture, "A");   // not "\"A\""
+    EXPECT_DOUBLE_EQ(d.cases[0].dr, 2.16);
+    EXPECT_EQ(d.cases[1].mixture, "lab \"B\", wet");
+    EXPECT_EQ(d.cases[1].find(Quantity::FinesRatio)->x, (std::vector<double>{0.1}));
+    EXPECT_EQ(d.cases[2].mixture, "line\nbreak");
+    // A line break inside a cell does not shift the line numbers of later errors.
+    EXPECT_EQ(data_error_field([&] { parse_measured_csv(csv + "D,3,0.5,porosity,0,1.5\n"); }), "line 7, column y");
+}
+
+TEST(MeasuredCsv, RefusesMalformedQuotingNamingTheLine) {
+    EXPECT_EQ(data_error_field([] { parse_measured_csv(kHeader + "A,2.16,0.1,porosity,0,0.4\n\"B,3,0.1\n"); }),
+              "line 3");
+    EXPECT_EQ(data_error_field([] { parse_measured_csv(kHeader + "\"A\"x,2.16,0.1,porosity,0,0.4\n"); }), "line 2");
+    EXPECT_EQ(data_error_field([] { parse_measured_csv(kHeader + "A\"B,2.16,0.1,porosity,0,0.4\n"); }), "line 2");
+}

@@ -129,3 +129,44 @@ TEST(NiceTicks, AutoRangeIsWidenedToTicks) {
     EXPECT_NE(svg.find(">50<"), std::string::npos);
     EXPECT_EQ(svg.find(">-0<"), std::string::npos);
 }
+
+TEST(SvgPlot, ALonePointOfALineSeriesGetsAMarker) {
+    Plot plot;
+    plot.series.push_back({"one point", {0.3}, {0.12}, {}, SeriesStyle::Line});
+    const std::string svg = render_svg(plot);
+    EXPECT_TRUE(is_well_formed(svg)) << svg;
+    EXPECT_EQ(count(svg, "<circle"), 2u);   // the point and its legend entry
+    EXPECT_EQ(count(svg, "<polyline"), 0u);
+}
+
+TEST(SvgPlot, DashedSeriesShareAColourAndLabelsCarrySubAndSuperscripts) {
+    Plot plot;
+    plot.y_label = "φ_{F} / φ_{F0}";
+    plot.x_label = "ρ [kg m^{-3}]";
+    PlotSeries simulated{"DR 2.16", {0.1, 0.3}, {0.11, 0.1}, {}, SeriesStyle::LineAndMarkers};
+    PlotSeries beverloo{"Beverloo, DR 2.16", {0.1, 0.3}, {0.12, 0.12}, {}, SeriesStyle::Line};
+    simulated.color = beverloo.color = palette_color(3);
+    beverloo.dashed = true;
+    plot.series = {simulated, beverloo};
+    const std::string svg = render_svg(plot);
+    EXPECT_TRUE(is_well_formed(svg)) << svg;
+    EXPECT_EQ(count(svg, "stroke=\"" + palette_color(3) + "\""), 4u);   // 2 lines and their 2 legend entries
+    EXPECT_EQ(count(svg, "stroke-dasharray"), 2u);                            // the line and its legend entry
+    EXPECT_NE(svg.find("φ<tspan dy=\"3.60\" font-size=\"9.00\">F</tspan><tspan dy=\"-3.60\"> / φ</tspan>"),
+              std::string::npos)
+        << svg;
+    EXPECT_NE(svg.find("m<tspan dy=\"-4.80\" font-size=\"9.00\">-3</tspan><tspan dy=\"4.80\">]</tspan>"),
+              std::string::npos);
+    EXPECT_EQ(plain_label("φ_{F} / φ_{F0}"), "φF / φF0");
+    EXPECT_EQ(plain_label("kg m^{-3}, a_b"), "kg m^-3, a_b");
+}
+
+TEST(SvgPlot, CategoryTicksReplaceNumbers) {
+    Plot plot;
+    plot.series.push_back({"simulated", {1, 2}, {0.1, 0.2}, {}, SeriesStyle::Markers});
+    plot.x_ticks = {{1, "case_a"}, {2, "case_b"}};
+    const std::string svg = render_svg(plot);
+    EXPECT_NE(svg.find(">case_a<"), std::string::npos);
+    EXPECT_NE(svg.find(">case_b<"), std::string::npos);
+    EXPECT_EQ(svg.find(">1.5<"), std::string::npos);
+}

@@ -117,9 +117,9 @@ TEST_F(HttpApiTest, ResultsPlotsAndJobDetailsAfterTheWorkIsDone) {
     ASSERT_TRUE(csv);
     EXPECT_EQ(csv->status, 200);
     EXPECT_EQ(csv->get_header_value("Content-Type"), "text/csv");
-    EXPECT_EQ(std::count(csv->body.begin(), csv->body.end(), '\n'), 5);
+    EXPECT_EQ(std::count(csv->body.begin(), csv->body.end(), '\n'), 1 + 4 * 3);   // 2 replicates and a mean per case
     auto seg = server_.reader().Get("/api/studies/1/results?format=csv&table=segregation");
-    EXPECT_EQ(std::count(seg->body.begin(), seg->body.end(), '\n'), 1 + 4 * 5);
+    EXPECT_EQ(std::count(seg->body.begin(), seg->body.end(), '\n'), 1 + 4 * 3 * 5);
 
     for (const char* name : {"discharge", "segregation", "flowrate"}) {
         auto svg = server_.reader().Get((std::string("/api/studies/1/plots/") + name + ".svg").c_str());
@@ -132,6 +132,24 @@ TEST_F(HttpApiTest, ResultsPlotsAndJobDetailsAfterTheWorkIsDone) {
     auto missing = server_.reader().Get("/api/studies/1/plots/pie.svg");
     EXPECT_EQ(missing->status, 404);
     EXPECT_EQ(body_json(missing)["error"]["field"], "name");
+    for (const char* path : {"/api/studies/1/plots/flowrate.png", "/api/studies/1/plots/flowrate?format=png"}) {
+        auto png = server_.reader().Get(path);
+        ASSERT_TRUE(png);
+        EXPECT_EQ(png->status, 200) << path;
+        EXPECT_EQ(png->get_header_value("Content-Type"), "image/png");
+        EXPECT_EQ(png->body.substr(0, 4), "\x89PNG");
+    }
+    auto data = server_.reader().Get("/api/studies/1/plots/flowrate.csv");
+    EXPECT_EQ(data->status, 200);
+    EXPECT_EQ(data->get_header_value("Content-Type"), "text/csv");
+    EXPECT_EQ(data->body.rfind("series,fines_fraction,flow_rate_kg_s,flow_rate_sample_sd_kg_s\n", 0), 0u) << data->body;
+    auto contradicts = server_.reader().Get("/api/studies/1/plots/flowrate.svg?format=png");
+    EXPECT_EQ(contradicts->status, 400);
+    EXPECT_EQ(body_json(contradicts)["error"]["field"], "format");
+    auto unknown = server_.reader().Get("/api/studies/1/plots/flowrate.gif");
+    EXPECT_EQ(unknown->status, 400);
+    EXPECT_EQ(body_json(unknown)["error"]["field"], "path");
+    EXPECT_EQ(server_.reader().Get("/api/studies/1/plots/flowrate?format=jpeg")->status, 400);
 
     json job = body_json(server_.reader().Get("/api/jobs/1"));
     EXPECT_EQ(job["state"], "done");
@@ -147,7 +165,8 @@ TEST_F(HttpApiTest, ResultsPlotsAndJobDetailsAfterTheWorkIsDone) {
     EXPECT_TRUE(job["result"]["flow_rate_kg_s"].is_number());
     auto series = server_.reader().Get("/api/jobs/1/timeseries.csv");
     EXPECT_EQ(series->status, 200);
-    EXPECT_EQ(series->body.rfind("time_s,discharged_kg,inside_kg,particles_inside,discharged_kg_coarse", 0), 0u);
+    EXPECT_EQ(series->body.rfind("case,replicate,diameter_ratio,fines_fraction,time_s,discharged_kg,inside_kg,"
+                                 "particles_inside,discharged_kg_coarse", 0), 0u) << series->body;
     EXPECT_EQ(std::count(series->body.begin(), series->body.end(), '\n'), 12);
 }
 

@@ -111,7 +111,7 @@ TEST(SiloRun, TinyBinarySiloFillsDischargesAndMeasures) {
                                       [](const std::string& w) { return w.rfind("porosity: not measured", 0) == 0; });
     if (std::isnan(r.porosity)) {
         EXPECT_TRUE(says_why);
-        EXPECT_EQ(r.beverloo_kg_s, 0.0);
+        EXPECT_TRUE(std::isnan(r.beverloo_kg_s));   // no figure, not a zero
     } else {
         EXPECT_FALSE(says_why);
         EXPECT_GT(r.porosity, 0.3);
