@@ -467,15 +467,17 @@ std::string ResultsReport::plot(Store& store, std::string_view name, std::string
     });
     if (format == "csv") {
         std::ostringstream out;
-        out << "series," << csv_text(d.x_column) << ',' << csv_text(d.y_column) << ',' << csv_text(d.y_err_column)
-            << "\n";
+        const bool with_error = !d.y_err_column.empty();
+        out << "series," << csv_text(d.x_column) << ',' << csv_text(d.y_column)
+            << (with_error ? "," + csv_text(d.y_err_column) : "") << "\n";
         for (const auto& s : d.plot.series)
             for (std::size_t i = 0; i < s.x.size(); ++i) {
                 std::string x = csv_number(s.x[i]);
                 for (const auto& t : d.plot.x_ticks)   // a category axis: the category, not its position
                     if (t.at == s.x[i]) x = csv_text(t.text);
-                out << csv_text(plot::plain_label(s.name)) << ',' << x << ',' << csv_number(s.y[i]) << ','
-                    << (s.y_err.empty() ? "" : csv_number(s.y_err[i])) << "\n";
+                out << csv_text(plot::plain_label(s.name)) << ',' << x << ',' << csv_number(s.y[i]);
+                if (with_error) out << ',' << (s.y_err.empty() ? "" : csv_number(s.y_err[i]));
+                out << "\n";
             }
         return out.str();
     }
@@ -568,6 +570,14 @@ ResultsReport::PlotData ResultsReport::segregation_plot() const {
         d.plot.note = note;
     }
     if (drawable(d.plot)) {
+        // From 0: a ratio is never negative, though a spread bar near 0 would widen the axis below it.
+        double top = 1.0;
+        for (const auto& s : d.plot.series)
+            for (std::size_t i = 0; i < s.y.size(); ++i)
+                if (std::isfinite(s.y[i])) top = std::max(top, s.y[i] + (std::isfinite(s.y_err[i]) ? s.y_err[i] : 0.0));
+        const std::vector<double> ticks = plot::nice_ticks(0.0, top);
+        const double step = ticks.size() >= 2 ? ticks[1] - ticks[0] : top;
+        d.plot.y_range = plot::AxisRange{0.0, std::ceil(top / step - 1e-9) * step};
         plot::PlotSeries even = make_series("φ_{F} / φ_{F0} = 1", plot::SeriesStyle::Line);
         even.x = {0.0, 1.0};
         even.y = {1.0, 1.0};

@@ -136,7 +136,13 @@ std::string rich_text(std::string_view label, double font_px) {
         if (!marked) {
             const std::size_t next = std::min(label.find_first_of("_^", i + 1), label.size());
             const std::string_view run = label.substr(i, next - i);
-            out += shift != 0.0 ? "<tspan dy=\"" + px(-shift) + "\">" + escape_xml(run) + "</tspan>" : escape_xml(run);
+            if (shift != 0.0) {   // back to the baseline; leading spaces between the tspans, where librsvg keeps them
+                const std::size_t spaces = std::min(run.find_first_not_of(' '), run.size());
+                out += std::string(spaces, ' ') + "<tspan dy=\"" + px(-shift) + "\">" + escape_xml(run.substr(spaces)) +
+                       "</tspan>";
+            } else {
+                out += escape_xml(run);
+            }
             shift = 0.0;
             i = next;
             continue;

@@ -152,7 +152,7 @@ TEST(SvgPlot, DashedSeriesShareAColourAndLabelsCarrySubAndSuperscripts) {
     EXPECT_TRUE(is_well_formed(svg)) << svg;
     EXPECT_EQ(count(svg, "stroke=\"" + palette_color(3) + "\""), 4u);   // 2 lines and their 2 legend entries
     EXPECT_EQ(count(svg, "stroke-dasharray"), 2u);                            // the line and its legend entry
-    EXPECT_NE(svg.find("φ<tspan dy=\"3.60\" font-size=\"9.00\">F</tspan><tspan dy=\"-3.60\"> / φ</tspan>"),
+    EXPECT_NE(svg.find("φ<tspan dy=\"3.60\" font-size=\"9.00\">F</tspan> <tspan dy=\"-3.60\">/ φ</tspan>"),
               std::string::npos)
         << svg;
     EXPECT_NE(svg.find("m<tspan dy=\"-4.80\" font-size=\"9.00\">-3</tspan><tspan dy=\"4.80\">]</tspan>"),

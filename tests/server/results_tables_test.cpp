@@ -263,6 +263,11 @@ TEST_F(ResultTables, FlowRatePlotPutsFinesFractionOnXWithALinePerDiameterRatio) 
     EXPECT_EQ(series_colour(svg, "Beverloo, DR 3"), series_colour(svg, "DR 3"));
     EXPECT_NE(series_colour(svg, "DR 3"), line);
 
+    const auto discharge = csv_records(r.plot(store_, "discharge", "csv"));
+    ASSERT_EQ(discharge.size(), 8u * 11u);   // a line per job
+    EXPECT_EQ(discharge[0].at("series"), "dr2.16_f0.10 r0");
+    EXPECT_EQ(discharge[0].count("time_s") + discharge[0].count("discharged_kg"), 2u);
+
     const auto data = csv_records(r.plot(store_, "flowrate", "csv"));
     ASSERT_EQ(data.size(), 8u);   // 2 lines + 2 Beverloo lines, 2 points each
     EXPECT_EQ(data[0].at("series"), "DR 2.16");
