@@ -691,8 +691,8 @@ void add_band(std::vector<analysis::PlotSeries>& out, const std::string& name, c
 std::string svg_fines_ratio(const CaseComparison& before, const CaseComparison* after, const std::string& after_label) {
     analysis::Plot plot;
     plot.title = before.case_name + " (" + before.mixture + "): fines ratio";
-    plot.x_label = "M / M0";
-    plot.y_label = "phi_F / phi_F0";
+    plot.x_label = "M / M_{0}";
+    plot.y_label = "φ_{F} / φ_{F0}";
     plot.x_range = analysis::AxisRange{0.0, 1.0};
     if (before.fines_ratio) {
         const CurveComparison& f = *before.fines_ratio;

@@ -305,6 +305,23 @@ TEST_F(ResultTables, OnePointAndOneSpeciesStudiesGetAReadableFlowRatePlot) {
     }
 }
 
+TEST_F(ResultTables, CasesTheAxesDoNotTellApartGetAPointEach) {
+    // Named cases that differ only outside the axes (as calibration tests do): a point per case.
+    json study = testing::small_study_json("named", 1);
+    study.erase("matrix");
+    study["particles"] = {{"fill_mass_kg", 2.28}, {"diameter_ratio", 3}, {"fines_fraction", 0.3}};
+    study["cases"] = {{{"name", "Test1"}}, {{"name", "Test2"}, {"contact", {{"rolling_model", "cdt"}}}},
+                      {{"name", "Test3"}, {"particles", {{"fines_fraction", 0.1}}}}};
+    auto id = submit(study);
+    run_all();
+    const std::string svg = report(id).plot(store_, "flowrate", "svg");
+    for (const char* name : {">Test1<", ">Test2<", ">Test3<", ">case<"})
+        EXPECT_NE(svg.find(name), std::string::npos) << name << "\n" << svg;
+    const auto data = csv_records(report(id).plot(store_, "flowrate", "csv"));
+    ASSERT_EQ(data.size(), 6u);
+    EXPECT_EQ(data[1].at("case"), "Test2");
+}
+
 TEST_F(ResultTables, SegregationPlotMarksTheLimitAndDrawsTheEvenLineGreyAndThin) {
     auto id = submit(testing::small_study_json("s", 1));
     run_all();
