@@ -264,7 +264,7 @@ TEST(Processes, TheClientReportsWithClearExitCodes) {
     EXPECT_EQ(run({"retry", "2"}, env).code, 3);   // queued: nothing to retry
     auto csv = run({"results", "1", "--csv"}, env);
     EXPECT_EQ(csv.code, 0);
-    EXPECT_EQ(csv.output.rfind("case,diameter_ratio", 0), 0u) << csv.output;
+    EXPECT_EQ(csv.output.rfind("kind,case,replicate,diameter_ratio", 0), 0u) << csv.output;
     EXPECT_EQ(run({"status", "--db", dir.file("cli.db"), "1"}, {}).code, 0);
 
     auto unreachable = run({"status"}, {{"GRANARY_SERVER", "http://127.0.0.1:1"}});
