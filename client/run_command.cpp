@@ -34,7 +34,7 @@ void add_run_options(CLI::App& run, RunCommandLine& r) {
     run.add_option("--db", r.db, "database file (default granary.db)")->type_name("PATH");
     run.add_option("--out", r.out_dir,
                    "where results go (default results): results.json, results.csv, segregation.csv,\n"
-                   "plots/{discharge,segregation,flowrate}.svg, timeseries/, vtk/CASE_rN/run.pvd\n"
+                   "plots/{discharge,segregation,flowrate}.{svg,csv}, timeseries/, vtk/CASE_rN/run.pvd\n"
                    "(cases with run.vtk_interval_s > 0; open in ParaView)")
         ->type_name("DIR");
     run.add_flag("--fresh", r.fresh, "submit the file as a new study instead of resuming");
@@ -79,8 +79,10 @@ void write_outputs(Backend& backend, long long study_id, const std::string& out_
                json{{"study", study}, {"results", backend.results(study_id)}, {"jobs", jobs}}.dump(2) + "\n");
     write_file(out / "results.csv", backend.results_csv(study_id, "cases"));
     write_file(out / "segregation.csv", backend.results_csv(study_id, "segregation"));
-    for (const auto& name : server::ResultsReport::plot_names())
-        write_file(out / "plots" / (name + ".svg"), backend.plot_svg(study_id, name));
+    for (const auto& name : server::ResultsReport::plot_names()) {
+        write_file(out / "plots" / (name + ".svg"), backend.plot(study_id, name, "svg"));
+        write_file(out / "plots" / (name + ".csv"), backend.plot(study_id, name, "csv"));   // to restyle it
+    }
     for (const auto& j : study["jobs"]) {
         if (j["state"] != "done") continue;
         std::string file = j["case"].get<std::string>() + "_r" + std::to_string(j["replicate"].get<int>()) + ".csv";
@@ -143,7 +145,7 @@ int run_command(const RunCommandLine& r, const server::CaseRunner& runner) {
     std::printf("%s", format_results(backend->results(study_id)).c_str());
     std::fflush(stdout);   // the table before the log lines that follow on stderr
     write_outputs(*backend, study_id, out_dir);
-    std::fprintf(stderr, "granary: wrote %s/results.json, results.csv, segregation.csv, plots/*.svg, timeseries/\n",
+    std::fprintf(stderr, "granary: wrote %s/results.json, results.csv, segregation.csv, plots/*.{svg,csv}, timeseries/\n",
                  out_dir.c_str());
     int unfinished = study["counts"]["failed"].get<int>() + study["counts"]["cancelled"].get<int>();
     if (unfinished > 0) {

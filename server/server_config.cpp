@@ -1,6 +1,6 @@
-#include <algorithm>
 #include "server_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>

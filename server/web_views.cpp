@@ -34,9 +34,11 @@ json study_matrix_json(Store& store, std::int64_t study_id) {
         if (study.cases[i].name == last) continue;   // the next replicate of the same point
         last = study.cases[i].name;
         cases.push_back({{"case", last},
-                         {"values", i < study.matrix_values.size() ? json(study.matrix_values[i]) : json::array()}});
+                         {"values", i < study.axis_values.size() ? json(study.axis_values[i]) : json::array()}});
     }
-    return {{"study_id", study_id}, {"axes", study.matrix_axes}, {"cases", cases}};
+    json pointers = json::array();
+    for (const silo::StudyAxis& a : study.axes) pointers.push_back(a.pointer);
+    return {{"study_id", study_id}, {"axes", pointers}, {"cases", cases}};
 }
 
 json job_series_json(Store& store, std::int64_t job_id) {

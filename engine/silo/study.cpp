@@ -358,7 +358,7 @@ void for_each_point(const std::vector<Axis>& axes, Visit visit) {
     }
 }
 
-// Fills study.cases, and study.matrix_values with each case's point.
+// Fills study.cases, and study.axis_values with each case's point.
 void expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes, const StudyLimits& limits,
             Study& study) {
     const std::string count_at = axes.empty() ? "/run/replicates" : "/matrix";
@@ -389,7 +389,7 @@ void expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes, co
                 cases.push_back(std::move(c));
                 std::vector<json> values;
                 for (std::size_t k = 0; k < axes.size(); ++k) values.push_back(axes[k].values[point[k]]);
-                study.matrix_values.push_back(std::move(values));
+                study.axis_values.push_back(std::move(values));
             }
         });
 }
@@ -408,12 +408,16 @@ Study parse_study(const json& file, const StudyLimits& limits) {
         fail("/format_version", "only format_version 1 is known");
     if (!file.contains("name")) fail("/name", "required");
     check_description(file, "");
-    Study study{read_name(file, "/name"), file, {}, {}, {}};
+    Study study;
+    study.name = read_name(file, "/name");
+    study.source = file;
     Draft base;
     study_codec().read(file, "", base, detail::kStudyMode, &base.origin, kTopLevelKeys);
     const std::vector<Axis> axes = read_matrix(file, base);
-    for (const Axis& a : axes) study.matrix_axes.push_back(a.path);
     expand(read_entries(file, base), axes, limits, study);
+    for (const Axis& a : axes)
+        study.axes.push_back({a.label == "dr" ? "diameter_ratio" : a.label == "f" ? "fines_fraction" : a.label, a.path,
+                              a.values});
     return study;
 }
 

@@ -3,6 +3,7 @@
 // tests/web/web_page_test.py.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <sstream>
@@ -169,18 +170,28 @@ TEST_F(WebPageTest, DoneJobSeriesMatchesItsTimeSeriesCsvAndCarriesTheSegregation
     auto csv = server_.reader().Get("/api/jobs/1/timeseries.csv");
     ASSERT_TRUE(csv);
     std::istringstream lines(csv->body);
+    auto split = [](const std::string& row) {
+        std::vector<std::string> cells;
+        std::istringstream in(row);
+        for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+        return cells;
+    };
     std::string line;
-    std::getline(lines, line);   // header
+    std::getline(lines, line);   // header: the long format's key columns come first
+    const std::vector<std::string> header = split(line);
+    auto column = [&](const std::string& name) {
+        auto it = std::find(header.begin(), header.end(), name);
+        EXPECT_NE(it, header.end()) << name << " in " << line;
+        return static_cast<std::size_t>(it - header.begin());
+    };
+    const std::size_t t = column("time_s"), discharged = column("discharged_kg"), inside = column("inside_kg");
     for (std::size_t i = 0; std::getline(lines, line); ++i) {
         ASSERT_LT(i, s["time_s"].size());
-        std::istringstream cells(line);
-        std::string t, discharged, inside;
-        std::getline(cells, t, ',');
-        std::getline(cells, discharged, ',');
-        std::getline(cells, inside, ',');
-        EXPECT_TRUE(near(t, s["time_s"][i])) << line;
-        EXPECT_TRUE(near(discharged, s["discharged_kg"][i])) << line;
-        EXPECT_TRUE(near(inside, s["inside_kg"][i])) << line;
+        const std::vector<std::string> cells = split(line);
+        ASSERT_GT(cells.size(), std::max({t, discharged, inside})) << line;
+        EXPECT_TRUE(near(cells[t], s["time_s"][i])) << line;
+        EXPECT_TRUE(near(cells[discharged], s["discharged_kg"][i])) << line;
+        EXPECT_TRUE(near(cells[inside], s["inside_kg"][i])) << line;
     }
 }
 
