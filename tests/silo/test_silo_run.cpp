@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include "silo/silo_run.hpp"
 
 using namespace granary::silo;
@@ -158,8 +160,13 @@ TEST(SiloRun, BlockedOutletIsReportedAsJammedNotAsZeroFlow) {
 namespace {
 
 // Runs `c` with `hooks` plus a checkpoint file, stops it mid-discharge, and resumes it to the end.
+// A path of its own under the temporary folder: suites of several build trees may run at once.
+std::filesystem::path private_temp_path(const std::string& name) {
+    return std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "-" + name);
+}
+
 SiloResult interrupt_mid_discharge_and_resume(const SiloCase& c, RunHooks hooks, const std::string& checkpoint_name) {
-    const std::string path = (std::filesystem::temp_directory_path() / checkpoint_name).string();
+    const std::string path = private_temp_path(checkpoint_name).string();
     std::filesystem::remove(path);
     std::atomic<bool> stop{false};
     hooks.checkpoint_path = path;
@@ -210,7 +217,7 @@ TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
 TEST(SiloRun, VtkSnapshotsFormOneParaViewSeriesAcrossAResume) {
     SiloCase c = tiny_silo(0.3);
     c.run.vtk_interval_s = 0.1;
-    const auto root = std::filesystem::temp_directory_path() / "granary_test_vtk";
+    const auto root = private_temp_path("granary_test_vtk");
     std::filesystem::remove_all(root);
     RunHooks straight, resumed;
     straight.snapshot_dir = (root / "straight").string();
