@@ -35,6 +35,7 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -DSQL_DIR=${GRANARY_ROOT}/schema/migrations -DOUT=${MIGRATIONS_HEADER}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_migrations.cmake
   DEPENDS ${MIGRATION_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_migrations.cmake
+          ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
   COMMENT "Embedding schema migrations"
   VERBATIM)
 
@@ -45,7 +46,7 @@ add_custom_command(
   OUTPUT ${WEB_HEADER}
   COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web -DOUT=${WEB_HEADER}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
-  DEPENDS ${WEB_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  DEPENDS ${WEB_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake ${CMAKE_CURRENT_SOURCE_DIR}/embed_files.cmake
   COMMENT "Embedding the web page"
   VERBATIM)
 
