@@ -9,6 +9,7 @@
 #include "analysis/svg_plot.hpp"
 #include "csv.hpp"
 #include "errors.hpp"
+#include "job_lookup.hpp"
 #include "silo/study.hpp"
 #include "svg_png.hpp"
 
@@ -404,15 +405,13 @@ std::string ResultsReport::segregation_csv() const {
 
 std::string ResultsReport::timeseries_csv(Store& store, std::int64_t job_id) {
     return store.read([&] {
-        Statement s = store.prepare(
+        Statement s = job_row(
+            store,
             "SELECT j.state, j.case_index, j.case_name, j.replicate, j.diameter_ratio, j.fines_fraction,"
             " st.source_text, j.diagnosis_id, r.result_json FROM jobs j JOIN studies st ON st.id = j.study_id"
-            " LEFT JOIN results r ON r.job_id = j.id AND j.state = 'done' WHERE j.id = ?");
-        s.bind(job_id);
-        if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
-        if (s.is_null(8))
-            throw conflict("state", "job " + std::to_string(job_id) + " is " + s.text(0) +
-                                        "; its time series exists once it is done");
+            " LEFT JOIN results r ON r.job_id = j.id AND j.state = 'done' WHERE j.id = ?",
+            job_id);
+        if (s.is_null(8)) throw not_done_yet(job_id, s.text(0));
         // A diagnosis run is no case of the study's matrix: it has no axis values.
         const AxisTable table = s.is_null(7) ? axis_table(s.text(6)) : AxisTable{};
         const std::string key = key_cells(s.text(2), static_cast<int>(s.integer(3)), s.real(4), s.real(5),

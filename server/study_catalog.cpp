@@ -9,6 +9,7 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "eta.hpp"
+#include "job_lookup.hpp"
 #include "json_fields.hpp"
 #include "queue.hpp"
 #include "result_store.hpp"
@@ -208,12 +209,12 @@ json StudyCatalog::study(std::int64_t study_id) {
 
 json StudyCatalog::job(std::int64_t job_id) {
     return store_.read([&] {
-        Statement s = store_.prepare(
+        Statement s = job_row(
+            store_,
             "SELECT study_id, case_name, replicate, diameter_ratio, fines_fraction, state, failures, max_failures,"
             " last_error, error_kind, lease_expires_at, case_json, created_at, finished_at, diagnosis_id,"
-            " lost_attempts FROM jobs WHERE id = ?");
-        s.bind(job_id);
-        if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
+            " lost_attempts FROM jobs WHERE id = ?",
+            job_id);
         json out = {{"id", job_id},
                     {"study_id", s.integer(0)},
                     {"diagnosis_id", s.is_null(14) ? json(nullptr) : json(s.integer(14))},   // a diagnosis's run
@@ -308,13 +309,9 @@ json StudyCatalog::job(std::int64_t job_id) {
 
 silo::SiloResult StudyCatalog::done_result(std::int64_t job_id) {
     return store_.read([&] {
-        Statement s = store_.prepare("SELECT state FROM jobs WHERE id = ?");
-        s.bind(job_id);
-        if (!s.step()) throw not_found("job_id", "no job " + std::to_string(job_id));
+        Statement s = job_row(store_, "SELECT state FROM jobs WHERE id = ?", job_id);
         auto result = ResultStore(store_).load(job_id);
-        if (!result)
-            throw conflict("state", "job " + std::to_string(job_id) + " is " + s.text(0) +
-                                        "; its time series exists once it is done");
+        if (!result) throw not_done_yet(job_id, s.text(0));
         return std::move(*result);
     });
 }
