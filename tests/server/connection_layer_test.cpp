@@ -135,6 +135,23 @@ std::string error_field(const std::string& body) {
 
 constexpr std::size_t kMiB = 1 << 20;
 
+// The answer to a request the server refused while it was still arriving: the status naming the
+// field before max_sent bytes were sent (it stopped reading early), a peak RSS grown by under
+// 10 MiB (it kept nothing of what it read), and the server still answering.
+void expect_refused_while_read(ServerProcess& server, RawConnection& c, std::size_t peak_before, std::size_t sent,
+                               const std::string& what_was_sent, int expected_status, const std::string& field,
+                               std::size_t max_sent, const char* why_max_sent) {
+    auto [status, body] = c.response();
+    const std::size_t growth = peak_rss_bytes(server.process().pid()) - peak_before;
+    std::printf("[ measured ] %s sent before the answer %d; peak RSS growth %zu KiB\n", what_was_sent.c_str(), status,
+                growth >> 10);
+    EXPECT_EQ(status, expected_status) << body;
+    EXPECT_EQ(error_field(body), field) << body;
+    EXPECT_LT(sent, max_sent) << why_max_sent;
+    EXPECT_LT(growth, 10 * kMiB);
+    EXPECT_EQ(loopback_client(server.port()).Get("/healthz")->status, 200);
+}
+
 TEST(ConnectionLayer, SixtyFourSlowClientsDelayNeitherHealthNorAWorkersLease) {
     TempDir dir;
     const std::string db = dir.file("slow.db");
@@ -216,15 +233,9 @@ TEST(ConnectionLayer, ThreeHundredThousandHeadersGet431WhileReadAndTheServerStay
             return block;
         },
         40 * kMiB, 20);
-    auto [status, body] = c.response();
-    const std::size_t growth = peak_rss_bytes(server.process().pid()) - peak_before;
-    std::printf("[ measured ] %d header lines (%zu bytes) sent before the answer %d; peak RSS growth %zu KiB\n", header,
-                sent, status, growth >> 10);
-    EXPECT_EQ(status, 431) << body;
-    EXPECT_EQ(error_field(body), "headers") << body;
-    EXPECT_LT(sent, 8 * kMiB) << "the server read far past its header limit before answering";
-    EXPECT_LT(growth, 10 * kMiB);
-    EXPECT_EQ(loopback_client(server.port()).Get("/healthz")->status, 200);
+    expect_refused_while_read(server, c, peak_before, sent,
+                              std::to_string(header) + " header lines (" + std::to_string(sent) + " bytes)", 431,
+                              "headers", 8 * kMiB, "the server read far past its header limit before answering");
 }
 
 TEST(ConnectionLayer, AHundredMebibyteChunkedBodyGets413WhileReadAndIsNeverBuffered) {
@@ -239,15 +250,8 @@ TEST(ConnectionLayer, AHundredMebibyteChunkedBodyGets413WhileReadAndIsNeverBuffe
                        ServerProcess::kToken + "\r\nTransfer-Encoding: chunked\r\n\r\n"));
     const std::string chunk = "10000\r\n" + std::string(0x10000, 'x') + "\r\n";   // 64 KiB of data
     std::size_t sent = c.send_until_answered([&] { return chunk; }, 100 * kMiB, 20);
-    auto [status, body] = c.response();
-    const std::size_t growth = peak_rss_bytes(server.process().pid()) - peak_before;
-    std::printf("[ measured ] %zu chunked bytes sent before the answer %d; peak RSS growth %zu KiB\n", sent, status,
-                growth >> 10);
-    EXPECT_EQ(status, 413) << body;
-    EXPECT_EQ(error_field(body), "body") << body;
-    EXPECT_LT(sent, 50 * kMiB) << "the answer came only after most of the body";
-    EXPECT_LT(growth, 10 * kMiB);
-    EXPECT_EQ(loopback_client(server.port()).Get("/healthz")->status, 200);
+    expect_refused_while_read(server, c, peak_before, sent, std::to_string(sent) + " chunked bytes", 413, "body",
+                              50 * kMiB, "the answer came only after most of the body");
 }
 
 TEST(ConnectionLayer, AContentLengthOverTheLimitGets413BeforeAnyOfTheBodyIsSent) {

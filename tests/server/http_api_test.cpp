@@ -5,9 +5,8 @@
 #include <thread>
 
 #include "support/fake_runner.hpp"
+#include "support/http_worker.hpp"
 #include "support/in_process_server.hpp"
-#include "http_job_source.hpp"
-#include "worker.hpp"
 
 namespace granary::server {
 namespace {
@@ -29,16 +28,7 @@ protected:
         last_status_ = res ? res->status : 0;
         return body_json(res);
     }
-    void run_all_jobs() {
-        HttpJobSource source(server_.url(), InProcessServer::kToken);
-        WorkerOptions o;
-        o.exit_when_drained = true;
-        o.checkpoint_dir = dir_.file("ckpt");
-        o.heartbeat_every_s = 0.05;
-        o.log = [](const std::string&) {};
-        std::atomic<bool> stop{false};
-        Worker(source, testing::FakeRunner({3, 0.001, ""}), {"w", "h", "v"}, o, stop).run();
-    }
+    void run_all_jobs() { testing::run_all_jobs_over_http(server_, dir_.file("ckpt")); }
 
     TempDir dir_;
     InProcessServer server_;

@@ -10,6 +10,7 @@
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
 #include "support/fake_runner.hpp"
+#include "support/study_db.hpp"
 #include "support/test_env.hpp"
 
 namespace granary::server {
@@ -18,8 +19,8 @@ namespace {
 using testing::TempDir;
 using nlohmann::json;
 
-const WorkerIdentity kAlice{"alice", "host-a", "abc123"};
-const WorkerIdentity kBob{"bob", "host-b", "abc123"};
+using testing::kAlice;
+using testing::kBob;
 
 // Wall and monotonic clocks that move only when told; uniform() cycles through given values.
 class ManualClock final : public Clock {
@@ -49,16 +50,8 @@ protected:
         config_.clock = &clock_;
         StudyCatalog(store_).submit({testing::small_study("s", 1), "study.json", std::nullopt}, SubmitPolicy{});
     }
-    long long count(const std::string& sql) {
-        Statement s = store_.prepare(sql);
-        s.step();
-        return s.integer(0);
-    }
-    double real(const std::string& sql) {
-        Statement s = store_.prepare(sql);
-        s.step();
-        return s.real(0);
-    }
+    long long count(const std::string& sql) { return testing::store_integer(store_, sql); }
+    double real(const std::string& sql) { return testing::store_real(store_, sql); }
 
     TempDir dir_;
     Store store_;

@@ -36,6 +36,28 @@ void expect_every_job_ran_once(const std::string& db, const TempDir& dir, int jo
     EXPECT_EQ(unique.size(), static_cast<std::size_t>(jobs));
 }
 
+// A --once worker that finishes what killed workers left; it must end cleanly.
+void finish_with_a_rescuer(std::vector<std::string> argv, const TempDir& dir,
+                           const std::map<std::string, std::string>& env) {
+    argv.push_back("--once");
+    Child rescuer(argv, dir.file("rescuer.log"), env);
+    auto code = rescuer.wait(60);
+    ASSERT_TRUE(code) << rescuer.log();
+    EXPECT_EQ(*code, 0) << rescuer.log();
+}
+
+// Job 1's case, after checking that its stored result is bit-identical to an uninterrupted fake
+// run of it: resuming from checkpoints must not change a result.
+silo::SiloCase expect_job_one_as_if_uninterrupted(const std::string& db, int steps) {
+    server::Store store(db);
+    server::Statement c = store.prepare("SELECT case_json FROM jobs WHERE id = 1");
+    c.step();
+    silo::SiloCase the_case = silo::case_from_json(json::parse(c.text(0)));
+    EXPECT_EQ(silo::result_to_json(*server::ResultStore(store).load(1)),
+              silo::result_to_json(FakeRunner({steps, 0, ""})(the_case, {})));
+    return the_case;
+}
+
 class RacingWorkers : public ::testing::TestWithParam<int> {};
 
 TEST_P(RacingWorkers, OnOneDatabaseFileEveryJobRunsExactlyOnce) {
@@ -104,11 +126,7 @@ TEST(Processes, AWorkerKilledMidJobLosesNothingAndTheResumedResultIsIdentical) {
     victim.signal(SIGKILL);
     ASSERT_TRUE(victim.wait(10));
 
-    argv.push_back("--once");
-    Child rescuer(argv, dir.file("rescuer.log"), env);
-    auto code = rescuer.wait(60);
-    ASSERT_TRUE(code) << rescuer.log();
-    EXPECT_EQ(*code, 0) << rescuer.log();
+    ASSERT_NO_FATAL_FAILURE(finish_with_a_rescuer(argv, dir, env));
 
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"), 4);
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM results"), 4);
@@ -118,12 +136,7 @@ TEST(Processes, AWorkerKilledMidJobLosesNothingAndTheResumedResultIsIdentical) {
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM attempts WHERE job_id <> 1"), 3);
 
     // The job resumed past its start, and its result equals an uninterrupted run of the same case.
-    server::Store store(db);
-    server::Statement c = store.prepare("SELECT case_json FROM jobs WHERE id = 1");
-    c.step();
-    silo::SiloCase the_case = silo::case_from_json(json::parse(c.text(0)));
-    json reference = silo::result_to_json(FakeRunner({steps, 0, ""})(the_case, {}));
-    EXPECT_EQ(silo::result_to_json(*server::ResultStore(store).load(1)), reference);
+    const silo::SiloCase the_case = expect_job_one_as_if_uninterrupted(db, steps);
     std::vector<int> first_steps;
     for (const auto& s : fake_starts(dir.file("fake.log")))
         if (s.name == the_case.name && s.replicate == the_case.replicate) first_steps.push_back(s.step);
@@ -154,11 +167,7 @@ TEST(Processes, AJobWhoseWorkersAreKilledMoreOftenThanMaxFailuresStillSucceedsOn
         victim.signal(SIGKILL);
         ASSERT_TRUE(victim.wait(10));
     }
-    argv.push_back("--once");
-    Child rescuer(argv, dir.file("rescuer.log"), env);
-    auto code = rescuer.wait(60);
-    ASSERT_TRUE(code) << rescuer.log();
-    EXPECT_EQ(*code, 0) << rescuer.log();
+    ASSERT_NO_FATAL_FAILURE(finish_with_a_rescuer(argv, dir, env));
 
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"), 1);
     EXPECT_EQ(db_count(db, "SELECT failures FROM jobs"), 0);
@@ -168,16 +177,12 @@ TEST(Processes, AJobWhoseWorkersAreKilledMoreOftenThanMaxFailuresStillSucceedsOn
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM results"), 1);
 
     // Bit-identical to an uninterrupted run, and each attempt went on from where the last stopped.
-    server::Store store(db);
-    server::Statement c = store.prepare("SELECT case_json FROM jobs WHERE id = 1");
-    c.step();
-    silo::SiloCase the_case = silo::case_from_json(json::parse(c.text(0)));
-    EXPECT_EQ(silo::result_to_json(*server::ResultStore(store).load(1)),
-              silo::result_to_json(FakeRunner({steps, 0, ""})(the_case, {})));
+    expect_job_one_as_if_uninterrupted(db, steps);
     std::vector<int> first_steps;
     for (const auto& s : fake_starts(dir.file("fake.log"))) first_steps.push_back(s.step);
     ASSERT_EQ(first_steps.size(), 4u);
     for (std::size_t i = 1; i < first_steps.size(); ++i) EXPECT_GT(first_steps[i], first_steps[i - 1]);
+    server::Store store(db);
     json job = server::StudyCatalog(store).job(1);
     std::vector<bool> lost;
     for (const auto& a : job["attempts"]) lost.push_back(a["lost"].get<bool>());

@@ -11,6 +11,7 @@
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
 #include "support/fake_runner.hpp"
+#include "support/study_db.hpp"
 #include "support/test_env.hpp"
 
 namespace granary::server {
@@ -19,8 +20,8 @@ namespace {
 using testing::TempDir;
 using nlohmann::json;
 
-const WorkerIdentity kAlice{"alice", "host-a", "abc123"};
-const WorkerIdentity kBob{"bob", "host-b", "abc123"};
+using testing::kAlice;
+using testing::kBob;
 
 QueueConfig fast_config() {
     QueueConfig c;
@@ -42,11 +43,7 @@ protected:
         s.bind(job).step();
         return s.text(0);
     }
-    long long count(const std::string& sql) {
-        Statement s = store_.prepare(sql);
-        s.step();
-        return s.integer(0);
-    }
+    long long count(const std::string& sql) { return testing::store_integer(store_, sql); }
     silo::SiloResult result_of(const Claim& claim) {
         return testing::FakeRunner::result_for(silo::case_from_json(claim.case_json), 42);
     }

@@ -17,6 +17,15 @@ std::size_t feed_bytewise(RequestReader& r, const std::string& text) {
     return used;
 }
 
+// Feeds the text in one piece, as a fast client sends it; returns the bytes used.
+std::size_t feed_all(RequestReader& r, const std::string& text) { return r.feed(text.data(), text.size()); }
+
+// The reader refused what it was fed, with this status.
+void expect_refused(const RequestReader& r, int status) {
+    EXPECT_EQ(r.state(), State::failed);
+    EXPECT_EQ(r.error_status(), status) << r.error_reason();
+}
+
 TEST(RequestReader, ReadsAChunkedRequestByteByByteAndStopsAtTheNextRequest) {
     Limits limits;
     RequestReader r(limits, 1 << 20);
@@ -43,7 +52,7 @@ TEST(RequestReader, BareLineFeedsAndHttp10AreUnderstood) {
     Limits limits;
     RequestReader r(limits, 100);
     std::string request = "POST /x HTTP/1.0\nContent-Length: 3\n\nabc";
-    EXPECT_EQ(r.feed(request.data(), request.size()), request.size());
+    EXPECT_EQ(feed_all(r, request), request.size());
     ASSERT_EQ(r.state(), State::complete) << r.error_reason();
     EXPECT_EQ(r.request().body, "abc");
     EXPECT_FALSE(r.keep_alive());
@@ -53,7 +62,7 @@ TEST(RequestReader, APostWithoutLengthHasAnEmptyBodyAndConnectionCloseIsHonoured
     Limits limits;
     RequestReader r(limits, 100);
     std::string request = "POST /x HTTP/1.1\r\nConnection: close\r\n\r\n";
-    r.feed(request.data(), request.size());
+    feed_all(r, request);
     ASSERT_EQ(r.state(), State::complete);
     EXPECT_TRUE(r.request().body.empty());
     EXPECT_FALSE(r.keep_alive());
@@ -63,7 +72,7 @@ TEST(RequestReader, ExpectContinueIsReportedOnceTheHeadIsRead) {
     Limits limits;
     RequestReader r(limits, 100);
     std::string head = "POST /x HTTP/1.1\r\nExpect: 100-continue\r\nContent-Length: 2\r\n\r\n";
-    r.feed(head.data(), head.size());
+    feed_all(r, head);
     EXPECT_EQ(r.state(), State::body);
     EXPECT_TRUE(r.expects_continue());
     r.feed("{}", 2);
@@ -76,9 +85,8 @@ TEST(RequestReader, TooManyHeaderFieldsFailAtTheFieldOverTheCount) {
     RequestReader r(limits, 100);
     std::string request = "GET / HTTP/1.1\r\n";
     for (int i = 0; i < 50; ++i) request += "X-" + std::to_string(i) + ": v\r\n";
-    std::size_t used = r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 431);
+    std::size_t used = feed_all(r, request);
+    expect_refused(r, 431);
     EXPECT_EQ(r.error_field(), "headers");
     EXPECT_EQ(used, request.find("X-10:") + std::string("X-10: v\r\n").size());
 }
@@ -88,9 +96,8 @@ TEST(RequestReader, AHeaderSectionOverItsBytesFailsBeforeItEnds) {
     limits.max_header_bytes = 1024;
     RequestReader r(limits, 100);
     std::string request = "GET / HTTP/1.1\r\nX-Long: " + std::string(4096, 'a');   // no line end yet
-    std::size_t used = r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 431);
+    std::size_t used = feed_all(r, request);
+    expect_refused(r, 431);
     EXPECT_LE(used, 16 + 1024u);
 }
 
@@ -99,18 +106,16 @@ TEST(RequestReader, ARequestLineOverItsLimitGets414) {
     limits.max_request_line_bytes = 256;
     RequestReader r(limits, 100);
     std::string request = "GET /" + std::string(1000, 'a');
-    r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 414);
+    feed_all(r, request);
+    expect_refused(r, 414);
 }
 
 TEST(RequestReader, AChunkOverTheBodyLimitFailsAtItsSizeLineBeforeItsData) {
     Limits limits;
     RequestReader r(limits, 10);
     std::string request = "POST /x HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n8\r\n12345678\r\nb\r\n";
-    std::size_t used = r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 413);
+    std::size_t used = feed_all(r, request);
+    expect_refused(r, 413);
     EXPECT_EQ(used, request.size());
     EXPECT_TRUE(r.request().body.empty()) << "the refused body was kept";
 }
@@ -119,9 +124,8 @@ TEST(RequestReader, AContentLengthOverTheLimitFailsAtTheEndOfTheHead) {
     Limits limits;
     RequestReader r(limits, 10);
     std::string head = "POST /x HTTP/1.1\r\nContent-Length: 11\r\n\r\n";
-    r.feed(head.data(), head.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 413);
+    feed_all(r, head);
+    expect_refused(r, 413);
     EXPECT_EQ(r.error_field(), "body");
 }
 
@@ -156,9 +160,8 @@ TEST(RequestReader, AmbiguousFramingIsRefused) {
     for (const auto& k : cases) {
         SCOPED_TRACE(k.request);
         RequestReader r(limits, 100);
-        r.feed(k.request.data(), k.request.size());
-        ASSERT_EQ(r.state(), State::failed);
-        EXPECT_EQ(r.error_status(), k.status) << r.error_reason();
+        feed_all(r, k.request);
+        expect_refused(r, k.status);
         EXPECT_EQ(r.error_field(), k.field) << r.error_reason();
     }
 }

@@ -9,9 +9,8 @@
 #include <sstream>
 
 #include "support/fake_runner.hpp"
+#include "support/http_worker.hpp"
 #include "support/in_process_server.hpp"
-#include "http_job_source.hpp"
-#include "worker.hpp"
 
 namespace granary::server {
 namespace {
@@ -30,16 +29,7 @@ protected:
         EXPECT_TRUE(res && res->status == 201) << (res ? res->body : "no reply");
         return body_json(res)["id"].get<std::int64_t>();
     }
-    void run_all_jobs() {
-        HttpJobSource source(server_.url(), InProcessServer::kToken);
-        WorkerOptions o;
-        o.exit_when_drained = true;
-        o.checkpoint_dir = dir_.file("ckpt");
-        o.heartbeat_every_s = 0.05;
-        o.log = [](const std::string&) {};
-        std::atomic<bool> stop{false};
-        Worker(source, testing::FakeRunner({3, 0.001, ""}), {"w", "h", "v"}, o, stop).run();
-    }
+    void run_all_jobs() { testing::run_all_jobs_over_http(server_, dir_.file("ckpt")); }
 
     TempDir dir_;
     InProcessServer server_;

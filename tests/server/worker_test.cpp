@@ -10,6 +10,7 @@
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
 #include "support/fake_runner.hpp"
+#include "support/study_db.hpp"
 #include "support/test_env.hpp"
 #include "worker.hpp"
 
@@ -46,11 +47,7 @@ protected:
         Worker worker(source, runner, {"w1", "h", "v1"}, std::move(o), stop);
         return worker.run();
     }
-    long long count(const std::string& sql) {
-        Statement s = store_.prepare(sql);
-        s.step();
-        return s.integer(0);
-    }
+    long long count(const std::string& sql) { return testing::store_integer(store_, sql); }
 
     TempDir dir_;
     Store store_;
