@@ -108,8 +108,7 @@ int main(int argc, char** argv) {
     app.add_option("--cases", case_list, "the cases to run, comma-separated")->required()->type_name("A,C");
     granary::cli::add_integer(app, "--seeds", seeds, 1, 10000, "baseline runs per case, seeds +0, +1, ...");
     granary::cli::add_integer(app, "--jobs", jobs, 1, 1024, "runs at a time");
-    app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
-        ->type_name("/POINTER=V");
+    granary::bench::add_set_option(app, sets);
     app.add_option("--value", value_settings, "a candidate's parameter values")->type_name("CANDIDATE=V1[,V2]");
     app.add_option("--models", model_list, "baseline and candidates to run (default all)")->type_name("baseline,NAME");
     app.add_option("--out", out_path, "also write the rows as JSON here")->type_name("FILE.json");

@@ -73,8 +73,7 @@ int main(int argc, char** argv) {
                               "the case by index (default: the first)", "K")
         ->excludes(name);
     granary::cli::add_integer(app, "--threads", threads, 1, 1024, "threads (default: the study's)");
-    app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
-        ->type_name("/POINTER=V");
+    granary::bench::add_set_option(app, sets);
     app.add_flag("--print-case", print_case, "print the expanded case and exit");
     auto* checkpoint_option =
         app.add_option("--checkpoint", checkpoint, "resume from PATH if it exists; write it there when stopped")

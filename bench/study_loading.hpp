@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
@@ -24,6 +25,12 @@ inline nlohmann::json parse_set_value(const std::string& text) {
     } catch (const nlohmann::json::exception&) {
         return text;
     }
+}
+
+// The --set option whose values load_study applies.
+inline CLI::Option* add_set_option(CLI::App& app, std::vector<std::string>& sets) {
+    return app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
+        ->type_name("/POINTER=V");
 }
 
 // Throws std::invalid_argument for an unreadable file or a malformed --set, silo::StudyError for

@@ -46,8 +46,7 @@ int main(int argc, char** argv) {
                               "the case by index (default: the first)", "K")
         ->excludes(case_option);
     granary::cli::add_integer(app, "--facets", facets, 3, 100000, "flat facets around the bin");
-    app.add_option("--set", sets, "change the study file before it is parsed (V is JSON, else a string)")
-        ->type_name("/POINTER=V");
+    granary::bench::add_set_option(app, sets);
     if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
 
     granary::silo::SiloGeometry g;  // the thesis rig
