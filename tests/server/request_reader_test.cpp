@@ -2,6 +2,9 @@
 // the byte where it is passed (so the rest of an oversized request is never stored).
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "http/request_reader.hpp"
 
 namespace granary::server::http {
@@ -48,24 +51,23 @@ TEST(RequestReader, ReadsAChunkedRequestByteByByteAndStopsAtTheNextRequest) {
     EXPECT_TRUE(r.keep_alive());
 }
 
-TEST(RequestReader, BareLineFeedsAndHttp10AreUnderstood) {
+TEST(RequestReader, CompleteRequestsHaveTheBodyAndKeepAliveTheirFramingSays) {
     Limits limits;
-    RequestReader r(limits, 100);
-    std::string request = "POST /x HTTP/1.0\nContent-Length: 3\n\nabc";
-    EXPECT_EQ(feed_all(r, request), request.size());
-    ASSERT_EQ(r.state(), State::complete) << r.error_reason();
-    EXPECT_EQ(r.request().body, "abc");
-    EXPECT_FALSE(r.keep_alive());
-}
-
-TEST(RequestReader, APostWithoutLengthHasAnEmptyBodyAndConnectionCloseIsHonoured) {
-    Limits limits;
-    RequestReader r(limits, 100);
-    std::string request = "POST /x HTTP/1.1\r\nConnection: close\r\n\r\n";
-    feed_all(r, request);
-    ASSERT_EQ(r.state(), State::complete);
-    EXPECT_TRUE(r.request().body.empty());
-    EXPECT_FALSE(r.keep_alive());
+    struct Case {
+        std::string request, body;
+        bool keep_alive;
+    };
+    for (const Case& k : std::vector<Case>{
+             {"POST /x HTTP/1.0\nContent-Length: 3\n\nabc", "abc", false},    // bare line feeds; 1.0 closes
+             {"POST /x HTTP/1.1\r\nConnection: close\r\n\r\n", "", false},   // no length: an empty body
+         }) {
+        SCOPED_TRACE(k.request);
+        RequestReader r(limits, 100);
+        EXPECT_EQ(feed_all(r, k.request), k.request.size());
+        ASSERT_EQ(r.state(), State::complete) << r.error_reason();
+        EXPECT_EQ(r.request().body, k.body);
+        EXPECT_EQ(r.keep_alive(), k.keep_alive);
+    }
 }
 
 TEST(RequestReader, ExpectContinueIsReportedOnceTheHeadIsRead) {

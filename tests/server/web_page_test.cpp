@@ -30,6 +30,16 @@ protected:
         return body_json(res)["id"].get<std::int64_t>();
     }
     void run_all_jobs() { testing::run_all_jobs_over_http(server_, dir_.file("ckpt")); }
+    // A view of no such thing is 404; one by a malformed id is 400 naming the id's field.
+    void expect_ids_checked(const std::string& unknown, const std::string& malformed, const std::string& field) {
+        auto none = server_.reader().Get(unknown);
+        ASSERT_TRUE(none);
+        EXPECT_EQ(none->status, 404) << unknown;
+        auto bad = server_.reader().Get(malformed);
+        ASSERT_TRUE(bad);
+        EXPECT_EQ(bad->status, 400) << malformed;
+        EXPECT_EQ(body_json(bad)["error"]["field"], field);
+    }
 
     TempDir dir_;
     InProcessServer server_;
@@ -101,13 +111,7 @@ TEST_F(WebPageTest, StudyMatrixListsEachCaseOnceWithItsValueOfEveryAxis) {
     // The names carry the same values the columns show.
     EXPECT_EQ(m["cases"][7]["case"].get<std::string>().rfind("dr3_f0.30", 0), 0u) << m["cases"][7];
 
-    auto none = server_.reader().Get("/api/studies/99/matrix");
-    ASSERT_TRUE(none);
-    EXPECT_EQ(none->status, 404);
-    auto bad = server_.reader().Get("/api/studies/x/matrix");
-    ASSERT_TRUE(bad);
-    EXPECT_EQ(bad->status, 400);
-    EXPECT_EQ(body_json(bad)["error"]["field"], "study_id");
+    expect_ids_checked("/api/studies/99/matrix", "/api/studies/x/matrix", "study_id");
 }
 
 TEST_F(WebPageTest, StudyWithoutMatrixHasNoAxes) {
@@ -128,13 +132,7 @@ TEST_F(WebPageTest, JobSeriesIsAConflictNamingTheStateUntilTheJobIsDone) {
     EXPECT_EQ(res->status, 409) << res->body;
     EXPECT_EQ(body_json(res)["error"]["field"], "state");
     EXPECT_NE(body_json(res)["error"]["reason"].get<std::string>().find("queued"), std::string::npos);
-    auto none = server_.reader().Get("/api/jobs/42/series");
-    ASSERT_TRUE(none);
-    EXPECT_EQ(none->status, 404);
-    auto bad = server_.reader().Get("/api/jobs/0/series");
-    ASSERT_TRUE(bad);
-    EXPECT_EQ(bad->status, 400);
-    EXPECT_EQ(body_json(bad)["error"]["field"], "job_id");
+    expect_ids_checked("/api/jobs/42/series", "/api/jobs/0/series", "job_id");
 }
 
 TEST_F(WebPageTest, DoneJobSeriesMatchesItsTimeSeriesCsvAndCarriesTheSegregationCurve) {
