@@ -2,6 +2,9 @@
 // the byte where it is passed (so the rest of an oversized request is never stored).
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "http/request_reader.hpp"
 
 namespace granary::server::http {
@@ -15,6 +18,15 @@ std::size_t feed_bytewise(RequestReader& r, const std::string& text) {
     while (used < text.size() && (r.state() == State::head || r.state() == State::body))
         used += r.feed(text.data() + used, 1);
     return used;
+}
+
+// Feeds the text in one piece, as a fast client sends it; returns the bytes used.
+std::size_t feed_all(RequestReader& r, const std::string& text) { return r.feed(text.data(), text.size()); }
+
+// The reader refused what it was fed, with this status.
+void expect_refused(const RequestReader& r, int status) {
+    EXPECT_EQ(r.state(), State::failed);
+    EXPECT_EQ(r.error_status(), status) << r.error_reason();
 }
 
 TEST(RequestReader, ReadsAChunkedRequestByteByByteAndStopsAtTheNextRequest) {
@@ -39,31 +51,30 @@ TEST(RequestReader, ReadsAChunkedRequestByteByByteAndStopsAtTheNextRequest) {
     EXPECT_TRUE(r.keep_alive());
 }
 
-TEST(RequestReader, BareLineFeedsAndHttp10AreUnderstood) {
+TEST(RequestReader, CompleteRequestsHaveTheBodyAndKeepAliveTheirFramingSays) {
     Limits limits;
-    RequestReader r(limits, 100);
-    std::string request = "POST /x HTTP/1.0\nContent-Length: 3\n\nabc";
-    EXPECT_EQ(r.feed(request.data(), request.size()), request.size());
-    ASSERT_EQ(r.state(), State::complete) << r.error_reason();
-    EXPECT_EQ(r.request().body, "abc");
-    EXPECT_FALSE(r.keep_alive());
-}
-
-TEST(RequestReader, APostWithoutLengthHasAnEmptyBodyAndConnectionCloseIsHonoured) {
-    Limits limits;
-    RequestReader r(limits, 100);
-    std::string request = "POST /x HTTP/1.1\r\nConnection: close\r\n\r\n";
-    r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::complete);
-    EXPECT_TRUE(r.request().body.empty());
-    EXPECT_FALSE(r.keep_alive());
+    struct Case {
+        std::string request, body;
+        bool keep_alive;
+    };
+    for (const Case& k : std::vector<Case>{
+             {"POST /x HTTP/1.0\nContent-Length: 3\n\nabc", "abc", false},    // bare line feeds; 1.0 closes
+             {"POST /x HTTP/1.1\r\nConnection: close\r\n\r\n", "", false},   // no length: an empty body
+         }) {
+        SCOPED_TRACE(k.request);
+        RequestReader r(limits, 100);
+        EXPECT_EQ(feed_all(r, k.request), k.request.size());
+        ASSERT_EQ(r.state(), State::complete) << r.error_reason();
+        EXPECT_EQ(r.request().body, k.body);
+        EXPECT_EQ(r.keep_alive(), k.keep_alive);
+    }
 }
 
 TEST(RequestReader, ExpectContinueIsReportedOnceTheHeadIsRead) {
     Limits limits;
     RequestReader r(limits, 100);
     std::string head = "POST /x HTTP/1.1\r\nExpect: 100-continue\r\nContent-Length: 2\r\n\r\n";
-    r.feed(head.data(), head.size());
+    feed_all(r, head);
     EXPECT_EQ(r.state(), State::body);
     EXPECT_TRUE(r.expects_continue());
     r.feed("{}", 2);
@@ -76,9 +87,8 @@ TEST(RequestReader, TooManyHeaderFieldsFailAtTheFieldOverTheCount) {
     RequestReader r(limits, 100);
     std::string request = "GET / HTTP/1.1\r\n";
     for (int i = 0; i < 50; ++i) request += "X-" + std::to_string(i) + ": v\r\n";
-    std::size_t used = r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 431);
+    std::size_t used = feed_all(r, request);
+    expect_refused(r, 431);
     EXPECT_EQ(r.error_field(), "headers");
     EXPECT_EQ(used, request.find("X-10:") + std::string("X-10: v\r\n").size());
 }
@@ -88,9 +98,8 @@ TEST(RequestReader, AHeaderSectionOverItsBytesFailsBeforeItEnds) {
     limits.max_header_bytes = 1024;
     RequestReader r(limits, 100);
     std::string request = "GET / HTTP/1.1\r\nX-Long: " + std::string(4096, 'a');   // no line end yet
-    std::size_t used = r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 431);
+    std::size_t used = feed_all(r, request);
+    expect_refused(r, 431);
     EXPECT_LE(used, 16 + 1024u);
 }
 
@@ -99,18 +108,16 @@ TEST(RequestReader, ARequestLineOverItsLimitGets414) {
     limits.max_request_line_bytes = 256;
     RequestReader r(limits, 100);
     std::string request = "GET /" + std::string(1000, 'a');
-    r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 414);
+    feed_all(r, request);
+    expect_refused(r, 414);
 }
 
 TEST(RequestReader, AChunkOverTheBodyLimitFailsAtItsSizeLineBeforeItsData) {
     Limits limits;
     RequestReader r(limits, 10);
     std::string request = "POST /x HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n8\r\n12345678\r\nb\r\n";
-    std::size_t used = r.feed(request.data(), request.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 413);
+    std::size_t used = feed_all(r, request);
+    expect_refused(r, 413);
     EXPECT_EQ(used, request.size());
     EXPECT_TRUE(r.request().body.empty()) << "the refused body was kept";
 }
@@ -119,9 +126,8 @@ TEST(RequestReader, AContentLengthOverTheLimitFailsAtTheEndOfTheHead) {
     Limits limits;
     RequestReader r(limits, 10);
     std::string head = "POST /x HTTP/1.1\r\nContent-Length: 11\r\n\r\n";
-    r.feed(head.data(), head.size());
-    ASSERT_EQ(r.state(), State::failed);
-    EXPECT_EQ(r.error_status(), 413);
+    feed_all(r, head);
+    expect_refused(r, 413);
     EXPECT_EQ(r.error_field(), "body");
 }
 
@@ -156,9 +162,8 @@ TEST(RequestReader, AmbiguousFramingIsRefused) {
     for (const auto& k : cases) {
         SCOPED_TRACE(k.request);
         RequestReader r(limits, 100);
-        r.feed(k.request.data(), k.request.size());
-        ASSERT_EQ(r.state(), State::failed);
-        EXPECT_EQ(r.error_status(), k.status) << r.error_reason();
+        feed_all(r, k.request);
+        expect_refused(r, k.status);
         EXPECT_EQ(r.error_field(), k.field) << r.error_reason();
     }
 }
