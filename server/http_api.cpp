@@ -10,6 +10,7 @@
 #include "errors.hpp"
 #include "http/percent_encoding.hpp"
 #include "http/router.hpp"
+#include "job_vtk.hpp"
 #include "json_fields.hpp"
 #include "measured_catalog.hpp"
 #include "metrics.hpp"
@@ -331,6 +332,12 @@ void HttpApi::job_routes(http::Router& server) {
             res.status = 200;
             res.set_content(csv, "text/csv");
         });
+    get(server, R"(/api/jobs/([^/]+)/vtk\.tar)", {}, [](const Request& req, Response& res, Store& store, const Query&) {
+        JobVtkFile file = job_vtk_file(store, parse_id(req.matches[1], "job_id"));
+        res.status = 200;
+        res.set_header("Content-Disposition", "attachment; filename=\"" + file.file_name + "\"");
+        res.set_content(std::move(file.content), "application/x-tar");
+    });
     post(server, R"(/api/jobs/([^/]+)/cancel)", {}, [this](const Request& req, Response& res, Store& store, const Query&) {
         expect_empty_object(req);
         auto id = parse_id(req.matches[1], "job_id");
@@ -387,6 +394,40 @@ void HttpApi::worker_routes(http::Router& server) {
              }
              lease_reply(res, JobQueue(store, config_.queue).complete(token, result));
          });
+    // The job's VTK series: the body is the ustar archive, what it is comes in headers. A series
+    // over max_vtk_bytes (declared, with or without its body) is recorded by its size only and
+    // answered 200 with kept false: the job completes all the same.
+    post(server, "/api/worker/vtk", {}, [this](const Request& req, Response& res, Store& store, const Query&) {
+        auto header = [&](const char* name, std::size_t max_length) {
+            if (req.get_header_value_count(name) != 1)
+                throw bad_request(name, "required, once");
+            std::string value = req.get_header_value(name);
+            if (value.size() > max_length) throw bad_request(name, "longer than " + std::to_string(max_length));
+            return value;
+        };
+        auto count = [&](const char* name) {
+            std::string text = header(name, 20);
+            std::uint64_t v = 0;
+            auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+            if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+                throw bad_request(name, "must be a non-negative integer, not '" + text + "'");
+            return v;
+        };
+        VtkArchive archive;
+        std::string token = header("X-Granary-Lease-Token", 200);
+        archive.sha256 = header("X-Granary-Sha256", 64);
+        archive.size_bytes = count("X-Granary-Size-Bytes");
+        const std::uint64_t snapshots = count("X-Granary-Snapshots");
+        if (snapshots > 10'000'000) throw bad_request("X-Granary-Snapshots", "implausibly large");
+        archive.snapshots = static_cast<int>(snapshots);
+        archive.content = req.body;
+        bool kept = false;
+        LeaseOutcome out = JobQueue(store, config_.queue).store_vtk(token, archive, config_.max_vtk_bytes, &kept);
+        if (!out.held) return send_error(res, 409, "lease_token", out.reason);
+        json reply{{"state", out.job_state}, {"kept", kept}, {"size_bytes", archive.size_bytes}};
+        if (!kept) reply["reason"] = out.reason;
+        send_json(res, 200, reply);
+    });
     post(server, "/api/worker/fail", {},
          [this, lease_reply](const Request& req, Response& res, Store& store, const Query&) {
              json body = parse_body(req.body);

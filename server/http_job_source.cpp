@@ -68,6 +68,44 @@ LeaseOutcome HttpJobSource::complete(const std::string& token, const silo::SiloR
     return lease_call("/api/worker/complete", {{"lease_token", token}, {"result", silo::result_to_json(result)}});
 }
 
+// The archive is the body; what it is travels in headers. A body the server's connection layer
+// refuses as larger than any request may be (413) is declared again without it, so that the
+// job still records the series' size and why it was not kept.
+LeaseOutcome HttpJobSource::store_vtk(const std::string& token, const VtkArchive& archive) {
+    auto send = [&](const std::string& body) {
+        httplib::Headers headers{{"X-Granary-Lease-Token", token},
+                                 {"X-Granary-Sha256", archive.sha256},
+                                 {"X-Granary-Size-Bytes", std::to_string(archive.size_bytes)},
+                                 {"X-Granary-Snapshots", std::to_string(archive.snapshots)}};
+        std::lock_guard lock(mutex_);
+        auto res = client_->Post("/api/worker/vtk", headers, body, "application/x-tar");
+        if (!res) throw SourceUnavailable(url_ + "/api/worker/vtk: " + httplib::to_string(res.error()));
+        return std::move(*res);
+    };
+    httplib::Response res = send(archive.content);
+    if (res.status == 413 && !archive.content.empty()) res = send("");
+    json body = json::parse(res.body, nullptr, false);
+    auto reason = [&] {
+        if (body.is_object() && body.contains("error") && body["error"].is_object())
+            return body["error"].value("field", "") + ": " + body["error"].value("reason", "");
+        return res.body.substr(0, 200);
+    };
+    if (res.status >= 500) throw SourceUnavailable(url_ + "/api/worker/vtk: HTTP " + std::to_string(res.status));
+    LeaseOutcome out;
+    out.held = res.status != 409;
+    if (res.status == 409) {
+        out.reason = reason();
+        return out;
+    }
+    if (res.status != 200)
+        throw SourceRefused(url_ + "/api/worker/vtk: HTTP " + std::to_string(res.status) + " " + reason());
+    if (body.is_object()) {
+        out.job_state = body.value("state", "");
+        if (!body.value("kept", false)) out.reason = body.value("reason", "not kept");
+    }
+    return out;
+}
+
 LeaseOutcome HttpJobSource::fail(const std::string& token, const std::string& error, bool deterministic) {
     return lease_call("/api/worker/fail", {{"lease_token", token}, {"error", error}, {"deterministic", deterministic}});
 }

@@ -32,6 +32,13 @@ public:
     virtual ClaimOutcome claim(const WorkerIdentity& who) = 0;
     virtual LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) = 0;
     virtual LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) = 0;
+    // Hands over the job's VTK series, before complete. out.reason is set when the source kept
+    // only its size (too large). A source that keeps no series says so in out.reason.
+    virtual LeaseOutcome store_vtk(const std::string& lease_token, const VtkArchive& archive) {
+        (void)lease_token;
+        (void)archive;
+        return {true, describe() + " keeps no VTK series", ""};
+    }
     virtual LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) = 0;
     virtual LeaseOutcome release(const std::string& lease_token) = 0;
     // The stored bytes of the mesh with this SHA-256, unchecked (the worker checks the hash);

@@ -35,6 +35,9 @@ LeaseOutcome LocalJobSource::heartbeat(const std::string& token, const std::opti
 LeaseOutcome LocalJobSource::complete(const std::string& token, const silo::SiloResult& result) {
     return locked([&] { return queue_.complete(token, result); });
 }
+LeaseOutcome LocalJobSource::store_vtk(const std::string& token, const VtkArchive& archive) {
+    return locked([&] { return queue_.store_vtk(token, archive, kDefaultMaxVtkBytes); });
+}
 LeaseOutcome LocalJobSource::fail(const std::string& token, const std::string& error, bool deterministic) {
     return locked([&] { return queue_.fail(token, error, deterministic); });
 }

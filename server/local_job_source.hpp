@@ -19,6 +19,7 @@ public:
     ClaimOutcome claim(const WorkerIdentity& who) override;
     LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress) override;
     LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) override;
+    LeaseOutcome store_vtk(const std::string& lease_token, const VtkArchive& archive) override;
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) override;
     LeaseOutcome release(const std::string& lease_token) override;
     std::optional<std::string> mesh(const std::string& sha256) override;

@@ -209,6 +209,40 @@ LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::Silo
     });
 }
 
+LeaseOutcome JobQueue::store_vtk(const std::string& lease_token, const VtkArchive& archive, std::uint64_t max_bytes,
+                                 bool* kept) {
+    if (kept) *kept = false;
+    if (archive.snapshots < 0) throw bad_request("snapshots", "must not be negative");
+    if (archive.sha256.size() != 64 || archive.sha256.find_first_not_of("0123456789abcdef") != std::string::npos)
+        throw bad_request("sha256", "must be 64 lower-case hex digits");
+    const bool too_large = archive.size_bytes > max_bytes;
+    if (!too_large) {   // only a series that is kept must come whole
+        if (archive.content.size() != archive.size_bytes)
+            throw bad_request("size_bytes", "says " + std::to_string(archive.size_bytes) + " bytes, the body has " +
+                                                std::to_string(archive.content.size()));
+        if (sha256_hex(archive.content) != archive.sha256)
+            throw bad_request("sha256", "does not match the archive (corrupted in transit?); not stored");
+    }
+    return store_.write([&]() -> LeaseOutcome {
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);   // refused: changes nothing
+        std::string refusal;
+        if (too_large)
+            refusal = "the VTK series is " + std::to_string(archive.size_bytes) + " bytes, over max_vtk_bytes (" +
+                      std::to_string(max_bytes) + "); not kept";
+        const double now = now_in_transaction();
+        store_
+            .prepare("INSERT OR REPLACE INTO job_vtk (job_id, attempt_id, sha256, size_bytes, snapshots, bytes, refusal,"
+                     " stored_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
+            .bind(held->job_id, held->attempt_id, archive.sha256, archive.size_bytes, archive.snapshots,
+                  too_large ? std::optional<Blob>() : std::optional<Blob>(Blob{archive.content}),
+                  too_large ? std::optional<std::string>(refusal) : std::nullopt, now)
+            .run();
+        if (kept) *kept = !too_large;
+        return {true, refusal, "running"};
+    });
+}
+
 LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& error, bool deterministic) {
     return store_.write([&]() -> LeaseOutcome {
         auto held = find_held(lease_token);

@@ -58,6 +58,17 @@ struct ProgressReport {
     bool resumed_from_checkpoint = false;
 };
 
+// A job's ParaView series as the worker hands it over (server/ustar.hpp archive of CASE_rN/).
+// `content` may be empty when it was too large to send: size_bytes and sha256 still say what it was.
+struct VtkArchive {
+    std::string content;
+    std::string sha256;                 // of the archive, hex
+    std::uint64_t size_bytes = 0;
+    int snapshots = 0;                  // particles_NNNNN.vtp files in it
+};
+// Above this a series is not kept (ApiConfig::max_vtk_bytes for a server; this for --db workers).
+inline constexpr std::uint64_t kDefaultMaxVtkBytes = 48ull << 20;
+
 // Whether a call made with a lease token took effect.
 struct LeaseOutcome {
     bool held = false;
@@ -78,6 +89,12 @@ public:
     LeaseOutcome heartbeat(const std::string& lease_token, const std::optional<ProgressReport>& progress);
     // Stores the result and marks the job done, in one transaction.
     LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result);
+    // Keeps the job's VTK series for the attempt that holds the lease, replacing an earlier
+    // attempt's. Over max_bytes only its size is kept, with the refusal (out.reason); the job
+    // is unaffected either way. Throws ServiceError (bad_request, field "sha256") when the
+    // content does not match its hash or declared size.
+    LeaseOutcome store_vtk(const std::string& lease_token, const VtkArchive& archive, std::uint64_t max_bytes,
+                           bool* kept = nullptr);
     // Records a failure: retried after a back-off, or failed for good when deterministic or
     // out of retries.
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic);

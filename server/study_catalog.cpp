@@ -1,5 +1,7 @@
 #include "study_catalog.hpp"
 
+#include "job_vtk.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -250,6 +252,7 @@ json StudyCatalog::job(std::int64_t job_id) {
                                 {"ended_at", nullable(iso8601(a.opt_real(8)))},
                                 {"error", nullable(a.opt_text(9))}});
         out["attempts"] = attempts;
+        add_job_vtk(store_, job_id, out);
 
         Statement p = store_.prepare(
             "SELECT phase, fraction_done, simulated_time_s, particles_inside, eta_s, updated_at FROM progress"

@@ -15,6 +15,7 @@
 #include "digest.hpp"
 #include "silo/study.hpp"
 #include "silo/study_meshes.hpp"
+#include "ustar.hpp"
 #include "version.hpp"
 #include "wire.hpp"
 
@@ -251,6 +252,38 @@ void Worker::resolve_meshes(silo::SiloCase& c) {
     }
 }
 
+// Packs the series folder into one ustar archive (top folder CASE_rN) and hands it to the source.
+// Whatever happens here, the result still goes in: a series is never worth a job.
+void Worker::hand_over_vtk(const Claim& claim, const fs::path& series_dir, const std::string& series_name) {
+    const std::string label = job_label(claim);
+    std::error_code ec;
+    if (!fs::is_directory(series_dir, ec)) {
+        log(label + ": no VTK series was written");
+        return;
+    }
+    try {
+        VtkArchive archive;
+        for (const auto& entry : fs::directory_iterator(series_dir)) {
+            const std::string name = entry.path().filename().string();
+            if (name.rfind("particles_", 0) == 0 && entry.path().extension() == ".vtp") ++archive.snapshots;
+        }
+        archive.content = ustar_of_directory(series_dir, series_name);
+        archive.size_bytes = archive.content.size();
+        archive.sha256 = sha256_hex(archive.content);
+        LeaseOutcome out;
+        if (!report("VTK series", [&] { out = source_.store_vtk(claim.lease_token, archive); })) return;
+        if (!out.held)
+            log(label + ": VTK series refused, " + out.reason);
+        else if (!out.reason.empty())
+            log(label + ": VTK series not kept: " + out.reason);
+        else
+            log(label + ": VTK series kept (" + std::to_string(archive.size_bytes) + " bytes, " +
+                std::to_string(archive.snapshots) + " snapshots)");
+    } catch (const std::exception& e) {
+        log(label + ": VTK series not handed over: " + e.what());
+    }
+}
+
 void Worker::execute(const Claim& claim) {
     const std::string label = job_label(claim);
     std::string checkpoint;
@@ -285,8 +318,19 @@ void Worker::execute(const Claim& claim) {
     hooks.checkpoint_path = checkpoint;
     hooks.checkpoint_every_s = options_.checkpoint_every_s;
     hooks.stop_requested = run.stop_flag();
-    if (!options_.snapshot_dir.empty())
-        hooks.snapshot_dir = (fs::path(options_.snapshot_dir) / (c.name + "_r" + std::to_string(c.replicate))).string();
+    const std::string series_name = c.name + "_r" + std::to_string(c.replicate);
+    // A case that asks for a VTK series writes it beside its checkpoint, so that a resume continues
+    // the same series (its snapshot times are in the checkpoint); it goes to the source with the
+    // result. A snapshot_dir (granary run --out) keeps the files there instead.
+    std::string vtk_folder;
+    if (!options_.snapshot_dir.empty()) {
+        hooks.snapshot_dir = (fs::path(options_.snapshot_dir) / series_name).string();
+    } else if (!checkpoint.empty() && c.run.vtk_interval_s > 0) {
+        vtk_folder = checkpoint + ".vtk";
+        std::error_code ec;
+        if (!resumed) fs::remove_all(vtk_folder, ec);   // an earlier attempt's, without a checkpoint to go on from
+        hooks.snapshot_dir = (fs::path(vtk_folder) / series_name).string();
+    }
 
     try {
         resolve_meshes(c);
@@ -297,6 +341,7 @@ void Worker::execute(const Claim& claim) {
             ++stats_.lost;
             return;
         }
+        if (!vtk_folder.empty()) hand_over_vtk(claim, fs::path(vtk_folder) / series_name, series_name);
         LeaseOutcome out;
         if (!report("result", [&] { out = source_.complete(claim.lease_token, result); })) return;
         if (!out.held) {
@@ -307,6 +352,10 @@ void Worker::execute(const Claim& claim) {
         if (!checkpoint.empty()) {
             std::error_code ec;
             fs::remove(checkpoint, ec);   // done: a checkpoint would only mislead a re-run
+        }
+        if (!vtk_folder.empty()) {
+            std::error_code ec;
+            fs::remove_all(vtk_folder, ec);   // handed over with the result
         }
         log(label + ": done");
         ++stats_.completed;

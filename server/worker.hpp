@@ -4,6 +4,7 @@
 // (SIGTERM) makes the runner checkpoint and throw RunInterrupted; the job is released
 // without counting a failure. Losing the lease (job cancelled or reclaimed) stops the run too.
 #include <atomic>
+#include <filesystem>
 #include <functional>
 #include <string>
 
@@ -19,7 +20,8 @@ struct WorkerOptions {
     std::string checkpoint_dir;           // a job checkpoints to <dir>/<Claim::checkpoint_name>
     double checkpoint_every_s = 60.0;
     std::string snapshot_dir;             // VTK snapshots of cases that ask (run.vtk_interval_s) go to
-                                          // <dir>/<case>_r<replicate>/; empty: none
+                                          // <dir>/<case>_r<replicate>/ and stay there; empty: they go
+                                          // beside the checkpoint and to the source with the result
     double heartbeat_every_s = 0.0;       // 0: a quarter of the lease, or progress_every_s if sooner
     double progress_every_s = 2.0;
     double progress_log_every_s = 0.0;    // 0: no progress lines in the log
@@ -52,6 +54,7 @@ private:
     class JobRun;
     void execute(const Claim& claim);
     void resolve_meshes(silo::SiloCase& c);
+    void hand_over_vtk(const Claim& claim, const std::filesystem::path& series_dir, const std::string& series_name);
     template <class Fn>
     bool report(const char* what, Fn&& call);   // retries while the source is unavailable
     void wait(double seconds) const;

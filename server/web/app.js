@@ -547,6 +547,18 @@ function uploadError(body, e) {
 
 // ---- one job
 
+// The job's ParaView series (GET /api/jobs/{id}/vtk.tar) when the server keeps one, else why not.
+function vtkNote(j, id) {
+  if (j.vtk) return el("a", {id: "vtk", href: `/api/jobs/${id}/vtk.tar`, download: ""},
+                       `VTK series for ParaView (.tar, ${(j.vtk.size_bytes / 1e6).toFixed(j.vtk.size_bytes < 1e5 ? 3 : 1)} MB)`);
+  if (j.vtk_refused) return el("span", {class: "muted", id: "vtk"},
+                               `no VTK series kept: ${j.vtk_refused.reason}`);
+  if (!(j.case_input?.run?.vtk_interval_s > 0)) return el("span", {class: "muted", id: "vtk"},
+                                                          "no VTK series: set run.vtk_interval_s");
+  return el("span", {class: "muted", id: "vtk"}, j.state === "done" ? "no VTK series was kept for this job"
+                                                                    : "VTK series once the job is done");
+}
+
 async function jobView(main, id) {
   const head = el("div", {class: "card"}), attempts = el("div", {class: "card"}), plots = el("div", {class: "card", id: "job-plots"});
   replace(main, el("div", {class: "crumbs", id: "job-crumbs"}, link("#/", "Studies"), " / ", `job ${id}`),
@@ -558,7 +570,6 @@ async function jobView(main, id) {
             link(`#/study/${j.study_id}`, `study ${j.study_id}`), " / ", `job ${id}`);
     document.getElementById("job-title").textContent = `${j.case}, replicate ${j.replicate}`;
     const p = j.progress, r = j.result;
-    const vtk = j.case_input?.run?.vtk_interval_s;
     replace(head,
       el("div", {class: "row"}, badge(j.state), progressBar(j.state === "done" ? 1 : p?.fraction_done, true),
          el("span", {}, p ? `${p.phase}, ${Math.round(p.fraction_done * 100)} %, t = ${fmt(p.simulated_time_s, 3)} s, ` +
@@ -580,10 +591,7 @@ async function jobView(main, id) {
          fact("particles", r ? r.particle_count : "–"), fact("wall time", r ? fmtDuration(r.wall_seconds) : "–")),
       el("div", {class: "row"}, j.state === "done" ? link(`/api/jobs/${id}/timeseries.csv`, "time series (CSV)") : null,
          link(`/api/jobs/${id}`, "job JSON"),
-         el("span", {class: "muted", id: "vtk"}, vtk > 0 ?
-            `VTK series every ${fmt(vtk, 3)} s: ${j.case}_r${j.replicate}/run.pvd under the snapshot directory of the ` +
-            "run that made it (granary run --out DIR: DIR/vtk/); the server does not hold VTK files." :
-            "No VTK series: the case has run.vtk_interval_s = 0.")));
+         vtkNote(j, id)));
     replace(attempts, el("h2", {}, "Attempts"), el("table", {}, el("thead", {}, el("tr", {},
       ["#", "State", "Worker", "Host", "Resumed", "Started", "Ended", "Error"].map((h) => el("th", {}, h)))),
       el("tbody", {}, j.attempts.map((a) => el("tr", {}, el("td", {}, a.number), el("td", {}, badge(a.state)),

@@ -11,11 +11,13 @@ Never passes without a browser: a missing selenium, chromium or chromedriver is 
 message saying what is missing. Every wait has a deadline.
 """
 import argparse
+import io
 import json
 import os
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 import urllib.error
@@ -33,7 +35,7 @@ TINY_STUDY = {
     "matrix": {"diameter_ratio": [2.16], "fines_fraction": [0.1, 0.3]},
     "run": {"scale": 0.005, "scale_geometry": False, "max_fill_time_s": 0.3, "max_settle_time_s": 0.2,
             "max_discharge_time_s": 1.5, "jam_time_s": 0.3, "segregation_samples": 8, "seed": 1,
-            "replicates": 1, "threads": 2},
+            "replicates": 1, "threads": 2, "vtk_interval_s": 0.5},
 }
 # Line 3 names a mixture that matches no case (DR 2.5): the server refuses "line 3, column dr",
 # quoting the mixture's name, which is markup here and must stay text on the page.
@@ -280,8 +282,19 @@ def run(session):
     first_job = session.find("#jobs tr[data-job]")[0].get_attribute("data-job")
     b.get(f"{session.url}/#/job/{first_job}")
     wait_for("the job's time-series plot", lambda: svg_points(session, "#timeseries-plot svg") > 20, 30)
-    if not session.find("#vtk"):
-        fail("the job page says nothing about its VTK series")
+    vtk = wait_for("the job's VTK link", lambda: [a for a in session.find("a#vtk")
+                                                   if a.text.startswith("VTK series for ParaView (.tar, ")], 30)[0]
+    href = vtk.get_attribute("href")
+    if not href.endswith(f"/api/jobs/{first_job}/vtk.tar"):
+        fail(f"the VTK link points to {href}")
+    with urllib.request.urlopen(href, timeout=30) as res:
+        tar_bytes = res.read()
+        if res.headers.get("Content-Type") != "application/x-tar":
+            fail(f"the VTK series is served as {res.headers.get('Content-Type')}")
+    with tarfile.open(fileobj=io.BytesIO(tar_bytes), format=tarfile.USTAR_FORMAT) as tar:
+        names = tar.getnames()
+    if not any(n.endswith("/run.pvd") for n in names) or not any("/particles_" in n for n in names):
+        fail(f"the VTK archive holds {names}")
     session.shot("05-job")
 
     # 5. Cancel and retry ask for the token (once): a second study stays queued (the --once worker
