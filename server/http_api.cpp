@@ -146,8 +146,10 @@ void HttpApi::install(http::Router& server) {
     server.set_payload_max_length(config_.max_body_bytes);
 
     // Writes always need the token; reads need it from outside this machine, or always with
-    // protect_reads (authorization.hpp decides).
-    server.set_pre_routing_handler([this](const Request& req, Response& res) {
+    // protect_reads (authorization.hpp decides). The connection layer asks it before a request
+    // takes a handler thread (so a flood without the token never queues before the workers'
+    // heartbeats), and the router again before the routes, for any other caller of handle().
+    const http::Router::HandlerWithResponse authorized = [this](const Request& req, Response& res) {
         // The page's own files hold no data (it reads through the API, asking for the token when
         // a read needs it), so they load from anywhere.
         if ((req.method == "GET" || req.method == "HEAD") && find_web_asset(req.path) != nullptr)
@@ -161,7 +163,9 @@ void HttpApi::install(http::Router& server) {
         if (d.status == 401) res.set_header("WWW-Authenticate", "Bearer");
         send_error(res, d.status, d.field, d.reason);
         return http::Router::HandlerResponse::Handled;
-    });
+    };
+    server.set_admission_handler(authorized);
+    server.set_pre_routing_handler(authorized);
 
     // The router's own answers (no route, wrong method) get a JSON body too.
     server.set_error_handler(http::Router::HandlerWithResponse([](const Request& req, Response& res) {

@@ -192,8 +192,10 @@ void Server::run() {
     std::vector<epoll_event> events(256);
     auto last_sweep = Clock::now();
     while (!stopping_) {
-        int n = epoll_wait(epoll_fd_, events.data(), static_cast<int>(events.size()),
-                           static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(kSweepPeriod).count()));
+        const int wait_ms = pipelined_.empty()
+                                ? static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(kSweepPeriod).count())
+                                : 0;
+        int n = epoll_wait(epoll_fd_, events.data(), static_cast<int>(events.size()), wait_ms);
         if (n < 0 && errno != EINTR) throw std::runtime_error(std::string("epoll_wait: ") + std::strerror(errno));
         for (int i = 0; i < n; ++i) {
             int fd = events[i].data.fd;
@@ -208,6 +210,7 @@ void Server::run() {
                 on_event(*it->second, events[i].events);
             }
         }
+        take_pipelined();
         if (Clock::now() - last_sweep >= kSweepPeriod) {
             sweep_deadlines();
             last_sweep = Clock::now();
@@ -335,7 +338,10 @@ void Server::read_some(Connection& c) {
         }
         take_input(c, read_buffer_.data(), static_cast<std::size_t>(n));
         auto it = connections_.find(fd);
-        if (it == connections_.end() || it->second.get() != &c || c.phase != Connection::Phase::reading) return;
+        // Answered at once (refused at admission) with pipelined input left: that goes first.
+        if (it == connections_.end() || it->second.get() != &c || c.phase != Connection::Phase::reading ||
+            !c.pending.empty())
+            return;
     }
 }
 
@@ -370,6 +376,13 @@ void Server::take_input(Connection& c, const char* data, std::size_t size) {
     }
 }
 
+Server::Completion Server::completion_of(int fd, std::uint64_t id, httplib::Response& res, bool keep_alive,
+                                         bool head_only) {
+    std::string body = head_only ? std::string() : std::move(res.body);
+    std::size_t length = head_only ? res.body.size() : body.size();
+    return {fd, id, response_head(res, length, keep_alive), std::move(body), !keep_alive};
+}
+
 void Server::dispatch(Connection& c) {
     RequestReader& reader = *c.reader;
     const bool head_only = reader.head_only();
@@ -379,9 +392,15 @@ void Server::dispatch(Connection& c) {
     req.local_addr = local_addr_;
     req.local_port = local_port_;
     const bool keep_alive = reader.keep_alive() && c.served + 1 < limits_.max_keep_alive_requests;
-    HandlerPool& pool = req.path.rfind(kWorkerPrefix, 0) == 0 ? *worker_pool_ : *user_pool_;
     c.phase = Connection::Phase::handling;
     watch(c, 0);
+    // Refused here, it never takes a place in a pool's queue: a flood without a token costs
+    // this loop a header check each and cannot crowd out the workers' heartbeats.
+    if (std::optional<httplib::Response> refused = router_.admit(req)) {
+        Completion d = completion_of(c.fd, c.id, *refused, keep_alive, head_only);
+        return respond(c, std::move(d.head), std::move(d.body), d.close, false);
+    }
+    HandlerPool& pool = req.path.rfind(kWorkerPrefix, 0) == 0 ? *worker_pool_ : *user_pool_;
     bool queued = pool.submit([this, fd = c.fd, id = c.id, keep_alive, head_only, req = std::move(req)]() mutable {
         httplib::Response res;
         try {
@@ -391,9 +410,7 @@ void Server::dispatch(Connection& c) {
             res.status = 500;
             res.set_content("{\"error\": {\"field\": \"server\", \"reason\": \"internal error\"}}\n", "application/json");
         }
-        std::string body = head_only ? std::string() : std::move(res.body);
-        std::size_t length = head_only ? res.body.size() : body.size();
-        completed({fd, id, response_head(res, length, keep_alive), std::move(body), !keep_alive});
+        completed(completion_of(fd, id, res, keep_alive, head_only));
     });
     if (!queued)
         refuse(c, 503, "server",
@@ -486,10 +503,25 @@ void Server::after_response(Connection& c) {
     c.in_body = false;
     c.phase = Connection::Phase::reading;
     c.deadline = Clock::now() + seconds(limits_.keep_alive_idle_s);
-    watch(c, EPOLLIN);
-    if (!c.pending.empty()) {
+    if (c.pending.empty()) return watch(c, EPOLLIN);
+    // Pipelined bytes wait for the loop's next turn rather than being taken here: a request
+    // answered at once (refused at admission) would otherwise recurse once per pipelined
+    // request. The socket is not read meanwhile, so they stay ahead of what arrives next.
+    watch(c, 0);
+    pipelined_.push_back({c.fd, c.id});
+}
+
+void Server::take_pipelined() {
+    std::vector<std::pair<int, std::uint64_t>> ready;
+    ready.swap(pipelined_);
+    for (auto [fd, id] : ready) {
+        auto it = connections_.find(fd);
+        if (it == connections_.end() || it->second->id != id) continue;   // closed meanwhile
+        Connection& c = *it->second;
+        if (c.phase != Connection::Phase::reading) continue;
         std::string input = std::move(c.pending);
         c.pending.clear();
+        watch(c, EPOLLIN);
         take_input(c, input.data(), input.size());
     }
 }

@@ -4,13 +4,16 @@
 // request costs a buffer, not a thread; deadlines, sizes and connection counts are bounded
 // (Limits). Complete requests go to handler threads: /api/worker/* to a pool of its own, so
 // user traffic can never starve a worker's heartbeats, the rest to the user pool. Responses
-// come back to the loop, which writes them without blocking, under a write deadline.
+// come back to the loop, which writes them without blocking, under a write deadline. A request
+// the router's admission handler refuses (no token) is answered by the loop itself and never
+// takes a handler thread's place.
 #include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "http/handler_pool.hpp"
@@ -49,6 +52,8 @@ private:
     void read_some(Connection& c);
     void take_input(Connection& c, const char* data, std::size_t size);
     void dispatch(Connection& c);
+    static Completion completion_of(int fd, std::uint64_t id, httplib::Response& res, bool keep_alive, bool head_only);
+    void take_pipelined();
     void refuse(Connection& c, int status, const std::string& field, const std::string& reason);
     void respond(Connection& c, std::string head, std::string body, bool close, bool linger);
     void write_some(Connection& c);
@@ -73,6 +78,7 @@ private:
     std::vector<char> read_buffer_;
     std::mutex completions_mutex_;
     std::vector<Completion> completions_;
+    std::vector<std::pair<int, std::uint64_t>> pipelined_;   // connections (fd, id) with pending input to take
     std::unique_ptr<HandlerPool> worker_pool_, user_pool_;
 };
 

@@ -26,6 +26,10 @@ Router& Router::set_refusal_handler(RefusalHandler handler) {
     refusal_ = std::move(handler);
     return *this;
 }
+Router& Router::set_admission_handler(HandlerWithResponse handler) {
+    admission_ = std::move(handler);
+    return *this;
+}
 Router& Router::set_payload_max_length(std::size_t bytes) {
     payload_max_length_ = bytes;
     return *this;
@@ -74,6 +78,25 @@ void Router::handle(httplib::Request& req, httplib::Response& res) const {
         if (exception_) exception_(req, res, std::current_exception());
     }
     finish(req, res);
+}
+
+std::optional<httplib::Response> Router::admit(const httplib::Request& req) const {
+    if (!admission_) return std::nullopt;
+    httplib::Response res;
+    try {
+        try {
+            if (admission_(req, res) == HandlerResponse::Unhandled) return std::nullopt;
+        } catch (...) {
+            res = httplib::Response();
+            res.status = 500;
+            if (exception_) exception_(req, res, std::current_exception());
+        }
+        finish(req, res);
+    } catch (...) {   // the error handlers themselves failed: a bare 500, on the loop thread too
+        res = httplib::Response();
+        res.status = 500;
+    }
+    return res;
 }
 
 httplib::Response Router::refusal(const httplib::Request& req, int status, const std::string& field,
