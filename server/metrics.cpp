@@ -35,10 +35,15 @@ std::string prometheus_metrics(Store& store) {
         out << "# HELP granary_jobs_done_total Jobs finished with a result.\n"
                "# TYPE granary_jobs_done_total counter\n"
             << "granary_jobs_done_total " << scalar("SELECT COUNT(*) FROM results") << "\n";
-        out << "# HELP granary_job_failures_total Attempts that failed or lost their lease.\n"
+        // A lost lease is the worker's loss, not the job's (jobs.failures and jobs.lost_attempts
+        // count them apart): the attempts table, which a retry does not reset, counts both.
+        out << "# HELP granary_job_failures_total Attempts that failed (an error reported by the worker).\n"
                "# TYPE granary_job_failures_total counter\n"
-            << "granary_job_failures_total "
-            << scalar("SELECT COUNT(*) FROM attempts WHERE state IN ('failed', 'lease_expired')") << "\n";
+            << "granary_job_failures_total " << scalar("SELECT COUNT(*) FROM attempts WHERE state = 'failed'") << "\n";
+        out << "# HELP granary_job_lost_attempts_total Attempts whose lease expired (worker lost or unreachable).\n"
+               "# TYPE granary_job_lost_attempts_total counter\n"
+            << "granary_job_lost_attempts_total "
+            << scalar("SELECT COUNT(*) FROM attempts WHERE state = 'lease_expired'") << "\n";
         out << "# HELP granary_workers_busy Distinct workers holding a lease.\n# TYPE granary_workers_busy gauge\n"
             << "granary_workers_busy "
             << scalar("SELECT COUNT(DISTINCT a.worker_id) FROM jobs j JOIN attempts a ON a.id = j.current_attempt_id"

@@ -7,6 +7,8 @@
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
 #include "http_job_source.hpp"
+#include "queue.hpp"
+#include "store.hpp"
 #include "worker.hpp"
 
 namespace granary::server {
@@ -57,6 +59,26 @@ TEST_F(HttpApiTest, HealthAndMetricsAreServed) {
     EXPECT_NE(metrics->body.find("granary_jobs{state=\"queued\"} 8"), std::string::npos) << metrics->body;
     EXPECT_NE(metrics->body.find("granary_jobs_done_total 0"), std::string::npos);
     EXPECT_NE(metrics->body.find("granary_job_failures_total 0"), std::string::npos);
+}
+
+TEST_F(HttpApiTest, MetricsCountFailedAttemptsApartFromLostLeases) {
+    post_study(testing::small_study());
+    Store store(dir_.file("api.db"));
+    QueueConfig quick;
+    quick.lease_s = 0.05;
+    JobQueue queue(store, quick);
+    auto failing = queue.claim({"w", "h", "v"});
+    ASSERT_TRUE(failing);
+    queue.fail(failing->lease_token, "disk full", false);
+    ASSERT_TRUE(queue.claim({"w", "h", "v"}));
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    ASSERT_EQ(queue.requeue_expired(), 1);
+    auto metrics = server_.reader().Get("/metrics");
+    ASSERT_TRUE(metrics);
+    EXPECT_NE(metrics->body.find("granary_job_failures_total 1\n"), std::string::npos) << metrics->body;
+    EXPECT_NE(metrics->body.find("granary_job_lost_attempts_total 1\n"), std::string::npos) << metrics->body;
+    EXPECT_NE(metrics->body.find("# TYPE granary_job_lost_attempts_total counter"), std::string::npos);
+    EXPECT_EQ(metrics->body.find("failed or lost"), std::string::npos) << "failures no longer count lost leases";
 }
 
 TEST_F(HttpApiTest, SubmittingReturnsTheStudyAndItsJobs) {
