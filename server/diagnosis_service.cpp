@@ -367,8 +367,9 @@ private:
         if (batch_size > 0) in_batch_ = finished_in_batch;
         const int done = last_.runs_done + in_batch_;
         const int planned = std::max(last_.runs_planned, done);
-        const double now = now_unix();
+        double now = 0;
         const int changed = store_.write([&] {
+            now = lease_clock_now(store_, o_.clock());
             store_
                 .prepare("UPDATE diagnoses SET stage = ?, message = ?, runs_done = ?, runs_planned = ?, fraction = ?,"
                          " lease_expires_at = ?, updated_at = ? WHERE id = ? AND owner = ? AND status = 'running'")
@@ -414,7 +415,7 @@ bool DiagnosisOrchestrator::run_one(const std::atomic<bool>& stop, std::optional
         bool resumed;
     };
     const std::optional<Taken> taken = store.write([&]() -> std::optional<Taken> {
-        const double now = now_unix();
+        const double now = lease_clock_now(store, clock());
         Statement take = store.prepare(
             "UPDATE diagnoses SET owner = ?1, lease_expires_at = ?2 + ?3, started_at = COALESCE(started_at, ?2),"
             " resumes = resumes + (status = 'running'), status = 'running', updated_at = ?2"

@@ -78,6 +78,8 @@ public:
 private:
     class Drive;
     void log(const std::string& line) const;
+    // What the leases are read with: options_.queue.clock, or the system's.
+    const Clock& clock() const { return options_.queue.clock ? *options_.queue.clock : system_clock(); }
 
     std::string db_path_;
     OrchestratorOptions options_;

@@ -42,29 +42,33 @@ double JobQueue::backoff_after(int failures) const {
     return nominal * (1.0 - jitter * clock().uniform());
 }
 
-double JobQueue::now_in_transaction() {
-    const Clock& c = clock();
+double JobQueue::now_in_transaction() { return lease_clock_now(store_, clock()); }
+
+double lease_clock_now(Store& store, const Clock& c) {
     const double wall = c.wall_s(), monotonic = c.monotonic_s();
     const std::string boot = c.boot_id();
-    Statement last = store_.prepare("SELECT wall_s, monotonic_s, boot_id FROM queue_clock WHERE id = 1");
+    Statement last = store.prepare("SELECT wall_s, monotonic_s, boot_id FROM queue_clock WHERE id = 1");
     bool same_boot = last.step() && last.text(2) == boot && monotonic >= last.real(1);
     if (same_boot) {
         // Both clocks advance together (NTP slews both); a difference is a step of the wall
         // clock (NTP, an operator, a VM restored). Reading the two is not atomic: tolerate a little.
         const double step = (wall - last.real(0)) - (monotonic - last.real(1));
         if (std::abs(step) <= kClockStepTolerance_s) return wall;   // the common case writes nothing
-        store_.prepare("UPDATE jobs SET lease_expires_at = lease_expires_at + ?1 WHERE state = 'running'")
+        store.prepare("UPDATE jobs SET lease_expires_at = lease_expires_at + ?1 WHERE state = 'running'")
             .bind(step)
             .run();
-        store_.prepare("UPDATE jobs SET not_before = not_before + ?1 WHERE state = 'queued' AND not_before > 0")
+        store.prepare("UPDATE jobs SET not_before = not_before + ?1 WHERE state = 'queued' AND not_before > 0")
             .bind(step)
             .run();
-        store_.prepare("UPDATE attempts SET heartbeat_at = heartbeat_at + ?1 WHERE state = 'running'")
+        store.prepare("UPDATE attempts SET heartbeat_at = heartbeat_at + ?1 WHERE state = 'running'")
+            .bind(step)
+            .run();
+        store.prepare("UPDATE diagnoses SET lease_expires_at = lease_expires_at + ?1 WHERE lease_expires_at IS NOT NULL")
             .bind(step)
             .run();
     }
     // A new reference: the first transaction, a reboot, or after shifting by a step.
-    store_
+    store
         .prepare("INSERT INTO queue_clock (id, wall_s, monotonic_s, boot_id) VALUES (1, ?1, ?2, ?3)"
                  " ON CONFLICT (id) DO UPDATE SET wall_s = ?1, monotonic_s = ?2, boot_id = ?3")
         .bind(wall, monotonic, boot)

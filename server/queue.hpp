@@ -65,6 +65,12 @@ struct LeaseOutcome {
     std::string job_state;              // the job's state after the call
 };
 
+// The wall-clock time for the caller's write transaction on store. Every lease in it (jobs'
+// and diagnosis orchestrators') and every back-off is first shifted by any wall-clock step
+// since the last such transaction on this machine (the queue_clock table), so that no lease
+// expires, or outlives its length, because the wall clock was stepped.
+double lease_clock_now(Store& store, const Clock& clock);
+
 class JobQueue {
 public:
     explicit JobQueue(Store& store, QueueConfig config = {}) : store_(store), config_(config) {}

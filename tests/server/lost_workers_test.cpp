@@ -3,12 +3,16 @@
 // tests move by hand.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <set>
 
+#include "diagnosis_service.hpp"
+#include "measured_catalog.hpp"
 #include "queue.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
+#include "support/diagnosis_support.hpp"
 #include "support/fake_runner.hpp"
 #include "support/test_env.hpp"
 
@@ -214,6 +218,39 @@ TEST_F(LostWorkers, AQueuedRetryKeepsItsDelayAcrossAClockStep) {
     std::set<std::int64_t> claimed;
     while (auto c = queue.claim(kBob)) claimed.insert(c->job_id);
     EXPECT_TRUE(claimed.count(1)) << "the retry waits a day more after the clock went back";
+}
+
+TEST_F(LostWorkers, AWallClockStepNeitherExpiresNorProlongsADiagnosisOrchestratorsLease) {
+    MeasuredCatalog(store_).upload({1, testing::small_measured_csv(), "csv", "measured.csv"});
+    DiagnosisCatalog(store_).submit(1, testing::quick_diagnosis_options(), std::nullopt);
+    // Held as an orchestrator holds it, 30 s from now, with the clock reference read now.
+    EXPECT_EQ(JobQueue(store_, config_).requeue_expired(), 0);
+    store_.prepare("UPDATE diagnoses SET status = 'running', owner = 'orchestrator:alice', lease_expires_at = ? WHERE id = 1")
+        .bind(clock_.wall + config_.lease_s)
+        .run();
+    std::atomic<bool> stop{true};   // one that takes it up releases it again at its first look
+    OrchestratorOptions o{config_, 0.01, [](const std::string&) {}};
+    auto owner = [&] {
+        Statement s = store_.prepare("SELECT COALESCE(owner, '') FROM diagnoses WHERE id = 1");
+        s.step();
+        return s.text(0);
+    };
+
+    // An hour forward at once (the monotonic clock moves 1 s): 29 s of the lease are left.
+    clock_.wall += 3600;
+    clock_.monotonic += 1;
+    EXPECT_FALSE(DiagnosisOrchestrator(dir_.file("q.db"), o).run_one(stop, 1)) << "the lease is not free";
+    EXPECT_EQ(owner(), "orchestrator:alice");
+    EXPECT_NEAR(real("SELECT lease_expires_at FROM diagnoses WHERE id = 1") - clock_.wall, 29.0, 1e-6);
+
+    // An hour back: the lease ends 30 s after it was written, not an hour and 30 s.
+    clock_.wall -= 3600;
+    clock_.monotonic += 1;
+    EXPECT_FALSE(DiagnosisOrchestrator(dir_.file("q.db"), o).run_one(stop, 1));
+    clock_.advance(28.5);
+    EXPECT_TRUE(DiagnosisOrchestrator(dir_.file("q.db"), o).run_one(stop, 1)) << "the lease has expired";
+    EXPECT_EQ(count("SELECT resumes FROM diagnoses WHERE id = 1"), 1);
+    EXPECT_EQ(owner(), "") << "taken up, then released at the stop";
 }
 
 }  // namespace
