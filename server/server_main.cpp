@@ -10,7 +10,7 @@
 #include <mutex>
 #include <thread>
 
-#include "cli_args.hpp"
+#include "command_line.hpp"
 #include "diagnosis_service.hpp"
 #include "http/http_server.hpp"
 #include "http_api.hpp"
@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
     using namespace granary::server;
     ServerConfig config;
     try {
-        config = load_server_config(to_args(argc, argv));
+        config = load_server_config(granary::cli::to_args(argc, argv));
     } catch (const granary::cli::InfoRequested& info) {
         return granary::cli::report_info(info);
     } catch (const granary::cli::UsageError& e) {

@@ -3,7 +3,7 @@
 
 #include <cstdlib>
 
-#include "cli_args.hpp"
+#include "command_line.hpp"
 #include "eta.hpp"
 #include "server_config.hpp"
 #include "support/test_env.hpp"
@@ -42,7 +42,7 @@ TEST(ServerConfig, MistakesNameTheirSetting) {
     auto message = [](const std::vector<std::string>& args) {
         try {
             load_server_config(args);
-        } catch (const UsageError& e) {
+        } catch (const cli::UsageError& e) {
             return std::string(e.what());
         }
         return std::string("accepted");
@@ -87,7 +87,7 @@ TEST(ServerConfig, ConnectionLimitsComeFromTheFileAndAreChecked) {
         testing::write_text(dir.file("bad.json"), settings);
         try {
             load_server_config({"--config", dir.file("bad.json")});
-        } catch (const UsageError& e) {
+        } catch (const cli::UsageError& e) {
             return std::string(e.what());
         }
         return std::string("accepted");
