@@ -28,7 +28,6 @@ public:
     virtual nlohmann::json job(std::int64_t id) = 0;
     virtual nlohmann::json results(std::int64_t study_id) = 0;
     virtual std::string results_csv(std::int64_t study_id, const std::string& table) = 0;
-    virtual std::string plot_svg(std::int64_t study_id, const std::string& name) = 0;
     // format: "svg", "png" or "csv" (the plotted data)
     virtual std::string plot(std::int64_t study_id, const std::string& name, const std::string& format) = 0;
     virtual std::string timeseries_csv(std::int64_t job_id) = 0;

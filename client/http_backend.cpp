@@ -52,9 +52,6 @@ public:
     std::string results_csv(std::int64_t id, const std::string& table) override {
         return get("/api/studies/" + std::to_string(id) + "/results?format=csv&table=" + table);
     }
-    std::string plot_svg(std::int64_t id, const std::string& name) override {
-        return get("/api/studies/" + std::to_string(id) + "/plots/" + name + ".svg");
-    }
     std::string plot(std::int64_t id, const std::string& name, const std::string& format) override {
         return get("/api/studies/" + std::to_string(id) + "/plots/" + name + "." + format);
     }

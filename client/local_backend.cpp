@@ -31,9 +31,6 @@ public:
         auto report = ResultsReport::load(store_, id);
         return table == "segregation" ? report.segregation_csv() : report.cases_csv();
     }
-    std::string plot_svg(std::int64_t id, const std::string& name) override {
-        return ResultsReport::load(store_, id).plot_svg(store_, name);
-    }
     std::string plot(std::int64_t id, const std::string& name, const std::string& format) override {
         return ResultsReport::load(store_, id).plot(store_, name, format);
     }

@@ -75,7 +75,6 @@ public:
     // name: "discharge", "segregation" or "flowrate"; format: "svg", "png" or "csv" (the plotted
     // data). Throws ServiceError(not_found) for another name, (bad_request) for another format.
     std::string plot(Store& store, std::string_view name, std::string_view format) const;
-    std::string plot_svg(Store& store, std::string_view name) const { return plot(store, name, "svg"); }
     static const std::vector<std::string>& plot_names();
     static std::string plot_content_type(std::string_view format);
 
