@@ -33,8 +33,8 @@
 # REPEATS x STRETCH s, in the very runs that are timed. Why the chain: in the first 0.1 s after
 # the stopper goes the flow is still starting, differently in each code (6-12 % apart over
 # 0.05-0.1 s), and a single 0.2 s window of steady flow scatters by a few per cent in either code,
-# while whole discharges agree within 1 %
-# (bench/liggghts/README.md).
+# while whole discharges agree within about 1 %
+# (bench/liggghts/README.md, Results).
 # cpu_s / proc_s: CPU seconds (user + system, all processes) and wall seconds of the whole timed
 # invocation (start-up and restart/checkpoint loading included); cpu_s well below P x proc_s
 # means the run was starved by other load on the machine; p-steps/cpu = particles x steps /
@@ -49,7 +49,7 @@
 # ends of OpenMP regions (OMP_WAIT_POLICY=PASSIVE: around each rebuild); POLITE=0 makes both spin.
 # Runs are sequential, each with `nice`, repeat by repeat (repeat 1 of every configuration, then
 # repeat 2, ...: the machine's speed drifts by tens of per cent within minutes, and timing all of
-# one configuration before the next biased the 1 -> 2 speed-up); the machine may be shared: the
+# one configuration before the next would bias the 1 -> 2 speed-up); the machine may be shared: the
 # 1-minute load average before each timing is printed with it.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/liggghts/common.sh"
@@ -314,7 +314,7 @@ for np_ in configs:
             statistics.median(x["pwall"] for x in runs), atoms * nsteps / cpu,
             " ".join("%.2f(%.1f)%.4f" % (x["wall"], x["load"], x["flow"]) for x in runs)))
 
-# The issue-5 targets, from the table above (one invocation).
+# The targets Granary is held to, from the table above (one invocation).
 def have(np_, key): return np_ in summary and key in summary[np_]
 print("-- against the targets")
 for np_ in configs:

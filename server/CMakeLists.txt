@@ -1,4 +1,4 @@
-# Owned by the service work (issue 4): store, queue, worker, HTTP.
+# The service: SQLite store, queue, worker, HTTP API; granary-server and granary-worker.
 get_filename_component(GRANARY_ROOT ${CMAKE_CURRENT_SOURCE_DIR} DIRECTORY)
 
 # cpp-httplib: a CMake package where one exists; else Debian's compiled library, through

@@ -77,7 +77,7 @@ AxisTable axis_table(const std::string& source_text) {
     try {
         study = silo::parse_study_text(source_text);
     } catch (const silo::StudyError&) {
-        return t;   // a file this engine no longer reads: the rows still say case, DR and fines fraction
+        return t;   // a stored file this engine does not read: the rows still say case, DR and fines fraction
     }
     std::vector<std::size_t> keep;
     for (std::size_t k = 0; k < study.axes.size(); ++k)

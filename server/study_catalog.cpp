@@ -282,8 +282,8 @@ json StudyCatalog::job(std::int64_t job_id) {
                              {"ended_at", nullable(iso8601(v.opt_real(8)))}};
 
         Statement r = store_.prepare(
-            // Results of older engines gave 0 for a Beverloo figure without porosity and for the limit of
-            // one species: absent, as now.
+            // Results stored by older engines hold 0 for a Beverloo figure without porosity and for the
+            // limit of one species: both read as absent.
             "SELECT flow_rate_kg_s, flow_valid, flow_r_squared, CASE WHEN porosity IS NULL THEN NULL ELSE beverloo_kg_s END,"
             " CASE WHEN (SELECT diameter_ratio FROM jobs WHERE id = job_id) > 0 THEN arteaga_tuzun_limit END, jammed,"
             " mass_left_kg, porosity, bulk_density_kg_m3, particle_count, fill_time_s, settle_time_s,"

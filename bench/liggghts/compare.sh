@@ -15,8 +15,8 @@
 #                Granary with 1 thread unless --granary-threads)
 #   --set        passed to both codes (changes the study before it is expanded)
 #   --save       copy every run's series (t, coarse, fines), the table and summary.json to
-#                bench/liggghts/results/CASE/ (small text files, to commit: runs do not outlive
-#                a session, so seeds can be accumulated over several sessions)
+#                bench/liggghts/results/CASE/ (small text files, to commit: work directories are
+#                scratch, so seeds can be accumulated over several invocations)
 #   --with-saved also analyse the series saved there (seeds not rerun in this --out)
 # Environment: BUILD_DIR (default build/), NICE (default "nice -n 10"), GRANARY_WALLS=stl|analytic
 # (Granary uses the same STL meshes as LIGGGHTS unless the case scales its geometry).
@@ -86,7 +86,7 @@ ARGS=()
 for f in "$OUT"/granary_s*/run.json; do [ -s "$f" ] && ARGS+=(--granary "$f"); done
 for f in "$OUT"/liggghts_s*/discharge.dat; do [ -s "$f" ] && [ "$(wc -l < "$f")" -gt 1 ] && ARGS+=(--liggghts "$f"); done
 if [ -n "$FROM_RESULTS" ]; then
-    # series saved earlier (other sessions) in bench/liggghts/results/CASE, unless rerun here
+    # series saved earlier (--save) in bench/liggghts/results/CASE, unless rerun here
     for f in "$FROM_RESULTS"/granary_s*.dat "$FROM_RESULTS"/liggghts_s*.dat; do
         [ -s "$f" ] || continue
         b=$(basename "$f" .dat); code=${b%%_*}; seed=${b#*_}

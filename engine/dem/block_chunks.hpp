@@ -3,9 +3,9 @@
 // region. Each thread does the chunks of its own block of particles (those whose first particle
 // lies in it: System::particle_block, its lane's owners), the same particles in every pass and
 // every step, so that their records stay in the cache of the core that wrote them. Cut at the
-// blocks' boundaries, the chunks give each thread exactly its block: on a fixed grid a thread
-// did up to a chunk (1024 particles, 7 % of a 2-thread block) of the next one's, whatever the
-// lanes' balance. A chunk can be not ready yet (e.g. while a force lane that writes its
+// blocks' boundaries, the chunks give each thread exactly its block: on a fixed grid the chunk
+// across a boundary would give one thread up to a chunk of the next one's (1024 particles, 7 % of
+// a 2-thread block), whatever the lanes' balance. A chunk can be not ready yet (e.g. while a force lane that writes its
 // particles is still running): it is left for a later call.
 //
 // Why no thread takes another's chunks: a chunk that changes hands moves between the cores'

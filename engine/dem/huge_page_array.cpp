@@ -48,11 +48,11 @@ void* allocate(std::size_t bytes) {
     if (aligned > begin) munmap(raw, aligned - begin);
     if (begin + mapped > end) munmap(reinterpret_cast<void*>(end), begin + mapped - end);
     void* p = reinterpret_cast<void*>(aligned);
-    madvise(p, length, MADV_HUGEPAGE);  // advice only: without THP the pages are 4 KB, as before
+    madvise(p, length, MADV_HUGEPAGE);  // advice only: without THP the pages are 4 KB
 #if defined(MADV_POPULATE_WRITE)
     // All pages at once, in one call, rather than a fault at the first touch of each: the 4 KB
     // pages of the tail cost ~1 us each so, against a fault's 12 us. (Advice too: kernels before
-    // 5.14 refuse it, and the pages are then faulted in as before.)
+    // 5.14 refuse it, and the pages are then faulted in at first touch.)
     madvise(p, length, MADV_POPULATE_WRITE);
 #endif
     return p;

@@ -2,11 +2,11 @@
 // Arrays of megabytes that are allocated afresh at every neighbour rebuild (the packed pair
 // kinematics, the carried-over histories) are backed by transparent huge pages (2 MB) where the
 // kernel offers them (Linux, THP "madvise" or "always"). A fresh 4 KB page costs a fault on its
-// first touch, and a fault costs microseconds: measured here 12 us (a VM with page-table
-// isolation), i.e. 13 ms to first touch 4 MB, against 0.2 ms with huge pages. Measured on the
-// `perf` bench case (2 threads, 0.1 s of discharge): 495 k page faults before, 148 k after.
-// The pages are then populated in one call at allocation (faults left in 0.02 s of `perf` on
-// one thread: 35.6 k -> 7.2 k; system time 0.26 -> 0.13 s).
+// first touch, and on a VM with page-table isolation a fault costs about 12 us: 13 ms to first
+// touch 4 MB, against 0.2 ms in huge pages. The pages are also populated in one call at
+// allocation, so the 4 KB tail is not faulted in page by page. On the `perf` bench case's
+// discharge, huge pages cut the page faults 3.3-fold, and populating them a further 5-fold,
+// which halves the system time.
 //
 // Arrays under 2 MB are not rounded up to a huge page: from 128 KB they get their own mapping of
 // 4 KB pages (given back when freed), and below that they come from the heap, as with operator new.

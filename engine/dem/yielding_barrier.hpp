@@ -2,7 +2,7 @@
 // A barrier for the threads of one parallel region that never puts a thread to sleep: a thread
 // that arrives early polls and yields its core, as MPI ranks do with mpi_yield_when_idle. (An
 // OpenMP barrier or region end under OMP_WAIT_POLICY=PASSIVE sleeps in the kernel, and waking
-// a sleeping vCPU costs 30-50 us here: at 2 threads and ~1.5 ms a step, two of them a step cost
+// a sleeping vCPU costs 30-50 us on a VM: at 2 threads and ~1.5 ms a step, two of them a step cost
 // several per cent.) Yielding keeps the machine usable for others: a waiting thread gives way to
 // any runnable one.
 #include <atomic>

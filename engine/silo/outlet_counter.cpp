@@ -17,8 +17,8 @@ void OutletCounter::before_drift(dem::System& s) {
 // Called for disjoint particle ranges at once: each grain writes only its own id's flags, and
 // the rare crossings are queued under the lock. A flag is written only when it changes: ids are
 // not in particle order, so the threads' grains share the flags' cache lines, and a store at
-// every step by every grain above the outlet kept those lines moving between the cores (at 2
-// threads this function took 3.0x its 1-thread time; 1.1x so).
+// every step by every grain above the outlet keeps those lines moving between the cores (at 2
+// threads, 3.0x this function's 1-thread time against 1.1x when written on change).
 void OutletCounter::see(std::int64_t i, std::int64_t id, double z) {
     if (z >= outlet_z_) {
         if (!seen_above_[id]) seen_above_[id] = 1;

@@ -92,9 +92,9 @@ SiloModel build_silo_model(const SiloCase& c) {
     // Speed skins (dem::NeighborList): a grain gets a half-skin of its speed x 200 steps, up to
     // run.speed_skin_cap x skin/2. The grains falling below the outlet (about 1 m/s) otherwise
     // force a rebuild every 30-40 steps while the bed creeps. A larger cap means fewer rebuilds
-    // and more listed pairs (memory); bench/liggghts/README.md has the figures. Not a physics
-    // change: results change by round-off only (the order of the force sums; contacts were checked
-    // complete against brute force).
+    // and more listed pairs: in steady flow of the `perf` bench case the default cap of 4 rebuilds
+    // about half as often as 2, for 7-8 % more particle-steps/s and 3 % more memory. Numerics
+    // only: the lists stay complete, and results differ by round-off (the order of the force sums).
     settings.skin_speed_time_s = 200.0 * c.run.time_step_s;
     settings.skin_max_factor = c.run.speed_skin_cap;
     settings.rolling = to_dem(c.contact.rolling_model);

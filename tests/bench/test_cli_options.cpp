@@ -117,8 +117,8 @@ int exit_status_of(const std::string& args) {
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// Refused before any bed is built: a lone unknown option used to be skipped (argc 2) and the
-// default 20 000-particle bed run, and "--particles 4k" read as 4.
+// Refused before any bed is built, so a mistyped command fails at once instead of running the
+// default 20 000-particle bed: an unknown option alone or with a value, "--particles 4k" (not 4).
 TEST(BenchSettledBedOptions, BadArgumentsAreRefusedWithExitStatus2) {
     EXPECT_EQ(exit_status_of("--threads"), 2);
     EXPECT_EQ(exit_status_of("--threads 2"), 2);

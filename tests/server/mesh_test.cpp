@@ -223,7 +223,7 @@ TEST(Meshes, ATamperedOrMissingMeshFailsTheJobDeterministicallyQuotingNothing) {
     }
 }
 
-// A job whose payload names a host path (as jobs stored before meshes were content did) is never
+// A job whose payload names a host path (the payload of jobs stored by older servers) is never
 // run: the worker refuses the case before anything could open the path, for good, quoting nothing.
 TEST(Meshes, AJobPayloadNamingAHostPathFailsWithoutOpeningIt) {
     TempDir dir;
@@ -352,7 +352,7 @@ TEST(Meshes, AMeshByHashRunsBitIdenticalToTheSameMeshReadFromItsFile) {
     const server::WorkerStats stats = server::Worker(source, engine, {"w1", "h", "v1"}, o, stop).run();
     ASSERT_EQ(stats.completed, 1) << db_count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'failed'");
 
-    // As before meshes were content: the case's hopper read from its file by path.
+    // The reference: the same case with its hopper read from its file by path.
     silo::SiloCase by_path = silo::parse_study(study).cases[0];
     by_path.geometry.hopper_stl = silo::MeshRef{server::sha256_hex(stl), silo::MeshUnit::m,
                                                 std::make_shared<std::vector<dem::Triangle>>(dem::read_stl(stl_path))};
