@@ -1,6 +1,6 @@
 // Which way each candidate model extension moves the baseline's flow rate and segregation curve:
 // runs cases of a study with the baseline model (several seeds, for the noise) and with each
-// available candidate of silo/candidate_effects.hpp switched on at a stated value (one seed, the
+// available candidate of diagnosis/candidate_effects.hpp switched on at a stated value (one seed, the
 // baseline's first), and prints per run the flow rate and the shape of phi_F/phi_F0 vs M/M0:
 //   start  the first sample's ratio (the lab's curves start further from 1 than the thesis DEM's)
 //   min    the lowest ratio and the M/M0 where it lies (middle retention)
@@ -23,14 +23,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "silo/candidate_effects.hpp"
-#include "silo/diagnosis.hpp"
+#include "diagnosis/candidate_effects.hpp"
+#include "diagnosis/diagnosis.hpp"
 #include "silo/study.hpp"
 #include "silo/study_fields.hpp"
 #include "command_line.hpp"
 #include "study_loading.hpp"
 
 using namespace granary::silo;
+using namespace granary::diagnosis;
 
 namespace {
 

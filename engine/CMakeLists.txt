@@ -1,4 +1,5 @@
-# Three layers, each a library; data flows dem <- silo, analysis is standalone.
+# Four layers, each a library; data flows dem <- silo <- diagnosis, analysis is standalone
+# (silo and diagnosis use it).
 file(GLOB DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
 add_library(granary_dem STATIC ${DEM_SOURCES})
 target_include_directories(granary_dem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -17,3 +18,9 @@ file(GLOB SILO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/silo/*.cpp)
 add_library(granary_silo STATIC ${SILO_SOURCES})
 target_include_directories(granary_silo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granary_silo PUBLIC granary_dem granary_analysis nlohmann_json::nlohmann_json)
+
+# Measured data in, cause out: compares silo runs with lab data and fits candidate causes.
+file(GLOB DIAGNOSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diagnosis/*.cpp)
+add_library(granary_diagnosis STATIC ${DIAGNOSIS_SOURCES})
+target_include_directories(granary_diagnosis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granary_diagnosis PUBLIC granary_silo granary_analysis nlohmann_json::nlohmann_json)

@@ -58,7 +58,7 @@ list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER} ${WEB_HEADER})
 target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(granary_server PUBLIC granary_silo SQLite::SQLite3 nlohmann_json::nlohmann_json
+target_link_libraries(granary_server PUBLIC granary_diagnosis SQLite::SQLite3 nlohmann_json::nlohmann_json
                                             Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto
                                             granary_command_line)
 

@@ -79,18 +79,18 @@ ServiceError option_error(const std::string& message) {
 
 std::string candidate_names() {
     std::string out;
-    for (const silo::CandidateEffect& e : silo::default_candidates()) out += (out.empty() ? "" : ", ") + e.name;
+    for (const diagnosis::CandidateEffect& e : diagnosis::default_candidates()) out += (out.empty() ? "" : ", ") + e.name;
     return out;
 }
 
 }  // namespace
 
-silo::DiagnosisOptions diagnosis_options_from_json(const json& body) {
+diagnosis::DiagnosisOptions diagnosis_options_from_json(const json& body) {
     FieldReader r(body, "");
-    silo::DiagnosisOptions o;
+    diagnosis::DiagnosisOptions o;
     o.candidates = string_list(r, body, "candidates");
     for (std::size_t i = 0; i < o.candidates.size(); ++i)
-        if (!silo::find_candidate(o.candidates[i]))
+        if (!diagnosis::find_candidate(o.candidates[i]))
             throw bad_request("/candidates/" + std::to_string(i),
                               "unknown candidate '" + o.candidates[i] + "'; known: " + candidate_names());
     o.held_out_cases = string_list(r, body, "held_out_cases");
@@ -114,7 +114,7 @@ silo::DiagnosisOptions diagnosis_options_from_json(const json& body) {
 // ---- catalog ------------------------------------------------------------------------------
 
 json DiagnosisCatalog::submit(std::int64_t study_id, const json& options, const std::optional<std::string>& key) {
-    const silo::DiagnosisOptions parsed = diagnosis_options_from_json(options);
+    const diagnosis::DiagnosisOptions parsed = diagnosis_options_from_json(options);
     if (key) check_token_text(*key, "Idempotency-Key", 200);
     const std::string options_text = options.dump();
     auto existing = [&]() -> std::optional<std::int64_t> {
@@ -146,7 +146,7 @@ json DiagnosisCatalog::submit(std::int64_t study_id, const json& options, const 
             throw bad_request("/held_out_cases/" + std::to_string(i),
                               "no case '" + parsed.held_out_cases[i] + "' in study " + std::to_string(study_id));
     try {
-        silo::diagnose(study.cases, measured->data, parsed,
+        diagnosis::diagnose(study.cases, measured->data, parsed,
                        [](const std::vector<silo::SiloCase>&) -> std::vector<silo::SiloResult> {
                            throw DryRunReachedTheRunner{};
                        });
@@ -273,7 +273,7 @@ silo::SiloResult failed_result(const silo::SiloCase& c, const std::string& state
 
 }  // namespace
 
-// One diagnosis taken up by this orchestrator: the runner and progress sink of silo::diagnose.
+// One diagnosis taken up by this orchestrator: the runner and progress sink of diagnosis::diagnose.
 class DiagnosisOrchestrator::Drive {
 public:
     Drive(DiagnosisOrchestrator& o, std::int64_t id, std::int64_t study_id, const std::atomic<bool>& stop)
@@ -321,7 +321,7 @@ public:
         return out;
     }
 
-    void on_progress(const silo::DiagnosisProgress& p) {
+    void on_progress(const diagnosis::DiagnosisProgress& p) {
         last_ = p;
         write_progress(0, 0);
         o_.log("diagnosis " + std::to_string(id_) + ": " + p.stage + ", " + std::to_string(p.runs_done) + "/" +
@@ -330,7 +330,7 @@ public:
 
     // Ends the diagnosis (status done, failed or cancelled) if this orchestrator still holds it.
     void finish(const std::string& status, const std::optional<std::string>& error,
-                const silo::DiagnosisReport* report) {
+                const diagnosis::DiagnosisReport* report) {
         const double now = now_unix();
         store_.write([&] {
             store_
@@ -340,10 +340,10 @@ public:
                          " message = CASE WHEN ?1 = 'done' THEN 'finished' ELSE COALESCE(?2, message) END,"
                          " owner = NULL, lease_expires_at = NULL, finished_at = ?6, updated_at = ?6"
                          " WHERE id = ?7 AND owner = ?8 AND status = 'running'")
-                .bind(status, error, report ? std::optional(silo::verdict_name(report->verdict)) : std::nullopt,
-                      report ? std::optional(silo::to_json(*report).dump(-1, ' ', false, json::error_handler_t::replace))
+                .bind(status, error, report ? std::optional(diagnosis::verdict_name(report->verdict)) : std::nullopt,
+                      report ? std::optional(diagnosis::to_json(*report).dump(-1, ' ', false, json::error_handler_t::replace))
                              : std::nullopt,
-                      report ? std::optional(silo::to_text(*report)) : std::nullopt, now, id_, o_.owner_)
+                      report ? std::optional(diagnosis::to_text(*report)) : std::nullopt, now, id_, o_.owner_)
                 .run();
         });
     }
@@ -386,7 +386,7 @@ private:
         if (changed == 1) return;
         Statement s = store_.prepare("SELECT status FROM diagnoses WHERE id = ?");
         s.bind(id_);
-        if (s.step() && s.text(0) == "cancelled") throw silo::DiagnosisCancelled();
+        if (s.step() && s.text(0) == "cancelled") throw diagnosis::DiagnosisCancelled();
         throw LeaseLost{"diagnosis " + std::to_string(id_) + " is held by another orchestrator now"};
     }
 
@@ -394,7 +394,7 @@ private:
     Store store_;
     std::int64_t id_, study_id_;
     const std::atomic<bool>& stop_;
-    silo::DiagnosisProgress last_;
+    diagnosis::DiagnosisProgress last_;
     int in_batch_ = 0;
     std::chrono::steady_clock::time_point last_write_ = std::chrono::steady_clock::now();
 };
@@ -436,16 +436,16 @@ bool DiagnosisOrchestrator::run_one(const std::atomic<bool>& stop, std::optional
     try {
         const silo::Study study = StudyCatalog(store).parsed_study(taken->study_id);
         const analysis::MeasuredDataset measured = MeasuredCatalog(store).by_id(taken->measured_id).data;
-        const silo::DiagnosisOptions options = diagnosis_options_from_json(json::parse(taken->options));
-        const silo::DiagnosisReport report = silo::diagnose(
+        const diagnosis::DiagnosisOptions options = diagnosis_options_from_json(json::parse(taken->options));
+        const diagnosis::DiagnosisReport report = diagnosis::diagnose(
             study.cases, measured, options, [&](const std::vector<silo::SiloCase>& c) { return drive.run_batch(c); },
-            [&](const silo::DiagnosisProgress& p) { drive.on_progress(p); });
+            [&](const diagnosis::DiagnosisProgress& p) { drive.on_progress(p); });
         drive.finish("done", std::nullopt, &report);
-        log(label + ": done, " + silo::verdict_name(report.verdict));
+        log(label + ": done, " + diagnosis::verdict_name(report.verdict));
     } catch (const OrchestratorStopping&) {
         drive.release();
         log(label + ": stopping; released (it resumes when an orchestrator starts again)");
-    } catch (const silo::DiagnosisCancelled&) {
+    } catch (const diagnosis::DiagnosisCancelled&) {
         log(label + ": cancelled");
     } catch (const LeaseLost& e) {
         log(label + ": " + e.why);

@@ -1,13 +1,13 @@
 #pragma once
 // Diagnoses as a service (POST /api/studies/{id}/diagnose, GET /api/diagnoses/{id}):
 //  - DiagnosisCatalog: submission (options validated strictly and by a dry run of
-//    silo::diagnose up to its first batch, so a bad option is a 400, not a failed diagnosis),
+//    diagnosis::diagnose up to its first batch, so a bad option is a 400, not a failed diagnosis),
 //    status with progress, the report as JSON and text, cancellation.
-//  - DiagnosisOrchestrator: drives open diagnoses with silo::diagnose. Its runner puts every
+//  - DiagnosisOrchestrator: drives open diagnoses with diagnosis::diagnose. Its runner puts every
 //    case of a batch into the job queue as a job of the study (diagnosis_id set), keyed by
 //    SHA-256(diagnosis id, case JSON), waits for the workers and returns the results in order;
 //    a failed or cancelled job comes back as a failed result (no segregation samples, invalid
-//    flow fit), as the runner contract of silo/diagnosis.hpp says. The orchestrator holds a
+//    flow fit), as the runner contract of diagnosis/diagnosis.hpp says. The orchestrator holds a
 //    lease on the diagnosis, renewed while it waits; after a stop (lease released) or a crash
 //    (lease expired) any orchestrator takes the diagnosis up again and runs diagnose() from the
 //    start: the engine's diagnosis is deterministic given its results, so it re-submits the
@@ -23,7 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "queue.hpp"
-#include "silo/diagnosis.hpp"
+#include "diagnosis/diagnosis.hpp"
 #include "store.hpp"
 #include "worker.hpp"
 
@@ -33,7 +33,7 @@ namespace granary::server {
 // refused by their JSON pointer). Keys: candidates, held_out_cases, baseline_replicates,
 // fit_replicates, probes_per_parameter, refine_steps, seed, improvement_z, distinguish_z,
 // min_explained_fraction, discrepancy_z, max_runs_per_batch.
-silo::DiagnosisOptions diagnosis_options_from_json(const nlohmann::json& body);
+diagnosis::DiagnosisOptions diagnosis_options_from_json(const nlohmann::json& body);
 
 class DiagnosisCatalog {
 public:

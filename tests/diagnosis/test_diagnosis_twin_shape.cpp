@@ -15,7 +15,8 @@
 #include "test_diagnosis_support.hpp"
 
 using namespace granary::silo;
-using namespace granary::silo::test;
+using namespace granary::diagnosis;
+using namespace granary::diagnosis::test;
 
 namespace {
 double mean_flow(const std::vector<SiloResult>& runs) {

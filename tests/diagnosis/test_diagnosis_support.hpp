@@ -11,11 +11,13 @@
 #include <vector>
 
 #include "analysis/measured_data.hpp"
-#include "silo/diagnosis.hpp"
+#include "diagnosis/diagnosis.hpp"
 #include "silo/silo_case.hpp"
 #include "silo/silo_result.hpp"
 
-namespace granary::silo::test {
+namespace granary::diagnosis::test {
+
+using namespace silo;
 
 // A silo shrunk to a few seconds of CPU per run: 45 mm bin, 35° hopper, 16 mm outlet (6.4 coarse
 // diameters: at 5.6 temporary arches made the flow rate heavy-tailed), 3 g of 2.5 mm coarse and
@@ -217,4 +219,4 @@ inline const CandidateResult& find_result(const DiagnosisReport& r, const std::s
     throw std::runtime_error("no candidate " + name + " in the report");
 }
 
-}  // namespace granary::silo::test
+}  // namespace granary::diagnosis::test

@@ -1,10 +1,12 @@
-#include "silo/candidate_effects.hpp"
+#include "diagnosis/candidate_effects.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace granary::silo {
+namespace granary::diagnosis {
+
+using namespace silo;
 
 namespace {
 
@@ -239,4 +241,4 @@ std::vector<double> probe_values(const ParameterSpec& p, double current, bool ha
     return v;
 }
 
-}  // namespace granary::silo
+}  // namespace granary::diagnosis

@@ -26,7 +26,9 @@
 
 #include "silo/silo_case.hpp"
 
-namespace granary::silo {
+namespace granary::diagnosis {
+
+using silo::SiloCase;
 
 struct ParameterSpec {
     std::string name;          // e.g. "hopper_sliding_friction"
@@ -69,4 +71,4 @@ const CandidateEffect* find_candidate(std::string_view name, const std::vector<C
 // ends of a non-nested family are often extreme. Sorted, distinct from current.
 std::vector<double> probe_values(const ParameterSpec& parameter, double current, bool has_current, int count);
 
-}  // namespace granary::silo
+}  // namespace granary::diagnosis

@@ -21,7 +21,8 @@
 #include "test_diagnosis_support.hpp"
 
 using namespace granary::silo;
-using namespace granary::silo::test;
+using namespace granary::diagnosis;
+using namespace granary::diagnosis::test;
 
 TEST(DiagnosisTwin, NamesHiddenBatchFilling) {
     const TwinOutcome out = run_twin_experiment([](SiloCase& c) {

@@ -6,15 +6,16 @@
 #include <gtest/gtest.h>
 
 #include "analysis/metrics.hpp"
-#include "silo/candidate_effects.hpp"
-#include "silo/diagnosis.hpp"
+#include "diagnosis/candidate_effects.hpp"
+#include "diagnosis/diagnosis.hpp"
 #include "silo/study.hpp"
 #include "test_diagnosis_support.hpp"
 
 using namespace granary::silo;
-using granary::silo::test::measured_from_runs;
-using granary::silo::test::SyntheticEngine;
-using granary::silo::test::tiny_case;
+using namespace granary::diagnosis;
+using granary::diagnosis::test::measured_from_runs;
+using granary::diagnosis::test::SyntheticEngine;
+using granary::diagnosis::test::tiny_case;
 namespace analysis = granary::analysis;
 
 namespace {

@@ -50,11 +50,15 @@
 #include "analysis/information_criterion.hpp"
 #include "analysis/measured_data.hpp"
 #include "analysis/metrics.hpp"
-#include "silo/candidate_effects.hpp"
+#include "diagnosis/candidate_effects.hpp"
+#include "silo/local_runner.hpp"
 #include "silo/silo_case.hpp"
 #include "silo/silo_result.hpp"
 
-namespace granary::silo {
+namespace granary::diagnosis {
+
+using silo::SiloCase;
+using silo::SiloResult;
 
 // ===================================================================================== compare
 
@@ -166,12 +170,8 @@ std::string to_text(const ModelComparison& comparison);
 // Runs a batch of cases and returns one result per case, in order. The diagnosis hands over
 // each stage's runs as one batch (at most DiagnosisOptions::max_runs_per_batch). A run that
 // fails may come back as a result without segregation samples and with an invalid flow fit
-// (the local runner does that, with a warning); the model is then unscorable where it failed.
-using DiagnosisRunner = std::function<std::vector<SiloResult>(const std::vector<SiloCase>&)>;
-
-// run_silo_case on this machine, `parallel_runs` at a time (std::async), each with
-// run.threads = threads_per_run (0: keep the case's). Exceptions become failed results.
-DiagnosisRunner make_local_runner(int parallel_runs = 2, int threads_per_run = 1);
+// (silo::make_local_runner does that, with a warning); the model is then unscorable where it failed.
+using DiagnosisRunner = silo::BatchRunner;
 
 struct DiagnosisProgress {
     std::string stage;                   // "baseline", "fit", "refine", "held_out", "done"
@@ -292,4 +292,4 @@ std::string to_text(const DiagnosisReport& report);
 // the first named cause overlaid when there is one) and "flow_rate.svg".
 std::map<std::string, std::string> diagnosis_plots(const DiagnosisReport& report);
 
-}  // namespace granary::silo
+}  // namespace granary::diagnosis
