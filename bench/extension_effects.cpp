@@ -24,7 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "diagnosis/candidate_effects.hpp"
-#include "diagnosis/diagnosis.hpp"
+#include "silo/local_runner.hpp"
 #include "silo/study.hpp"
 #include "silo/study_fields.hpp"
 #include "command_line.hpp"

@@ -4,13 +4,12 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
-#include <set>
 #include <thread>
 
 #include "clock.hpp"
+#include "diagnosis/report.hpp"
 #include "digest.hpp"
 #include "errors.hpp"
-#include "json_fields.hpp"
 #include "local_job_source.hpp"
 #include "measured_catalog.hpp"
 #include "result_store.hpp"
@@ -27,94 +26,20 @@ namespace {
 json nullable(const std::optional<std::string>& v) { return v ? json(*v) : json(nullptr); }
 json nullable(const std::optional<double>& v) { return v ? json(iso8601(*v)) : json(nullptr); }
 
-std::vector<std::string> string_list(FieldReader& r, const json& body, const std::string& key) {
-    std::vector<std::string> out;
-    if (!r.present(key)) return out;
-    const json& a = body.at(key);
-    if (!a.is_array()) throw bad_request(r.where(key), "must be an array of strings");
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        if (!a[i].is_string()) throw bad_request(r.where(key) + "/" + std::to_string(i), "must be a string");
-        out.push_back(a[i].get<std::string>());
-    }
-    return out;
-}
-
-int integer_in(FieldReader& r, const std::string& key, long long lo, long long hi, int fallback) {
-    auto v = r.optional_integer(key);
-    if (!v) return fallback;
-    if (*v < lo || *v > hi)
-        throw bad_request(r.where(key), "must be " + std::to_string(lo) + " to " + std::to_string(hi));
-    return static_cast<int>(*v);
-}
-
-double number_in(FieldReader& r, const std::string& key, double lo, double hi, double fallback) {
-    auto v = r.optional_number(key);
-    if (!v) return fallback;
-    if (*v < lo || *v > hi) {
-        char range[96];
-        std::snprintf(range, sizeof range, "must be in [%g, %g]", lo, hi);
-        throw bad_request(r.where(key), range);
-    }
-    return *v;
-}
-
-// The engine's DiagnosisRunner, stopped at its first call: everything diagnose() checks
-// before it runs anything has passed.
-struct DryRunReachedTheRunner {};
-
-// The request's fields (diagnosis_options_from_json reads exactly these).
-const std::set<std::string> kOptionFields = {
-    "candidates",    "held_out_cases", "baseline_replicates", "fit_replicates",         "probes_per_parameter",
-    "refine_steps",  "seed",           "improvement_z",       "distinguish_z",          "min_explained_fraction",
-    "discrepancy_z", "max_runs_per_batch"};
-
-// diagnose() names the option first ("fit_replicates: at most ..."); anything else is about
-// the data the request would diagnose against.
-ServiceError option_error(const std::string& message) {
-    const auto colon = message.find(": ");
-    if (colon != std::string::npos && kOptionFields.count(message.substr(0, colon)))
-        return bad_request("/" + message.substr(0, colon), message.substr(colon + 2));
-    return bad_request("measured", message);
-}
-
-std::string candidate_names() {
-    std::string out;
-    for (const diagnosis::CandidateEffect& e : diagnosis::default_candidates()) out += (out.empty() ? "" : ", ") + e.name;
-    return out;
-}
+// A bad option or a case split the measured data cannot make: 400, naming the field.
+ServiceError refused(const diagnosis::DiagnosisError& e) { return bad_request(e.field, e.reason); }
 
 }  // namespace
-
-diagnosis::DiagnosisOptions diagnosis_options_from_json(const json& body) {
-    FieldReader r(body, "");
-    diagnosis::DiagnosisOptions o;
-    o.candidates = string_list(r, body, "candidates");
-    for (std::size_t i = 0; i < o.candidates.size(); ++i)
-        if (!diagnosis::find_candidate(o.candidates[i]))
-            throw bad_request("/candidates/" + std::to_string(i),
-                              "unknown candidate '" + o.candidates[i] + "'; known: " + candidate_names());
-    o.held_out_cases = string_list(r, body, "held_out_cases");
-    o.baseline_replicates = integer_in(r, "baseline_replicates", 2, 16, o.baseline_replicates);
-    o.fit_replicates = integer_in(r, "fit_replicates", 1, 16, o.fit_replicates);
-    o.probes_per_parameter = integer_in(r, "probes_per_parameter", 1, 8, o.probes_per_parameter);
-    o.refine_steps = integer_in(r, "refine_steps", 0, 4, o.refine_steps);
-    o.max_runs_per_batch = integer_in(r, "max_runs_per_batch", 0, 100000, o.max_runs_per_batch);
-    if (auto seed = r.optional_integer("seed")) {
-        if (*seed < 0) throw bad_request(r.where("seed"), "must not be negative");
-        o.seed = static_cast<std::uint64_t>(*seed);
-    }
-    o.improvement_z = number_in(r, "improvement_z", 0, 10, o.improvement_z);
-    o.distinguish_z = number_in(r, "distinguish_z", 0, 10, o.distinguish_z);
-    o.min_explained_fraction = number_in(r, "min_explained_fraction", 0, 1, o.min_explained_fraction);
-    o.compare.discrepancy_z = number_in(r, "discrepancy_z", 0, 10, o.compare.discrepancy_z);
-    r.finish();
-    return o;
-}
 
 // ---- catalog ------------------------------------------------------------------------------
 
 json DiagnosisCatalog::submit(std::int64_t study_id, const json& options, const std::optional<std::string>& key) {
-    const diagnosis::DiagnosisOptions parsed = diagnosis_options_from_json(options);
+    diagnosis::DiagnosisOptions parsed;
+    try {
+        parsed = diagnosis::options_from_json(options);
+    } catch (const diagnosis::DiagnosisError& e) {
+        throw refused(e);
+    }
     if (key) check_token_text(*key, "Idempotency-Key", 200);
     const std::string options_text = options.dump();
     auto existing = [&]() -> std::optional<std::int64_t> {
@@ -146,13 +71,9 @@ json DiagnosisCatalog::submit(std::int64_t study_id, const json& options, const 
             throw bad_request("/held_out_cases/" + std::to_string(i),
                               "no case '" + parsed.held_out_cases[i] + "' in study " + std::to_string(study_id));
     try {
-        diagnosis::diagnose(study.cases, measured->data, parsed,
-                       [](const std::vector<silo::SiloCase>&) -> std::vector<silo::SiloResult> {
-                           throw DryRunReachedTheRunner{};
-                       });
-    } catch (const DryRunReachedTheRunner&) {
-    } catch (const std::invalid_argument& e) {
-        throw option_error(e.what());
+        diagnosis::split_cases(study.cases, measured->data, parsed);
+    } catch (const diagnosis::DiagnosisError& e) {
+        throw refused(e);
     }
 
     auto [id, created] = store_.write([&]() -> std::pair<std::int64_t, bool> {
@@ -436,7 +357,7 @@ bool DiagnosisOrchestrator::run_one(const std::atomic<bool>& stop, std::optional
     try {
         const silo::Study study = StudyCatalog(store).parsed_study(taken->study_id);
         const analysis::MeasuredDataset measured = MeasuredCatalog(store).by_id(taken->measured_id).data;
-        const diagnosis::DiagnosisOptions options = diagnosis_options_from_json(json::parse(taken->options));
+        const diagnosis::DiagnosisOptions options = diagnosis::options_from_json(json::parse(taken->options));
         const diagnosis::DiagnosisReport report = diagnosis::diagnose(
             study.cases, measured, options, [&](const std::vector<silo::SiloCase>& c) { return drive.run_batch(c); },
             [&](const diagnosis::DiagnosisProgress& p) { drive.on_progress(p); });

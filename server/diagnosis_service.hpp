@@ -1,7 +1,8 @@
 #pragma once
 // Diagnoses as a service (POST /api/studies/{id}/diagnose, GET /api/diagnoses/{id}):
-//  - DiagnosisCatalog: submission (options validated strictly and by a dry run of
-//    diagnosis::diagnose up to its first batch, so a bad option is a 400, not a failed diagnosis),
+//  - DiagnosisCatalog: submission (the options read and checked by the engine's options table,
+//    diagnosis::options_from_json, and the case split checked against the study and its
+//    measured data, diagnosis::split_cases: a bad option is a 400 naming it, not a failed diagnosis),
 //    status with progress, the report as JSON and text, cancellation.
 //  - DiagnosisOrchestrator: drives open diagnoses with diagnosis::diagnose. Its runner puts every
 //    case of a batch into the job queue as a job of the study (diagnosis_id set), keyed by
@@ -28,12 +29,6 @@
 #include "worker.hpp"
 
 namespace granary::server {
-
-// The options of a diagnose request, strictly read (unknown fields and unknown candidates are
-// refused by their JSON pointer). Keys: candidates, held_out_cases, baseline_replicates,
-// fit_replicates, probes_per_parameter, refine_steps, seed, improvement_z, distinguish_z,
-// min_explained_fraction, discrepancy_z, max_runs_per_batch.
-diagnosis::DiagnosisOptions diagnosis_options_from_json(const nlohmann::json& body);
 
 class DiagnosisCatalog {
 public:

@@ -86,12 +86,13 @@ ReplicateStats replicate_stats(std::span<const double> values) {
     stats.n = values.size();
     stats.mean = mean(values);
     if (stats.n < 2) {
-        stats.std_dev = stats.std_error = kNaN;
+        stats.variance = stats.std_dev = stats.std_error = kNaN;
         return stats;
     }
     double ss = 0.0;
     for (double v : values) ss += (v - stats.mean) * (v - stats.mean);
-    stats.std_dev = std::sqrt(ss / static_cast<double>(stats.n - 1));
+    stats.variance = ss / static_cast<double>(stats.n - 1);
+    stats.std_dev = std::sqrt(stats.variance);
     stats.std_error = stats.std_dev / std::sqrt(static_cast<double>(stats.n));
     return stats;
 }

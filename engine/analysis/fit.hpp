@@ -33,7 +33,8 @@ FlowRateFit fit_flow_rate(std::span<const double> times_s, std::span<const doubl
 struct ReplicateStats {
     std::size_t n = 0;
     double mean = 0.0;
-    double std_dev = 0.0;              // sample (n - 1) standard deviation; NaN for one value
+    double variance = 0.0;             // sample (n - 1) variance; NaN for one value
+    double std_dev = 0.0;              // sqrt(variance)
     double std_error = 0.0;            // std_dev / sqrt(n)
 };
 

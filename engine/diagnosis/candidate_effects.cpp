@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "silo/grain_shape.hpp"
+
 namespace granary::diagnosis {
 
 using namespace silo;
@@ -12,10 +14,9 @@ namespace {
 
 constexpr double kSame = 1e-12;
 
-double largest_diameter(const SiloCase& c) {
+double largest_grain_diameter(const SiloCase& c) {
     double d = 0.0;
-    for (const SpeciesSpec& s : c.species)
-        d = std::max(d, s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_max_m);
+    for (const SpeciesSpec& s : c.species) d = std::max(d, largest_diameter(s));
     return d;
 }
 
@@ -86,7 +87,7 @@ SiloCase lab_filling_apply(const SiloCase& base, const std::vector<double>& p) {
     SiloCase c = base;
     c.filling.protocol = FillingProtocol::batches;
     // The pour region must hold a coarse particle with room to spare.
-    c.filling.region_radius_m = std::max(p[0] * 0.5 * c.geometry.bin_diameter_m, 0.75 * largest_diameter(c));
+    c.filling.region_radius_m = std::max(p[0] * 0.5 * c.geometry.bin_diameter_m, 0.75 * largest_grain_diameter(c));
     if (c.filling.batch_count < 1) c.filling.batch_count = 1;
     // Each batch may take up to run.max_settle_time_s to come to rest: a fill time limit sized
     // for one stream would fail the run (thesis rig, 10 batches: 3 s is too short).

@@ -18,4 +18,8 @@ double smallest_sphere_diameter(const SpeciesSpec& s) {
     return clump ? grain * 2.0 * clump->member_radius : grain;
 }
 
+double largest_diameter(const SpeciesSpec& s) {
+    return s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_max_m;
+}
+
 }  // namespace granary::silo

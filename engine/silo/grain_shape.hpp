@@ -14,5 +14,7 @@ int spheres_per_grain(const SpeciesSpec& s);
 // Diameter of the smallest sphere in the simulation for this species: the smallest grain's,
 // or the smallest grain's member spheres' (this sets the Rayleigh time step).
 double smallest_sphere_diameter(const SpeciesSpec& s);
+// Volume-equivalent diameter of the species' largest grain: its size, or its sieve cut's top.
+double largest_diameter(const SpeciesSpec& s);
 
 }  // namespace granary::silo

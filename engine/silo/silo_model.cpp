@@ -52,10 +52,6 @@ dem::DiameterDistribution to_dem(SizeDistribution d) {
     return dem::DiameterDistribution::single;
 }
 
-double largest_diameter(const SpeciesSpec& s) {
-    return s.distribution == SizeDistribution::single ? s.diameter_m : s.diameter_max_m;
-}
-
 void add_mesh_or(dem::System& sys, const std::optional<MeshRef>& mesh, int type, const std::string& label,
                  std::unique_ptr<dem::Wall> analytic) {
     if (mesh) {

@@ -7,7 +7,7 @@
 
 #include "analysis/metrics.hpp"
 #include "diagnosis/candidate_effects.hpp"
-#include "diagnosis/diagnosis.hpp"
+#include "diagnosis/report.hpp"
 #include "silo/study.hpp"
 #include "test_diagnosis_support.hpp"
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "analysis/measured_data.hpp"
-#include "diagnosis/diagnosis.hpp"
+#include "diagnosis/report.hpp"
 #include "silo/silo_case.hpp"
 #include "silo/silo_result.hpp"
 

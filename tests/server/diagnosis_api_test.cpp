@@ -180,6 +180,38 @@ TEST_F(DiagnosisApiTest, BadDiagnoseOptionsAreRefusedByName) {
     EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id IS NOT NULL"), 0);
 }
 
+TEST_F(DiagnosisApiTest, EveryOptionOfTheReportIsAcceptedAndABadOneNamed) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    const std::vector<std::pair<json, std::string>> bad = {
+        {{{"max_runs_per_batch", -1}}, "/max_runs_per_batch"},
+        {{{"early_end", 1.5}}, "/early_end"},
+        {{{"final_start", "late"}}, "/final_start"},
+        {{{"early_end", 0.5}, {"final_start", 0.4}}, "/final_start"},
+        {{{"robust_k", -2}}, "/robust_k"},
+        {{{"discrepancy_z", 20}}, "/discrepancy_z"},
+    };
+    for (const auto& [options, field] : bad) {
+        SCOPED_TRACE(options.dump());
+        auto res = diagnose(options);
+        ASSERT_TRUE(res);
+        EXPECT_EQ(res->status, 400) << res->body;
+        EXPECT_EQ(body_json(res)["error"]["field"], field) << res->body;
+    }
+    EXPECT_EQ(count("SELECT COUNT(*) FROM diagnoses"), 0);
+    // What the engine writes into a report (options_to_json) is a request the service accepts.
+    diagnosis::DiagnosisOptions o;
+    o.candidates = {"pair_rolling"};
+    o.held_out_cases = {"dr3_f0.10"};
+    o.max_runs_per_batch = 4;
+    o.compare.early_end = 0.25;
+    o.compare.final_start = 0.75;
+    o.compare.robust_k = 2.0;
+    auto res = diagnose(diagnosis::options_to_json(o));
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 202) << res->body;
+    EXPECT_EQ(body_json(res)["options"], diagnosis::options_to_json(o));
+}
+
 TEST_F(DiagnosisApiTest, ADiagnosisRunsItsCasesThroughTheQueueAndStoresItsReport) {
     ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
     auto res = server_.writer().Post("/api/studies/1/diagnose", {{"Idempotency-Key", "d-1"}},

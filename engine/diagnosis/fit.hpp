@@ -1,0 +1,48 @@
+#pragma once
+// The fit of the candidates on the training cases: one pass over the parameters, each probed
+// coarsely (probe_values) and then refined (the vertex of the parabola through the best point
+// and its neighbours, or a half step towards the range end beyond a best end point). Every
+// point is scored against the baseline's training points; a candidate keeps its best.
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "diagnosis/diagnosis.hpp"
+#include "diagnosis/scored_points.hpp"
+#include "diagnosis/stages.hpp"
+
+namespace granary::diagnosis {
+
+struct Evaluation {                       // one parameter point of one candidate on the training cases
+    std::vector<double> params;
+    std::string stage;
+    std::vector<SiloResult> results;      // empty for the baseline point (its runs are the baseline's)
+    double chi = std::numeric_limits<double>::infinity();
+    std::size_t n_points = 0;
+};
+
+struct CandidateState {
+    const CandidateEffect* effect = nullptr;
+    CandidateResult res;
+    std::vector<Evaluation> evals;
+    int best = -1;                        // index into evals
+    bool nested = false;
+};
+
+// The baseline every candidate is judged against.
+struct Baseline {
+    const ModelComparison* comparison = nullptr;   // all its replicates: the spread (the report's)
+    CompareOptions candidate_options;              // spread_from = comparison
+    // Its first fit_replicates replicates, whose seeds the candidates' runs share (common
+    // random numbers), scored on the training and on the held-out cases.
+    ModelComparison paired;
+    ScoredPoints training, held_out;
+};
+
+// Fits every state's candidate; its evaluations and best point are left in the state.
+void fit_candidates(std::vector<CandidateState>& states, const CaseSplit& split,
+                    const analysis::MeasuredDataset& measured, const Baseline& baseline,
+                    const DiagnosisOptions& options, StageRunner& stages);
+
+}  // namespace granary::diagnosis

@@ -1,0 +1,61 @@
+#pragma once
+// The options of a diagnosis. One field table (options.cpp) reads them from a JSON object,
+// writes them into the report and checks them: an option is accepted, reported and bounded in
+// one place. A bad option is a DiagnosisError naming its field.
+#include <atomic>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "diagnosis/candidate_effects.hpp"
+#include "diagnosis/comparison.hpp"
+
+namespace granary::diagnosis {
+
+// Bad input to a diagnosis. `field` is a JSON pointer into the options ("/fit_replicates",
+// "/candidates/1"), or "measured" when the measured data cannot be matched with the cases.
+struct DiagnosisError : std::invalid_argument {
+    std::string field, reason;
+    DiagnosisError(std::string f, std::string r)
+        : std::invalid_argument(f + ": " + r), field(std::move(f)), reason(std::move(r)) {}
+};
+
+struct DiagnosisOptions {
+    std::vector<CandidateEffect> registry;     // empty: default_candidates(); not an option of the JSON form
+    std::vector<std::string> candidates;       // names to evaluate; empty: every available one
+    std::vector<std::string> held_out_cases;   // case names; empty: every second matched case
+                                               // (2nd, 4th, ...) is held out, the rest train
+    int baseline_replicates = 4;               // >= 2: the error model comes from their spread
+    // Per probe and per held-out evaluation; <= baseline_replicates. A candidate's replicate r
+    // runs with the seed of the baseline's replicate r and is scored against the baseline's
+    // first fit_replicates runs (common random numbers: a paired comparison).
+    int fit_replicates = 2;
+    int probes_per_parameter = 2;
+    int refine_steps = 1;                      // parabolic refinements per parameter (0: grid only)
+    std::uint64_t seed = 1;                    // replicate r runs with seed + r, for every model
+    double improvement_z = 2.326;              // held-out improvement must exceed z x its noise
+    double distinguish_z = 2.0;                // best vs runner-up: below this they are not told apart
+    double min_explained_fraction = 0.5;       // see CandidateResult::explains
+    int max_runs_per_batch = 0;                // 0: a stage's runs in one batch
+    // discrepancy_z, early_end, final_start and robust_k are options; match_tolerance and the
+    // spread floors are the error model's constants. spread_from is set by the diagnosis.
+    CompareOptions compare;
+    const std::atomic<bool>* stop_requested = nullptr;   // checked between batches
+};
+
+// Reads the options of a JSON object: keys absent or null keep their defaults; an unknown key,
+// a wrong type, a value out of bounds or options that contradict each other throw DiagnosisError.
+DiagnosisOptions options_from_json(const nlohmann::json& object);
+// Every option of the table, as options_from_json reads it back.
+nlohmann::json options_to_json(const DiagnosisOptions& options);
+// Throws DiagnosisError for an option out of its bounds, fit_replicates above
+// baseline_replicates, early_end not below final_start, or a candidate not in the registry.
+void check_options(const DiagnosisOptions& options);
+// The keys of the JSON form, in table order.
+std::vector<std::string> option_keys();
+
+}  // namespace granary::diagnosis
