@@ -168,21 +168,6 @@ TEST_F(DiagnosisApiTest, BadDiagnoseOptionsAreRefusedByName) {
         {{{"seed", "one"}}, "/seed"},
         {{{"min_explained_fraction", 2}}, "/min_explained_fraction"},
         {{{"held_out_cases", {"dr2.16_f0.10", "dr2.16_f0.30", "dr3_f0.10", "dr3_f0.30"}}}, "/held_out_cases"},
-    };
-    for (const auto& [options, field] : bad) {
-        SCOPED_TRACE(options.dump());
-        auto res = diagnose(options);
-        ASSERT_TRUE(res);
-        EXPECT_EQ(res->status, 400) << res->body;
-        EXPECT_EQ(body_json(res)["error"]["field"], field) << res->body;
-    }
-    EXPECT_EQ(count("SELECT COUNT(*) FROM diagnoses"), 0);
-    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id IS NOT NULL"), 0);
-}
-
-TEST_F(DiagnosisApiTest, EveryOptionOfTheReportIsAcceptedAndABadOneNamed) {
-    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
-    const std::vector<std::pair<json, std::string>> bad = {
         {{{"max_runs_per_batch", -1}}, "/max_runs_per_batch"},
         {{{"early_end", 1.5}}, "/early_end"},
         {{{"final_start", "late"}}, "/final_start"},
@@ -198,6 +183,11 @@ TEST_F(DiagnosisApiTest, EveryOptionOfTheReportIsAcceptedAndABadOneNamed) {
         EXPECT_EQ(body_json(res)["error"]["field"], field) << res->body;
     }
     EXPECT_EQ(count("SELECT COUNT(*) FROM diagnoses"), 0);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id IS NOT NULL"), 0);
+}
+
+TEST_F(DiagnosisApiTest, TheOptionsOfAReportAreARequestItAccepts) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
     // What the engine writes into a report (options_to_json) is a request the service accepts.
     diagnosis::DiagnosisOptions o;
     o.candidates = {"pair_rolling"};
