@@ -1,0 +1,149 @@
+#include "diagnosis/diagnosis.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "diagnosis/fit.hpp"
+#include "diagnosis/held_out.hpp"
+#include "diagnosis/verdict.hpp"
+
+namespace granary::diagnosis {
+
+using analysis::MeasuredDataset;
+
+CaseSplit split_cases(const std::vector<SiloCase>& baseline_cases, const MeasuredDataset& measured,
+                      const DiagnosisOptions& opt) {
+    CaseSplit split;
+    for (const SiloCase& c : unique_cases(baseline_cases)) {
+        if (measured_mixture(measured, c, opt.compare.match_tolerance))
+            split.matched.push_back(c);
+        else
+            split.warnings.push_back("case " + c.name + " matches no measured mixture; left out");
+    }
+    if (split.matched.size() < 2)
+        throw DiagnosisError("measured", "diagnosis needs at least two cases that match measured mixtures (one to fit, one to hold out)");
+    const std::vector<std::string>& held_names = opt.held_out_cases;
+    if (held_names.empty()) {
+        for (std::size_t i = 0; i < split.matched.size(); ++i) (i % 2 ? split.held_out : split.training).push_back(split.matched[i]);
+    } else {
+        for (std::size_t i = 0; i < held_names.size(); ++i)
+            if (std::none_of(split.matched.begin(), split.matched.end(), [&](const SiloCase& c) { return c.name == held_names[i]; }))
+                throw DiagnosisError("/held_out_cases/" + std::to_string(i), held_names[i] + " is not a matched case");
+        for (const SiloCase& c : split.matched)
+            (std::find(held_names.begin(), held_names.end(), c.name) != held_names.end() ? split.held_out : split.training)
+                .push_back(c);
+    }
+    if (split.training.empty() || split.held_out.empty())
+        throw DiagnosisError("/held_out_cases", "need at least one training and one held-out case");
+    for (const SiloCase& c : split.training) split.training_names.insert(c.name);
+    for (const SiloCase& c : split.held_out) split.held_out_names.insert(c.name);
+    return split;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The candidates to fit, in the order asked for; the unavailable ones go into the report as
+// slots, with their reason.
+std::vector<CandidateState> candidate_states(const DiagnosisOptions& opt, const CaseSplit& split, DiagnosisReport& report) {
+    const std::vector<CandidateEffect>& registry = opt.registry.empty() ? default_candidates() : opt.registry;
+    std::vector<const CandidateEffect*> selected;
+    if (opt.candidates.empty()) {
+        for (const CandidateEffect& e : registry) selected.push_back(&e);
+    } else {
+        for (const std::string& n : opt.candidates) selected.push_back(find_candidate(n, registry));   // checked by check_options
+    }
+    std::vector<CandidateState> states;
+    for (const CandidateEffect* e : selected) {
+        CandidateState s;
+        s.effect = e;
+        s.res.name = e->name;
+        s.res.title = e->title;
+        s.res.parameters = e->parameters;
+        if (!e->available) {
+            s.res.note = e->unavailable_reason.empty() ? "not available" : e->unavailable_reason;
+            report.candidates.push_back(s.res);
+            continue;
+        }
+        s.res.baseline_parameters = e->baseline_values(split.training.front());
+        s.nested = s.res.baseline_parameters.has_value();
+        states.push_back(std::move(s));
+    }
+    return states;
+}
+
+// The runs the diagnosis expects (refinements that find nothing new are not made).
+int planned_runs(const std::vector<CandidateState>& states, const CaseSplit& split, const DiagnosisOptions& opt) {
+    const int n_train = static_cast<int>(split.training.size()), n_held = static_cast<int>(split.held_out.size());
+    int runs = static_cast<int>(split.matched.size()) * opt.baseline_replicates;
+    for (const CandidateState& s : states)
+        runs += static_cast<int>(s.effect->parameters.size()) * (opt.probes_per_parameter + opt.refine_steps) * n_train *
+                    opt.fit_replicates +
+                n_held * opt.fit_replicates;
+    return runs;
+}
+
+// The baseline model on every matched case, baseline_replicates times: the report's baseline
+// (the error model's spread), and its paired runs scored on the training and held-out cases.
+Baseline run_baseline(const CaseSplit& split, const MeasuredDataset& measured, const DiagnosisOptions& opt,
+                      StageRunner& stages, DiagnosisReport& report) {
+    const int Rb = opt.baseline_replicates, Rc = opt.fit_replicates;
+    const std::vector<SiloResult> base_results = stages.run(replicate(split.matched, Rb, opt.seed), "baseline",
+                                                            "baseline model on " + std::to_string(split.matched.size()) + " cases");
+    report.baseline = compare_with_measured(split.matched, base_results, measured, opt.compare);
+    report.baseline.label = "baseline";
+    Baseline b;
+    b.comparison = &report.baseline;
+    b.candidate_options = opt.compare;
+    b.candidate_options.spread_from = &report.baseline;
+    // The candidates run with the seeds of the first fit_replicates baseline replicates (common
+    // random numbers: with the same seed the fill starts alike), so they are compared with those
+    // baseline runs, not with the mean of all of them; the rest only sharpen the spread.
+    std::vector<SiloResult> paired_results;
+    for (std::size_t i = 0; i < base_results.size(); ++i)
+        if (static_cast<int>(i % static_cast<std::size_t>(Rb)) < Rc) paired_results.push_back(base_results[i]);
+    b.paired = compare_with_measured(split.matched, paired_results, measured, b.candidate_options);
+    b.paired.label = "baseline (paired seeds)";
+    b.training = scored_points(b.paired, report.baseline, split.training_names, opt.compare.robust_k);
+    b.held_out = scored_points(b.paired, report.baseline, split.held_out_names, opt.compare.robust_k);
+    if (b.held_out.residual.empty()) report.warnings.push_back("the held-out cases have nothing to score");
+    return b;
+}
+
+std::vector<CandidateResult> results_of(std::vector<CandidateState>& states) {
+    std::vector<CandidateResult> out;
+    for (CandidateState& s : states) out.push_back(std::move(s.res));
+    return out;
+}
+
+}  // namespace
+
+DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases, const MeasuredDataset& measured,
+                         const DiagnosisOptions& opt, const DiagnosisRunner& runner, const DiagnosisProgressFn& progress) {
+    const auto t0 = Clock::now();
+    check_options(opt);
+    if (!runner) throw std::invalid_argument("runner: missing");
+    DiagnosisReport report;
+    report.options = options_to_json(opt);
+    const CaseSplit split = split_cases(baseline_cases, measured, opt);
+    report.warnings = split.warnings;
+    for (const SiloCase& c : split.training) report.training_cases.push_back(c.name);
+    for (const SiloCase& c : split.held_out) report.held_out_cases.push_back(c.name);
+    std::vector<CandidateState> states = candidate_states(opt, split, report);
+
+    StageRunner stages{opt, runner, progress};
+    stages.runs_planned = planned_runs(states, split, opt);
+    const Baseline baseline = run_baseline(split, measured, opt, stages, report);
+    fit_candidates(states, split, measured, baseline, opt, stages);
+    const std::map<std::string, ScoredPoints> all_points = score_held_out(states, split, measured, baseline, opt, stages);
+    conclude(report, results_of(states), all_points, opt);
+
+    report.runs = stages.runs_done;
+    report.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    stages.runs_planned = stages.runs_done;
+    stages.report("done", verdict_name(report.verdict));
+    return report;
+}
+
+}  // namespace granary::diagnosis
