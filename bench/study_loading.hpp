@@ -2,7 +2,7 @@
 // Shared by the bench programs: a study file read as JSON, changed by --set /pointer=value
 // overrides (value parsed as JSON, else taken as a string), then parsed and validated. Mesh
 // files it names by local path (relative to the study file's folder) are read and attached to
-// the cases, as granary run does (server/mesh_files.hpp).
+// the cases, as granary run does (server/catalog/mesh_files.hpp).
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -13,8 +13,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "errors.hpp"
-#include "mesh_files.hpp"
+#include "common/errors.hpp"
+#include "catalog/mesh_files.hpp"
 #include "silo/study.hpp"
 
 namespace granary::bench {

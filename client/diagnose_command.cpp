@@ -6,11 +6,11 @@
 #include <thread>
 
 #include "backend.hpp"
-#include "diagnosis_service.hpp"
+#include "api/diagnosis_service.hpp"
 #include "exit_codes.hpp"
 #include "printing.hpp"
-#include "stop_signals.hpp"
-#include "store.hpp"
+#include "process/stop_signals.hpp"
+#include "store/store.hpp"
 
 namespace granary::client {
 

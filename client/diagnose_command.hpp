@@ -7,8 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "queue.hpp"
-#include "worker.hpp"
+#include "store/queue.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::client {
 

@@ -8,14 +8,14 @@
 #include "backend.hpp"
 #include "command_line.hpp"
 #include "diagnose_command.hpp"
-#include "digest.hpp"
-#include "errors.hpp"
+#include "common/digest.hpp"
+#include "common/errors.hpp"
 #include "exit_codes.hpp"
-#include "mesh_files.hpp"
+#include "catalog/mesh_files.hpp"
 #include "printing.hpp"
 #include "run_command.hpp"
 #include "silo/silo_run.hpp"
-#include "worker_cli.hpp"
+#include "process/worker_cli.hpp"
 
 namespace {
 

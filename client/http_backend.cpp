@@ -4,7 +4,7 @@
 #include <thread>
 
 #include "backend.hpp"
-#include "errors.hpp"
+#include "common/errors.hpp"
 
 namespace granary::client {
 

@@ -1,11 +1,11 @@
 #include "backend.hpp"
-#include "diagnosis_service.hpp"
-#include "measured_catalog.hpp"
-#include "mesh_catalog.hpp"
-#include "queue.hpp"
-#include "results_report.hpp"
-#include "store.hpp"
-#include "study_catalog.hpp"
+#include "api/diagnosis_service.hpp"
+#include "catalog/measured_catalog.hpp"
+#include "catalog/mesh_catalog.hpp"
+#include "store/queue.hpp"
+#include "catalog/results_report.hpp"
+#include "store/store.hpp"
+#include "catalog/study_catalog.hpp"
 
 namespace granary::client {
 

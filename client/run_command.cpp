@@ -7,16 +7,16 @@
 #include <sstream>
 
 #include "backend.hpp"
-#include "digest.hpp"
-#include "errors.hpp"
+#include "common/digest.hpp"
+#include "common/errors.hpp"
 #include "exit_codes.hpp"
-#include "local_job_source.hpp"
-#include "mesh_files.hpp"
+#include "jobs/local_job_source.hpp"
+#include "catalog/mesh_files.hpp"
 #include "printing.hpp"
-#include "results_report.hpp"
-#include "stop_signals.hpp"
-#include "store.hpp"
-#include "study_catalog.hpp"
+#include "catalog/results_report.hpp"
+#include "process/stop_signals.hpp"
+#include "store/store.hpp"
+#include "catalog/study_catalog.hpp"
 
 namespace granary::client {
 

@@ -5,9 +5,9 @@
 #include <string>
 
 #include "command_line.hpp"
-#include "queue.hpp"
-#include "study_catalog.hpp"
-#include "worker.hpp"
+#include "store/queue.hpp"
+#include "catalog/study_catalog.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::client {
 

@@ -50,10 +50,8 @@ add_custom_command(
   COMMENT "Embedding the web page"
   VERBATIM)
 
-file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-# The HTTP/1.1 connection layer granary-server serves the API with (server/http/http_server.hpp).
-file(GLOB HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp)
-list(APPEND SERVER_SOURCES ${HTTP_SOURCES})
+# Every folder of server/ (server/README.md says what lives where), the programs' mains aside.
+file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER} ${WEB_HEADER})
 target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
@@ -72,9 +70,3 @@ target_link_libraries(granary-server PRIVATE granary_server)
 add_executable(granary-worker worker_main.cpp)
 target_link_libraries(granary-worker PRIVATE granary_server)
 
-# Test-only: the worker binary with a fake runner, so process-level queue tests (racing workers,
-# SIGKILL mid-job) run in seconds and without the engine. Never installed.
-add_executable(granary-worker-fake ${GRANARY_ROOT}/tests/server/support/fake_worker_main.cpp)
-target_include_directories(granary-worker-fake PRIVATE ${GRANARY_ROOT}/tests/server)
-target_link_libraries(granary-worker-fake PRIVATE granary_server)
-set_target_properties(granary-worker-fake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

@@ -11,12 +11,12 @@
 #include <thread>
 
 #include "command_line.hpp"
-#include "diagnosis_service.hpp"
+#include "api/diagnosis_service.hpp"
 #include "http/http_server.hpp"
-#include "http_api.hpp"
-#include "server_config.hpp"
-#include "stop_signals.hpp"
-#include "worker.hpp"
+#include "api/http_api.hpp"
+#include "process/server_config.hpp"
+#include "process/stop_signals.hpp"
+#include "jobs/worker.hpp"
 
 int main(int argc, char** argv) {
     using namespace granary::server;

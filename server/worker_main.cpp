@@ -1,7 +1,7 @@
 // granary-worker: runs silo jobs from a database file or a granary-server.
 #include "command_line.hpp"
 #include "silo/silo_run.hpp"
-#include "worker_cli.hpp"
+#include "process/worker_cli.hpp"
 
 int main(int argc, char** argv) {
     using namespace granary;

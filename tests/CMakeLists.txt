@@ -18,6 +18,13 @@ granary_test_suite(test_bench bench granary_silo granary_command_line)
 target_include_directories(test_bench PRIVATE ${CMAKE_SOURCE_DIR}/bench)
 add_dependencies(test_bench bench_settled_bed)  # its options are tested by running it
 
+# Test-only: the worker binary with a fake runner, so process-level queue tests (racing workers,
+# SIGKILL mid-job) run in seconds and without the engine. Never installed.
+add_executable(granary-worker-fake server/support/fake_worker_main.cpp)
+target_include_directories(granary-worker-fake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+target_link_libraries(granary-worker-fake PRIVATE granary_server)
+set_target_properties(granary-worker-fake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
 # cmake --install into a scratch prefix, then the installed programs run from there.
 add_test(NAME Install.PutsProgramsSchemaStudiesAndDocsWhereAPackageWould
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}

@@ -1,5 +1,5 @@
 -- Granary queue and results, schema version 1.
--- Applied once at start-up by server/store.cpp (embedded into the binaries at build time).
+-- Applied once at start-up by server/store/store.cpp (embedded into the binaries at build time).
 -- Times are Unix seconds (REAL, UTC). Leases compare only against the clock of the process
 -- that owns the database (the server, or every local worker on one machine).
 

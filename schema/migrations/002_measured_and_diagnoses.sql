@@ -7,7 +7,7 @@ ALTER TABLE measured_datasets ADD COLUMN source_text TEXT NOT NULL DEFAULT '';  
 ALTER TABLE measured_datasets ADD COLUMN source_sha256 TEXT NOT NULL DEFAULT '';
 CREATE UNIQUE INDEX measured_versions ON measured_datasets (study_id, version);
 
--- A diagnosis of a study against one measured version (server/diagnosis_service.cpp). Its runs
+-- A diagnosis of a study against one measured version (server/api/diagnosis_service.cpp). Its runs
 -- are jobs (jobs.diagnosis_id); the orchestrator that drives it holds a lease like a worker's,
 -- so a diagnosis left 'running' by a stopped or crashed server is taken up again.
 CREATE TABLE diagnoses (

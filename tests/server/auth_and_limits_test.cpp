@@ -3,10 +3,10 @@
 // seeds kept exactly, and a jammed run shown without a flow rate.
 #include <gtest/gtest.h>
 
-#include "authorization.hpp"
-#include "errors.hpp"
-#include "queue.hpp"
-#include "study_catalog.hpp"
+#include "api/authorization.hpp"
+#include "common/errors.hpp"
+#include "store/queue.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"

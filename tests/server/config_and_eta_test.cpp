@@ -4,8 +4,8 @@
 #include <cstdlib>
 
 #include "command_line.hpp"
-#include "eta.hpp"
-#include "server_config.hpp"
+#include "catalog/eta.hpp"
+#include "process/server_config.hpp"
 #include "support/test_env.hpp"
 
 namespace granary::server {

@@ -6,13 +6,13 @@
 #include <thread>
 
 #include "analysis/measured_data.hpp"
-#include "diagnosis_service.hpp"
-#include "local_job_source.hpp"
+#include "api/diagnosis_service.hpp"
+#include "jobs/local_job_source.hpp"
 #include "support/diagnosis_support.hpp"
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"
-#include "worker.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::server {
 namespace {

@@ -3,7 +3,7 @@
 // uninterrupted run. Needs a working silo::run_silo_case; GRANARY_SKIP_ENGINE_TESTS=1 skips it.
 #include <gtest/gtest.h>
 
-#include "result_store.hpp"
+#include "store/result_store.hpp"
 #include "silo/study.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"

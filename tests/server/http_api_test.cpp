@@ -7,8 +7,8 @@
 #include "support/fake_runner.hpp"
 #include "support/http_worker.hpp"
 #include "support/in_process_server.hpp"
-#include "queue.hpp"
-#include "store.hpp"
+#include "store/queue.hpp"
+#include "store/store.hpp"
 
 namespace granary::server {
 namespace {

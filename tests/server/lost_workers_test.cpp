@@ -7,11 +7,11 @@
 #include <cmath>
 #include <set>
 
-#include "diagnosis_service.hpp"
-#include "measured_catalog.hpp"
-#include "queue.hpp"
+#include "api/diagnosis_service.hpp"
+#include "catalog/measured_catalog.hpp"
+#include "store/queue.hpp"
 #include "silo/study.hpp"
-#include "study_catalog.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/diagnosis_support.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"

@@ -11,20 +11,20 @@
 
 #include "dem/mesh_wall.hpp"
 #include "dem/stl_reader.hpp"
-#include "errors.hpp"
-#include "http_job_source.hpp"
-#include "local_job_source.hpp"
-#include "mesh_catalog.hpp"
-#include "mesh_files.hpp"
-#include "result_store.hpp"
+#include "common/errors.hpp"
+#include "jobs/http_job_source.hpp"
+#include "jobs/local_job_source.hpp"
+#include "catalog/mesh_catalog.hpp"
+#include "catalog/mesh_files.hpp"
+#include "store/result_store.hpp"
 #include "silo/silo_run.hpp"
 #include "silo/study.hpp"
-#include "study_catalog.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"
-#include "worker.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::testing {
 namespace {

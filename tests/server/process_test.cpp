@@ -4,9 +4,9 @@
 
 #include <set>
 
-#include "queue.hpp"
-#include "result_store.hpp"
-#include "study_catalog.hpp"
+#include "store/queue.hpp"
+#include "store/result_store.hpp"
+#include "catalog/study_catalog.hpp"
 #include "silo/study.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"

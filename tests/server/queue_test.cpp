@@ -5,11 +5,11 @@
 #include <set>
 #include <thread>
 
-#include "errors.hpp"
-#include "queue.hpp"
-#include "result_store.hpp"
+#include "common/errors.hpp"
+#include "store/queue.hpp"
+#include "store/result_store.hpp"
 #include "silo/study.hpp"
-#include "study_catalog.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"

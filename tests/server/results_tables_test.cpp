@@ -8,14 +8,14 @@
 #include <map>
 #include <sstream>
 
-#include "errors.hpp"
-#include "local_job_source.hpp"
-#include "results_report.hpp"
-#include "store.hpp"
-#include "study_catalog.hpp"
+#include "common/errors.hpp"
+#include "jobs/local_job_source.hpp"
+#include "catalog/results_report.hpp"
+#include "store/store.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/fake_runner.hpp"
 #include "support/test_env.hpp"
-#include "worker.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::server {
 namespace {

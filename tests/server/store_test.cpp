@@ -1,7 +1,7 @@
 // The SQLite store: migrations, schema_version, pragmas, refusal of a newer schema.
 #include <gtest/gtest.h>
 
-#include "store.hpp"
+#include "store/store.hpp"
 #include "support/test_env.hpp"
 
 namespace granary::server {

@@ -7,15 +7,15 @@
 #include <regex>
 #include <set>
 
-#include "digest.hpp"
-#include "http_job_source.hpp"
-#include "local_job_source.hpp"
+#include "common/digest.hpp"
+#include "jobs/http_job_source.hpp"
+#include "jobs/local_job_source.hpp"
 #include "silo/study.hpp"
-#include "study_catalog.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/in_process_server.hpp"
 #include "support/test_env.hpp"
-#include "ustar.hpp"
-#include "worker.hpp"
+#include "jobs/ustar.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::server {
 namespace {

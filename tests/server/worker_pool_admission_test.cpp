@@ -12,10 +12,10 @@
 #include <thread>
 #include <vector>
 
-#include "http_job_source.hpp"
+#include "jobs/http_job_source.hpp"
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
-#include "worker.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::server {
 namespace {

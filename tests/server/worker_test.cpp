@@ -4,15 +4,15 @@
 
 #include <thread>
 
-#include "local_job_source.hpp"
-#include "queue.hpp"
-#include "result_store.hpp"
+#include "jobs/local_job_source.hpp"
+#include "store/queue.hpp"
+#include "store/result_store.hpp"
 #include "silo/study.hpp"
-#include "study_catalog.hpp"
+#include "catalog/study_catalog.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"
-#include "worker.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::server {
 namespace {

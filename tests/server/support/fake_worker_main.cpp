@@ -5,7 +5,7 @@
 
 #include "command_line.hpp"
 #include "support/fake_runner.hpp"
-#include "worker_cli.hpp"
+#include "process/worker_cli.hpp"
 
 int main(int argc, char** argv) {
     using namespace granary;

@@ -5,9 +5,9 @@
 #include <string>
 
 #include "fake_runner.hpp"
-#include "http_job_source.hpp"
+#include "jobs/http_job_source.hpp"
 #include "in_process_server.hpp"
-#include "worker.hpp"
+#include "jobs/worker.hpp"
 
 namespace granary::testing {
 

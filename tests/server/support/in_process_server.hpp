@@ -6,7 +6,7 @@
 #include <thread>
 
 #include "http/http_server.hpp"
-#include "http_api.hpp"
+#include "api/http_api.hpp"
 #include "test_env.hpp"
 
 namespace granary::testing {

@@ -5,9 +5,9 @@
 #include <tuple>
 #include <vector>
 
-#include "queue.hpp"
-#include "store.hpp"
-#include "study_catalog.hpp"
+#include "store/queue.hpp"
+#include "store/store.hpp"
+#include "catalog/study_catalog.hpp"
 #include "test_env.hpp"
 
 namespace granary::testing {

@@ -22,7 +22,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "digest.hpp"
+#include "common/digest.hpp"
 
 extern char** environ;
 
