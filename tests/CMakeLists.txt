@@ -1,20 +1,23 @@
 include(GoogleTest)
-# One test executable per layer, so a layer's tests build against that layer only.
+# One test executable per layer, so a layer's tests build against that layer only. LABEL: the
+# label of the layer's tests whose suite tests/test_labels.cmake does not list.
 function(granary_test_suite name dir)
+  cmake_parse_arguments(PARSE_ARGV 2 suite "" "LABEL" "")
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
   if(sources)
     add_executable(${name} ${sources})
-    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+    target_link_libraries(${name} PRIVATE ${suite_UNPARSED_ARGUMENTS} GTest::gtest GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE GRANARY_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                GRANARY_BINARY_DIR="${CMAKE_BINARY_DIR}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
+    set_property(GLOBAL APPEND PROPERTY GRANARY_TEST_EXECUTABLES "${name}=${suite_LABEL}")
   endif()
 endfunction()
 granary_test_suite(test_dem dem granary_dem)
-granary_test_suite(test_analysis analysis granary_analysis)
+granary_test_suite(test_analysis analysis granary_analysis LABEL unit)
 granary_test_suite(test_silo silo granary_silo)
-granary_test_suite(test_server server granary_server)
-granary_test_suite(test_bench bench granary_silo granary_command_line)
+granary_test_suite(test_server server granary_server LABEL service)
+granary_test_suite(test_bench bench granary_silo granary_command_line LABEL unit)
 target_include_directories(test_bench PRIVATE ${CMAKE_SOURCE_DIR}/bench)
 add_dependencies(test_bench bench_settled_bed)  # its options are tested by running it
 
@@ -31,7 +34,7 @@ add_test(NAME Install.PutsProgramsSchemaStudiesAndDocsWhereAPackageWould
                  -DPREFIX=${CMAKE_BINARY_DIR}/install-check -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
 set_tests_properties(Install.PutsProgramsSchemaStudiesAndDocsWhereAPackageWould PROPERTIES TIMEOUT 120)
 
-# The web page in a real browser (tests/web/web_page_test.py): headless Chromium driven by
+# The web page in a real browser (tests/web/test_web_page.py): headless Chromium driven by
 # chromedriver and selenium against a granary-server and granary-worker of this build. The
 # interpreter is the first that has selenium (Debian's python3-selenium is in /usr/bin/python3,
 # which another python3 earlier on PATH may lack); without one the test runs anyway and fails
@@ -50,7 +53,30 @@ if(NOT GRANARY_WEB_PYTHON)
   set(GRANARY_WEB_PYTHON /usr/bin/python3)
 endif()
 add_test(NAME WebPage.BrowserSeesProgressResultsPlotsMeasuredDataAndTokenPrompts
-         COMMAND ${GRANARY_WEB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/web/web_page_test.py
+         COMMAND ${GRANARY_WEB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/web/test_web_page.py
                  --server $<TARGET_FILE:granary-server> --worker $<TARGET_FILE:granary-worker>
                  --screenshots ${CMAKE_CURRENT_BINARY_DIR}/web-screenshots)
 set_tests_properties(WebPage.BrowserSeesProgressResultsPlotsMeasuredDataAndTokenPrompts PROPERTIES TIMEOUT 600)
+set_tests_properties(Install.PutsProgramsSchemaStudiesAndDocsWhereAPackageWould
+                     WebPage.BrowserSeesProgressResultsPlotsMeasuredDataAndTokenPrompts PROPERTIES LABELS service)
+
+# Labels (tests/test_labels.cmake): the discovered tests get theirs when ctest reads them, after
+# the executables' own lists (so this comes after every granary_test_suite); the tests added here
+# must carry one already.
+include(test_labels.cmake)
+get_property(granary_test_executables GLOBAL PROPERTY GRANARY_TEST_EXECUTABLES)
+set(labels_include ${CMAKE_CURRENT_BINARY_DIR}/label_discovered_tests_include.cmake)
+file(WRITE ${labels_include}
+     "set(GRANARY_TEST_EXECUTABLES [==[${granary_test_executables}]==])\n"
+     "set(GRANARY_CMAKE [==[${CMAKE_COMMAND}]==])\n"
+     "set(GRANARY_TESTS_SOURCE_DIR [==[${CMAKE_CURRENT_SOURCE_DIR}]==])\n"
+     "include([==[${CMAKE_CURRENT_SOURCE_DIR}/label_discovered_tests.cmake]==])\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_include})
+get_property(granary_plain_tests DIRECTORY PROPERTY TESTS)
+foreach(test IN LISTS granary_plain_tests)
+  get_test_property(${test} LABELS labels)
+  list(LENGTH labels count)
+  if(NOT count EQUAL 1 OR NOT labels IN_LIST GRANARY_TEST_LABELS)
+    message(FATAL_ERROR "test ${test} must carry exactly one of the labels ${GRANARY_TEST_LABELS}, not '${labels}'")
+  endif()
+endforeach()

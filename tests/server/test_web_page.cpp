@@ -1,6 +1,6 @@
 // The web page granary-server serves at "/" (server/web, compiled in) and the two JSON views it
 // draws from: a study's matrix and a job's series. The page itself is tested in a browser by
-// tests/web/web_page_test.py.
+// tests/web/test_web_page.py.
 #include <gtest/gtest.h>
 
 #include <algorithm>
