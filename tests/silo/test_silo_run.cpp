@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -212,6 +213,33 @@ TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
     EXPECT_EQ(resumed.flow.rate_kg_s, reference.flow.rate_kg_s);
     EXPECT_TRUE(resumed.porosity == reference.porosity || (std::isnan(resumed.porosity) && std::isnan(reference.porosity)));
     EXPECT_EQ(resumed.steps, reference.steps);
+}
+
+// The checkpoint's bytes are fixed by its format: the one written when a run of a fixed case
+// is interrupted at a fixed point has a known digest (a change of layout or order shows here).
+TEST(SiloRun, TheCheckpointOfAFixedInterruptionHasTheFormatsBytes) {
+    const SiloCase c = tiny_silo(0.3);
+    const std::string path = private_temp_path("granary_test_format.ckpt").string();
+    std::filesystem::remove(path);
+    std::atomic<bool> stop{false};
+    RunHooks hooks;
+    hooks.checkpoint_path = path;
+    hooks.stop_requested = &stop;
+    hooks.progress_every_s = 0.0;
+    int calls = 0;
+    hooks.on_progress = [&](const RunProgress& p) {
+        if (p.phase == "discharge" && ++calls == 3) stop = true;
+    };
+    EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    std::filesystem::remove(path);
+    std::uint64_t digest = 14695981039346656037ULL;  // FNV-1a
+    for (unsigned char ch : bytes.str()) digest = (digest ^ ch) * 1099511628211ULL;
+    std::printf("[checkpoint] %zu bytes, digest %016llx\n", bytes.str().size(), static_cast<unsigned long long>(digest));
+    EXPECT_EQ(bytes.str().size(), std::size_t{392965});
+    EXPECT_EQ(digest, std::uint64_t{0x09992126bd961379});
 }
 
 TEST(SiloRun, VtkSnapshotsFormOneParaViewSeriesAcrossAResume) {
