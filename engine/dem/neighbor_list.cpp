@@ -19,16 +19,14 @@ namespace {
 // The pair histories (several MB) are reallocated when the pair count outgrows them. glibc then
 // raises its mmap threshold to their size (its dynamic threshold), so every later allocation
 // below that size (the particle arrays, which permute() reallocates at each rebuild) comes from
-// the heap, which fragments and is not given back: about 6 MB, 0.2 KB per particle, of resident
-// memory more than the live data at 31 755 particles. A fixed threshold (which turns the dynamic
+// the heap, which fragments and is not given back. A fixed threshold (which turns the dynamic
 // one off) keeps blocks of 2 MB and more in their own mappings, returned when freed.
 const bool kFixedMmapThreshold = mallopt(M_MMAP_THRESHOLD, 2 << 20) == 1;
 // Below that, permute() swaps every particle array for a new one at each rebuild. By default
 // glibc gives the top of the heap back to the kernel when 128 KB of it are free, so the next
-// rebuild faults the same pages in again (page by page, microseconds each): half the page
-// faults left in a discharge. Kept up to 32 MB, the heap's freed blocks are reused; the peak
-// resident memory is the same (it is reached during the permutation either way), with half the
-// page faults.
+// rebuild faults the same pages in again (page by page, microseconds each). Kept up to 32 MB,
+// the heap's freed blocks are reused; the peak resident memory is the same (it is reached during
+// the permutation either way).
 const bool kTrimThreshold = mallopt(M_TRIM_THRESHOLD, 32 << 20) == 1;
 }  // namespace
 #endif
@@ -47,7 +45,19 @@ bool NeighborList::needs_rebuild(const ParticleStore& p) const {
     return moved;
 }
 
-namespace {
+void NeighborList::transfer(Archive& ar, bool with_half_skins) {
+    ar.transfer(builds_);
+    ar.transfer(first); ar.transfer(partner); ar.transfer(history);
+    ar.transfer(position_at_build); ar.transfer(ids_at_build);
+    if (with_half_skins) {
+        ar.transfer(half_skin);
+        if (ar.loading() && half_skin.size() != position_at_build.size())
+            throw std::runtime_error("checkpoint: corrupt neighbour list (half-skins)");
+    } else if (ar.loading()) {
+        half_skin.assign(position_at_build.size(), 0.5 * skin_);
+    }
+    if (ar.loading()) live.clear();
+}
 
 struct CellGrid {
     Vec3 origin;
@@ -63,6 +73,8 @@ struct CellGrid {
                coord(x.x(), origin.x(), nx);
     }
 };
+
+namespace {
 
 CellGrid make_grid(const ParticleStore& p, double skin) {
     CellGrid g;
@@ -112,12 +124,25 @@ inline bool owns(const ParticleStore& p, const double* half_skin, std::int32_t i
 
 }  // namespace
 
+// The build's steps, in order: 1. sort the particles by cell; 2. their half-skins; 3. the live
+// histories of the old list copied out; 4. the new pair lists; 5. the histories carried over.
 std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
-    const std::size_t n = p.size();
     ++builds_;
-
-    // 1. Sort particles by cell.
     CellGrid grid = make_grid(p, skin_);
+    std::vector<std::int32_t> order = sort_by_cell(p, grid);
+    set_half_skins(p);
+    CarriedContacts carried;
+    copy_out_live_histories(p, carried);
+    find_pairs(p, grid);
+    carry_over_histories(p, carried);
+    position_at_build = p.position;
+    ids_at_build = p.id;
+    return order;
+}
+
+// Sorts p by cell (cache locality) and fills grid.cell_start. Returns the permutation.
+std::vector<std::int32_t> NeighborList::sort_by_cell(ParticleStore& p, CellGrid& grid) {
+    const std::size_t n = p.size();
     const std::int64_t cells = grid.nx * grid.ny * grid.nz;
     std::vector<std::int64_t>& cell_of = scratch_cell_of_;  // scratch buffers: kept between builds
     cell_of.resize(n);
@@ -132,18 +157,24 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
     }
     p.permute(order);
+    return order;
+}
 
-    // 1b. Half-skins from the speeds, in the new order. (T = 0 or max factor 1: all skin/2.)
+// From the speeds, in the new order. (T = 0 or max factor 1: all skin/2.)
+void NeighborList::set_half_skins(const ParticleStore& p) {
+    const std::size_t n = p.size();
     const double base_half_skin = 0.5 * skin_, max_half_skin = speed_skin_max_factor_ * base_half_skin;
     half_skin.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
         half_skin[i] = std::min(max_half_skin, std::max(base_half_skin, speed_skin_time_s_ * p.velocity[i].norm()));
-    const double* h = half_skin.data();
+}
 
-    // 2. The live histories of the old list (still intact: it is indexed by the old order and
-    //    ids_at_build), copied out compactly, bucketed by the owner's new index; then the old
-    //    history array is released before the new one is allocated (peak memory).
+// The live histories of the old list (still intact: it is indexed by the old order and
+// ids_at_build), copied out compactly, bucketed by the owner's new index.
+void NeighborList::copy_out_live_histories(const ParticleStore& p, CarriedContacts& carried) {
+    const std::size_t n = p.size();
+    const double* h = half_skin.data();
     std::int64_t max_id = p.next_id;
     std::vector<std::int32_t>& index_of_id = scratch_index_of_id_;
     index_of_id.assign(max_id, -1);
@@ -178,7 +209,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         }
     };
     // (Default-initialised, not zeroed; released at the end: no resident memory between builds.)
-    HugePageArray<OldContact> old_contacts(bucket_start.back());
+    carried.old_contacts = HugePageArray<OldContact>(bucket_start.back());
     // Contacts that changed owner: seen from the new owner, the displacement and the rolling
     // torque change sign (the relative velocity and the rolling rate do).
     struct FlippedContact {
@@ -200,7 +231,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
                 if (!has_history(k)) continue;
                 const std::int32_t j = new_partner(k);
                 if (stays(owner, j)) {
-                    copy_out(k, ids_at_build[partner[k]], 1.0, old_contacts[b++]);
+                    copy_out(k, ids_at_build[partner[k]], 1.0, carried.old_contacts[b++]);
                 } else if (j >= 0) {  // (j < 0: the partner is gone)
                     flipped.push_back({j, {}});
                     copy_out(k, ids_at_build[i], -1.0, flipped.back().c);
@@ -214,7 +245,8 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     std::size_t flipped_count = 0;
     for (const auto& f : flipped_by_thread) flipped_count += f.size();
     std::vector<std::int32_t>& flipped_start = scratch_flipped_start_;
-    std::vector<OldContact> flipped_contacts(flipped_count);
+    std::vector<OldContact>& flipped_contacts = carried.flipped;
+    flipped_contacts.resize(flipped_count);
     if (flipped_count > 0) {
         flipped_start.assign(n + 1, 0);
         for (const auto& f : flipped_by_thread)
@@ -224,9 +256,13 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
         for (const auto& f : flipped_by_thread)
             for (const FlippedContact& c : f) flipped_contacts[fill[c.new_owner]++] = c.c;
     }
+}
 
-    // 3. Pair lists: each thread scans a contiguous block of owners into its own buffer;
-    //    the buffers, concatenated in thread order, are the CSR in owner order.
+// Each thread scans a contiguous block of owners into its own buffer; the buffers,
+// concatenated in thread order, are the CSR in owner order.
+void NeighborList::find_pairs(const ParticleStore& p, const CellGrid& grid) {
+    const std::size_t n = p.size();
+    const double* h = half_skin.data();
     first.assign(n + 1, 0);
     std::vector<std::vector<std::int32_t>>& block_partners = scratch_block_partners_;
     const std::size_t expected_pairs = partner.size() + partner.size() / 8 + 64;
@@ -235,7 +271,7 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
 #pragma omp single
         block_partners.resize(omp_get_num_threads());  // exactly: all of them are concatenated below
         // A private vector while it grows: the vectors of block_partners share a cache line, and
-        // every resize writes its end pointer (false sharing doubled the scan's time at 2 threads).
+        // every resize writes its end pointer (false sharing).
         std::vector<std::int32_t> out = std::move(block_partners[omp_get_thread_num()]);
         out.clear();
         out.reserve(expected_pairs / omp_get_num_threads());
@@ -280,6 +316,14 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     partner.clear();
     reserve_with_headroom(partner, first.back());
     for (const auto& block : block_partners) partner.insert(partner.end(), block.begin(), block.end());
+}
+
+// The new histories: zero, but for the contacts carried over. The old history array is released
+// before the new one is allocated (peak memory).
+void NeighborList::carry_over_histories(const ParticleStore& p, CarriedContacts& carried) {
+    const std::size_t n = p.size();
+    const std::vector<std::int32_t>& bucket_start = scratch_bucket_start_;
+    const std::vector<std::int32_t>& flipped_start = scratch_flipped_start_;
     if (static_cast<std::size_t>(first.back()) > history.capacity()) {
         std::vector<ContactHistory>().swap(history);  // released before the new one: peak memory
         reserve_with_headroom(history, first.back());
@@ -301,14 +345,11 @@ std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
                     break;
                 }
         };
-        for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) carry_over(old_contacts[b]);
-        if (flipped_count > 0)
-            for (std::int32_t b = flipped_start[i]; b < flipped_start[i + 1]; ++b) carry_over(flipped_contacts[b]);
+        for (std::int32_t b = bucket_start[i]; b < bucket_start[i + 1]; ++b) carry_over(carried.old_contacts[b]);
+        if (!carried.flipped.empty())
+            for (std::int32_t b = flipped_start[i]; b < flipped_start[i + 1]; ++b) carry_over(carried.flipped[b]);
     }
-    old_contacts.reset();
-    position_at_build = p.position;
-    ids_at_build = p.id;
-    return order;
+    carried.old_contacts.reset();
 }
 
 }  // namespace granary::dem

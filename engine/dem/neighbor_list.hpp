@@ -24,10 +24,14 @@
 #include <memory>
 #include <vector>
 
+#include "dem/archive.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/huge_page_array.hpp"
 #include "dem/particles.hpp"
 
 namespace granary::dem {
+
+struct CellGrid;  // the build's cell grid (neighbor_list.cpp)
 
 class NeighborList {
 public:
@@ -64,12 +68,13 @@ public:
     std::vector<Vec3> position_at_build;
     std::vector<double> half_skin;           // h_i [m] of the build, in its order
     std::vector<std::int64_t> ids_at_build;  // maps the list's indices to ids until the next build
-    // A list loaded without half-skins (an older checkpoint): all of them skin/2, as it was built.
-    void set_uniform_half_skins() { half_skin.assign(position_at_build.size(), 0.5 * skin_); }
 
     std::size_t pair_count() const { return partner.size(); }
     long long builds() const { return builds_; }
-    void set_builds(long long b) { builds_ = b; }
+
+    // Checkpoints: the list as built (live[] is not saved: recomputed by sync_live()). Without
+    // half-skins (an older checkpoint), they are set to skin/2 on loading, as it was built.
+    void transfer(Archive& ar, bool with_half_skins);
 
 private:
     double skin_;
@@ -81,6 +86,18 @@ private:
         std::int64_t partner_id;
         double shear_displacement[3], rolling_torque[3];
     };
+    // The live histories of the old list, bucketed by their new owner: those that stay with
+    // their owner (scratch_bucket_start_), and those that changed owner (scratch_flipped_start_).
+    struct CarriedContacts {
+        HugePageArray<OldContact> old_contacts;
+        std::vector<OldContact> flipped;
+    };
+    // The steps of build().
+    std::vector<std::int32_t> sort_by_cell(ParticleStore& p, CellGrid& grid);
+    void set_half_skins(const ParticleStore& p);
+    void copy_out_live_histories(const ParticleStore& p, CarriedContacts& carried);
+    void find_pairs(const ParticleStore& p, const CellGrid& grid);
+    void carry_over_histories(const ParticleStore& p, CarriedContacts& carried);
     // Scratch buffers of build(), kept so that a rebuild allocates nothing new (no heap growth
     // from buffers of changing sizes between rebuilds).
     std::vector<std::int64_t> scratch_cell_of_;

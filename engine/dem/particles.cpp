@@ -53,6 +53,11 @@ void ParticleStore::remove_flagged(const std::vector<char>& flag) {
     for_each_array(*this, [&](auto& a) { drop_flagged(a, flag); });
 }
 
+void ParticleStore::transfer(Archive& ar) {
+    ar.transfer(next_id);
+    for_each_array(*this, [&](auto& a) { ar.transfer(a); });
+}
+
 double ParticleStore::kinetic_energy() const {
     double e = 0.0;
     for (std::size_t i = 0; i < size(); ++i)

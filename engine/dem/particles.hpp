@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "dem/archive.hpp"
 #include "dem/vec3.hpp"
 
 namespace granary::dem {
@@ -31,6 +32,8 @@ struct ParticleStore {
     void permute(const std::vector<std::int32_t>& order);
     // Removes the particles whose flag is set, keeping the others in order.
     void remove_flagged(const std::vector<char>& flag);
+
+    void transfer(Archive& ar);  // checkpoints: next_id, then every array
 
     double kinetic_energy() const;  // translational + rotational of the free spheres [J]
     double total_mass() const;

@@ -169,11 +169,16 @@ void RigidClumps::remove_flagged(const std::vector<char>& flag, ParticleStore& p
             if (renumbered[c] < 0) throw std::logic_error("a member of a removed clump is still a particle");
             c = renumbered[c];
         }
-    auto each = [&](auto&& f) {
-        f(position); f(velocity); f(angular_momentum); f(angular_velocity); f(force); f(torque);
-        f(orientation); f(axis); f(inertia); f(mass); f(scale); f(shape);
-    };
-    each([&](auto& a) { drop_flagged(a, flag); });
+    for_each_array([&](auto& a) { drop_flagged(a, flag); });
+}
+
+void RigidClumps::transfer(Archive& ar) {
+    shapes.resize(ar.size(shapes.size(), 1000000, "clump shape count"));
+    for (ClumpShape& s : shapes) {
+        ar.transfer(s.member_x);
+        ar.transfer(s.member_radius); ar.transfer(s.aspect_ratio); ar.transfer(s.inertia_per_mass); ar.transfer(s.bounding_radius);
+    }
+    for_each_array([&](auto& a) { ar.transfer(a); });
 }
 
 double RigidClumps::kinetic_energy() const {

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "dem/archive.hpp"
 #include "dem/particles.hpp"
 #include "dem/rng.hpp"
 #include "dem/vec3.hpp"
@@ -84,7 +85,14 @@ public:
 
     double kinetic_energy() const;  // translational + rotational [J]
 
+    void transfer(Archive& ar);  // checkpoints: the shapes, then every array
+
 private:
+    template <class F>
+    void for_each_array(F&& f) {
+        f(position); f(velocity); f(angular_momentum); f(angular_velocity); f(force); f(torque);
+        f(orientation); f(axis); f(inertia); f(mass); f(scale); f(shape);
+    }
     Vec3 omega_from(std::size_t c, const Vec3& axis) const;   // of clump c were its axis `axis`
     void place_members(ParticleStore& p, bool positions) const;
 };

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "dem/archive.hpp"
+
 namespace granary::dem {
 
 class Rng {
@@ -39,6 +41,7 @@ public:
 
     const std::array<std::uint64_t, 4>& state() const { return state_; }
     void set_state(const std::array<std::uint64_t, 4>& s) { state_ = s; }
+    void transfer(Archive& ar) { ar.transfer(state_); }
 
 private:
     static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "dem/archive.hpp"
 #include "dem/block_chunks.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/huge_page_array.hpp"
@@ -56,8 +57,7 @@ public:
     // excepted: their clumps place them after the drift). Called concurrently for disjoint
     // ranges, so it may only write what belongs to those particles. A per-particle check
     // belongs here rather than in after_drift: a serial pass over every particle pulls the
-    // records the other threads just wrote into one core's cache, and their next drift pays for
-    // it (at 2 threads, the outlet counter's serial scan doubled the other thread's drift).
+    // records the other threads just wrote into one core's cache, and their next drift pays for it.
     virtual void after_drift_chunk(const System&, std::int64_t /*begin*/, std::int64_t /*end*/) {}
     // Serial, after the drift (and the clumps' placing of their members) and the clock's advance.
     virtual void after_drift(System&) {}
@@ -110,6 +110,8 @@ public:
     // clock. Materials and wall geometry are set up again by the caller before load().
     void save(std::ostream& out) const;
     void load(std::istream& in);
+    // The same, within a larger checkpoint (a scenario's own state follows).
+    void transfer(Archive& ar);
 
 private:
     void use_threads(int t);
@@ -139,6 +141,7 @@ private:
         std::int32_t first;
     };
     LaneSums lane_sums(int lane);
+    void pair_forces_of_lane(int lane, LaneSums sums);  // for settings_.rolling
     template <class Rolling> void pair_forces_lane(int lane, LaneSums sums);
     template <class Rolling> void pair_forces_lane_avx2(int lane, LaneSums sums);
     template <class Rolling, class T> void pair_forces_lane_body(int lane, LaneSums sums);

@@ -6,6 +6,7 @@
 #include <span>
 #include <vector>
 
+#include "dem/archive.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/particles.hpp"
 #include "dem/wall.hpp"
@@ -29,6 +30,11 @@ public:
     std::vector<std::int32_t> candidate_wall, candidate_primitive;
     std::vector<WallSlot> slots;
     std::vector<std::int64_t> ids_at_build;
+
+    void transfer(Archive& ar) {  // checkpoints
+        ar.transfer(first); ar.transfer(candidate_wall); ar.transfer(candidate_primitive); ar.transfer(slots);
+        ar.transfer(ids_at_build);
+    }
 };
 
 }  // namespace granary::dem

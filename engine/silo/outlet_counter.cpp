@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "dem/binary_io.hpp"
+#include "dem/archive.hpp"
 
 namespace granary::silo {
 
@@ -65,22 +65,12 @@ double OutletCounter::discharged_mass(int species) const {
     return m;
 }
 
-void OutletCounter::save(std::ostream& out) const {
-    dem::BinaryWriter w(out);
-    w.tag("OUTL");
-    w.value(counting_);
-    w.vector(seen_above_);
-    w.vector(counted_);
-    w.vector(events_);
-}
-
-void OutletCounter::load(std::istream& in) {
-    dem::BinaryReader r(in);
-    r.tag("OUTL");
-    r.value(counting_);
-    r.vector(seen_above_);
-    r.vector(counted_);
-    r.vector(events_);
+void OutletCounter::transfer(dem::Archive& ar) {
+    ar.tag("OUTL");
+    ar.transfer(counting_);
+    ar.transfer(seen_above_);
+    ar.transfer(counted_);
+    ar.transfer(events_);
 }
 
 }  // namespace granary::silo

@@ -30,9 +30,7 @@ public:
     const std::vector<OutletEvent>& events() const { return events_; }
     double discharged_mass(int species) const;
 
-    // Checkpoint state.
-    void save(std::ostream& out) const;
-    void load(std::istream& in);
+    void transfer(dem::Archive& ar);  // checkpoints
 
 private:
     double outlet_z_, removal_z_;

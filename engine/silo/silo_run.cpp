@@ -12,7 +12,7 @@
 #include "analysis/correlations.hpp"
 #include "analysis/fit.hpp"
 #include "analysis/segregation.hpp"
-#include "dem/binary_io.hpp"
+#include "dem/archive.hpp"
 #include "silo/bed_porosity.hpp"
 #include "silo/outlet_counter.hpp"
 #include "silo/silo_model.hpp"
@@ -58,45 +58,24 @@ struct RunState {
     double next_snapshot_s = 0.0;
 };
 
-void save_state(const RunState& s, dem::BinaryWriter& w) {
-    w.tag("RUNS");
-    w.value(s.phase);
+void transfer(RunState& s, dem::Archive& ar) {
+    ar.tag("RUNS");
+    ar.transfer(s.phase);
     std::vector<dem::PlannedParticle> plan(s.plan.begin(), s.plan.end());
-    w.vector(plan);
-    w.value(s.planned_total);
-    w.value(s.phase_start_s); w.value(s.discharge_start_s); w.value(s.last_outflow_s);
-    w.value(s.next_sample_s); w.value(s.events_seen); w.value(s.jammed); w.value(s.porosity);
-    w.value<std::uint64_t>(s.series.size());
-    for (const TimeSample& t : s.series) {
-        w.value(t.time_s); w.vector(t.discharged_kg); w.vector(t.inside_kg); w.value(t.particles_inside);
-    }
-    w.vector(s.fill_mass_kg); w.vector(s.fill_count);
-    w.value(s.fill_time_s); w.value(s.settle_time_s);
-    w.vector(s.snapshot_times); w.value(s.next_snapshot_s);
-    w.value<std::uint64_t>(s.warnings.size());
-    for (const std::string& text : s.warnings) w.string(text);
-}
-
-void load_state(RunState& s, dem::BinaryReader& r) {
-    r.tag("RUNS");
-    r.value(s.phase);
-    std::vector<dem::PlannedParticle> plan;
-    r.vector(plan);
-    s.plan.assign(plan.begin(), plan.end());
-    r.value(s.planned_total);
-    r.value(s.phase_start_s); r.value(s.discharge_start_s); r.value(s.last_outflow_s);
-    r.value(s.next_sample_s); r.value(s.events_seen); r.value(s.jammed); r.value(s.porosity);
-    s.series.resize(r.value<std::uint64_t>());
+    ar.transfer(plan);
+    if (ar.loading()) s.plan.assign(plan.begin(), plan.end());
+    ar.transfer(s.planned_total);
+    ar.transfer(s.phase_start_s); ar.transfer(s.discharge_start_s); ar.transfer(s.last_outflow_s);
+    ar.transfer(s.next_sample_s); ar.transfer(s.events_seen); ar.transfer(s.jammed); ar.transfer(s.porosity);
+    s.series.resize(ar.size(s.series.size(), 1ULL << 32, "time series length"));
     for (TimeSample& t : s.series) {
-        r.value(t.time_s); r.vector(t.discharged_kg); r.vector(t.inside_kg); r.value(t.particles_inside);
+        ar.transfer(t.time_s); ar.transfer(t.discharged_kg); ar.transfer(t.inside_kg); ar.transfer(t.particles_inside);
     }
-    r.vector(s.fill_mass_kg); r.vector(s.fill_count);
-    r.value(s.fill_time_s); r.value(s.settle_time_s);
-    r.vector(s.snapshot_times); r.value(s.next_snapshot_s);
-    const auto warnings = r.value<std::uint64_t>();
-    if (warnings > 10000) throw std::runtime_error("checkpoint: corrupt warning count");
-    s.warnings.resize(warnings);
-    for (std::string& text : s.warnings) text = r.string();
+    ar.transfer(s.fill_mass_kg); ar.transfer(s.fill_count);
+    ar.transfer(s.fill_time_s); ar.transfer(s.settle_time_s);
+    ar.transfer(s.snapshot_times); ar.transfer(s.next_snapshot_s);
+    s.warnings.resize(ar.size(s.warnings.size(), 10000, "warning count"));
+    for (std::string& text : s.warnings) ar.transfer(text);
 }
 
 class SiloRun {
@@ -126,10 +105,8 @@ private:
     bool try_resume() {
         if (hooks_.checkpoint_path.empty() || !std::filesystem::exists(hooks_.checkpoint_path)) return false;
         std::ifstream in(hooks_.checkpoint_path, std::ios::binary);
-        sys_.load(in);
-        counter_.load(in);
-        dem::BinaryReader r(in);
-        load_state(state_, r);
+        dem::Archive ar(in);
+        transfer(ar);
         return true;
     }
 
@@ -138,14 +115,19 @@ private:
         const std::string tmp = hooks_.checkpoint_path + ".tmp";
         {
             std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-            sys_.save(out);
-            counter_.save(out);
-            dem::BinaryWriter w(out);
-            save_state(state_, w);
+            dem::Archive ar(out);
+            const_cast<SiloRun&>(*this).transfer(ar);  // a writing archive only reads what it is given
             out.flush();
             if (!out) throw std::runtime_error("cannot write checkpoint " + tmp);
         }
         std::filesystem::rename(tmp, hooks_.checkpoint_path);  // atomic: never a half-written file
+    }
+
+    // The checkpoint: the system, the outlet counter, the run's own state.
+    void transfer(dem::Archive& ar) {
+        sys_.transfer(ar);
+        counter_.transfer(ar);
+        silo::transfer(state_, ar);
     }
 
     // One chunk of simulation in the current phase; returns when the phase may change.

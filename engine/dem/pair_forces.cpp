@@ -1,0 +1,272 @@
+// The pair forces of one force lane: the lanes' split and reach (after a rebuild), and the
+// lane kernel that sums a lane's contacts (scalar and AVX2).
+#include <algorithm>
+
+#include "dem/lane_split.hpp"
+#include "dem/system.hpp"
+
+namespace granary::dem {
+
+// Lane boundaries balance the threads' whole steps: a lane's pairs, then (its owners being the
+// thread's block) their walls, kick and drift. Each owner is costed from what the rebuild knows,
+// in pair entries (the filter's unit): a touching pair (a history carried over) costs 5.4 more,
+// the contact law; a particle with wall candidates 15; the per-particle passes 4 (fitted to
+// per-thread timers of a discharging silo, whose upper lane holds more touching pairs and the
+// lower the hopper walls: split by entries alone, one thread would wait for the other).
+// The split depends on the state only: results stay the same for any thread count.
+void System::split_lanes() {
+    const std::int32_t n = static_cast<std::int32_t>(particles.size());
+    const std::vector<std::int32_t>& first = neighbors_.first;
+    const std::vector<std::uint8_t>& live = neighbors_.live;
+    const std::vector<std::int32_t>& wall_first = wall_contacts_.first;
+    constexpr double kTouchingPair = 5.4, kNearWall = 15.0, kParticlePasses = 4.0;
+    auto cost = [&](std::int32_t i) {
+        std::int32_t touching = 0;
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) touching += live[k];
+        return (first[i + 1] - first[i]) + kTouchingPair * touching + kNearWall * (wall_first[i + 1] > wall_first[i]) +
+               kParticlePasses;
+    };
+    lane_begin_ = split_evenly(n, settings_.force_lanes, cost);
+}
+
+namespace {
+// A lane's sums cover its reach only. Their contents need not survive (each step zeroes them),
+// so a larger reach gets a fresh allocation with some slack rather than a doubling; a smaller
+// one keeps the capacity, as the reach changes a little at every rebuild.
+void fit_lane_sums(std::vector<Vec3>& sums, std::size_t n) {
+    if (n > sums.capacity()) {
+        std::vector<Vec3> grown;
+        grown.reserve(n + n / 16);
+        sums.swap(grown);
+    }
+    sums.resize(n);
+}
+}  // namespace
+
+void System::find_lane_reach() {
+    const int lanes = settings_.force_lanes;
+    lane_reach_begin_.assign(lanes, 0);
+    lane_reach_end_.assign(lanes, 0);
+    lane_force_.resize(lanes - 1);
+    lane_torque_.resize(lanes - 1);
+    // (A checkpoint written before the first build has no lanes yet: the next step builds them.)
+    const bool lists_built = lane_begin_.size() == static_cast<std::size_t>(lanes) + 1 &&
+                             neighbors_.first.size() > static_cast<std::size_t>(lane_begin_.back());
+    if (lists_built) {
+#pragma omp parallel for schedule(static, 1) num_threads(active_threads_)
+        for (int lane = 0; lane < lanes; ++lane) {
+            std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
+            // (The lane's entries are fixed first: hi grows in the loop.)
+            const std::int32_t entries_begin = neighbors_.first[lo], entries_end = neighbors_.first[hi];
+            for (std::int32_t k = entries_begin; k < entries_end; ++k) {
+                lo = std::min(lo, neighbors_.partner[k]);
+                hi = std::max(hi, neighbors_.partner[k] + 1);
+            }
+            lane_reach_begin_[lane] = lo;
+            lane_reach_end_[lane] = hi;
+        }
+    }
+    for (int lane = 1; lane < lanes; ++lane) {
+        const std::size_t reach = lane_reach_end_[lane] - lane_reach_begin_[lane];
+        fit_lane_sums(lane_force_[lane - 1], reach);
+        fit_lane_sums(lane_torque_[lane - 1], reach);
+    }
+}
+
+namespace {
+
+// A pair contact seen from its owner i (per-owner values broadcast, T = double or Pack4), with
+// the expressions grouped as in contact-model.md.
+template <class T>
+[[gnu::always_inline]] inline ContactStateOf<T> pair_state(const lanes::Vec3Of<T>& d, T ri, T rj, T mi, T mj,
+                                                          const lanes::Vec3Of<T>& vi, const lanes::Vec3Of<T>& vj,
+                                                          const lanes::Vec3Of<T>& wi, const lanes::Vec3Of<T>& wj) {
+    ContactStateOf<T> s;
+    const T dist = lanes::norm(d);
+    s.normal = d / dist;
+    s.overlap = ri + rj - dist;
+    s.radius_eff = ri * rj / (ri + rj);
+    s.mass_eff = mi * mj / (mi + mj);
+    s.lever_i = ri - 0.5 * s.overlap;
+    s.lever_j = rj - 0.5 * s.overlap;
+    s.relative_velocity = vi - vj;
+    s.omega_i = wi;
+    s.omega_j = wj;
+    s.rolling_rate = wi - wj;
+    const T ai = mi * ri * ri;
+    const T aj = mj * rj * rj;
+    s.rolling_inertia = 1.4 * ai * aj / (ai + aj);  // (epsd only: dead code for the others)
+    return s;
+}
+
+}  // namespace
+
+// The lane kernel is compiled twice: for the baseline x86-64, one contact at a time (T = double),
+// and with AVX2 for four contacts per register (T = Pack4), chosen at run time. Both do the same
+// IEEE operations in the same order on each contact (no FMA: target "avx2" does not enable it)
+// and sum the results in list order, so both give the same bits.
+template <class Rolling>
+void System::pair_forces_lane(int lane, LaneSums sums) {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    static const bool avx2 = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") != 0;
+    }();
+    if (avx2) return pair_forces_lane_avx2<Rolling>(lane, sums);
+#endif
+    pair_forces_lane_body<Rolling, double>(lane, sums);
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+template <class Rolling>
+__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, LaneSums sums) {
+    pair_forces_lane_body<Rolling, lanes::Pack4>(lane, sums);
+}
+#endif
+
+namespace {
+// Up to width<T> touching pairs, gathered lane by lane from the packed kinematics.
+template <class T>
+struct PairGather {
+    static constexpr int W = lanes::width<T>;
+    alignas(32) double d[3][W], radius_i[W], radius_j[W], mass_i[W], mass_j[W];
+    alignas(32) double velocity_i[3][W], velocity_j[3][W], omega_i[3][W], omega_j[3][W];
+    alignas(32) double shear[3][W], rolling[3][W];
+    alignas(32) double constants[6][W];
+
+    template <class Kinematics>
+    [[gnu::always_inline]] void set(int l, const Kinematics& ki, const Kinematics& kj, const KernelConstants& kc,
+                                    const ContactHistory& h) {
+        for (int c = 0; c < 3; ++c) {
+            d[c][l] = ki.position[c] - kj.position[c];
+            velocity_i[c][l] = ki.velocity[c];
+            velocity_j[c][l] = kj.velocity[c];
+            omega_i[c][l] = ki.angular_velocity[c];
+            omega_j[c][l] = kj.angular_velocity[c];
+            shear[c][l] = h.shear_displacement[c];
+            rolling[c][l] = h.rolling_torque[c];
+        }
+        radius_i[l] = ki.radius;
+        radius_j[l] = kj.radius;
+        mass_i[l] = ki.mass;
+        mass_j[l] = kj.mass;
+        const double k[6] = {kc.normal_stiffness_factor, kc.normal_dashpot_stiffness, kc.tangential_stiffness_factor,
+                             kc.damping_factor, kc.pc.sliding_friction, kc.pc.rolling_friction};
+        for (int c = 0; c < 6; ++c) constants[c][l] = k[c];
+    }
+    static lanes::Vec3Of<T> vec(const double (&a)[3][W]) {
+        return {lanes::load<T>(a[0]), lanes::load<T>(a[1]), lanes::load<T>(a[2])};
+    }
+};
+
+[[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<double>& v, int) { return {v.x, v.y, v.z}; }
+[[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<lanes::Pack4>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
+}  // namespace
+
+template <class Rolling, class T>
+[[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, LaneSums sums) {
+    constexpr int W = lanes::width<T>;
+    const bool advance = advance_histories_;
+    const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
+    const int types = materials.type_count();
+    const KernelConstants* pair_table = pair_table_.data();
+    std::uint8_t* live = neighbors_.live.data();
+    const std::int32_t* first = neighbors_.first.data();
+    const std::int32_t* partner = neighbors_.partner.data();
+    ContactHistory* history = neighbors_.history.data();
+    const PairKinematics* kin = kinematics_.get();
+    Vec3* const force = sums.force;
+    Vec3* const torque = sums.torque;
+    const std::int32_t first_sum = sums.first;
+    // A branch-free filter collects the touching pairs (about 40 % of the list, in no
+    // predictable pattern) into a batch that spans owners, and resets the histories of the
+    // opened ones (rare); the kernel then runs over the batch W contacts at a time, and the
+    // results are added in batch order, which is list order. (Batched per owner instead, the
+    // W lanes were half empty: an owner has two touching pairs on average.) Every particle's
+    // force gets the same additions in the same order as in a loop over the list, one pair
+    // at a time.
+    constexpr int kBatch = 64;
+    std::int32_t batch_entry[kBatch], batch_owner[kBatch];
+    int m = 0;
+    PairGather<T> g;
+    const auto run_batch = [&]() __attribute__((always_inline)) {  // (inlined: the AVX2 target applies)
+        for (int q = 0; q < m; q += W) {
+            const int count = std::min(W, m - q);
+            for (int l = 0; l < W; ++l) {  // spare lanes repeat the last contact, unused
+                const int b = q + std::min(l, count - 1);
+                const PairKinematics& ki = kin[batch_owner[b]];
+                const PairKinematics& kj = kin[partner[batch_entry[b]]];
+                g.set(l, ki, kj, pair_table[ki.type * types + kj.type], history[batch_entry[b]]);
+            }
+            const ContactStateOf<T> s =
+                pair_state<T>(g.vec(g.d), lanes::load<T>(g.radius_i), lanes::load<T>(g.radius_j),
+                              lanes::load<T>(g.mass_i), lanes::load<T>(g.mass_j), g.vec(g.velocity_i),
+                              g.vec(g.velocity_j), g.vec(g.omega_i), g.vec(g.omega_j));
+            const KernelConstantsOf<T> kc{lanes::load<T>(g.constants[0]), lanes::load<T>(g.constants[1]),
+                                          lanes::load<T>(g.constants[2]), lanes::load<T>(g.constants[3]),
+                                          lanes::load<T>(g.constants[4]), lanes::load<T>(g.constants[5])};
+            ContactHistoryOf<T> h{g.vec(g.shear), g.vec(g.rolling)};
+            const ContactResponseOf<T> r =
+                HertzHistoryContact<Rolling>::evaluate(kc, s, dt, settings_.rolling_parameters, h);
+            for (int l = 0; l < count; ++l) {
+                const std::int32_t k = batch_entry[q + l], i = batch_owner[q + l], j = partner[k];
+                live[k] = 1;
+                if (advance) history[k] = {lane_of(h.shear_displacement, l), lane_of(h.rolling_torque, l)};
+                const Vec3 f = lane_of(r.force_i, l);
+                force[i - first_sum] += f;
+                force[j - first_sum] -= f;
+                torque[i - first_sum] += lane_of(r.torque_i, l);
+                torque[j - first_sum] += lane_of(r.torque_j, l);
+            }
+        }
+        m = 0;
+    };
+    // The filter's partner reads go by index, which no hardware prefetcher follows, and the
+    // histories are read sparsely (only the touching ones): both are prefetched a fixed number
+    // of entries ahead.
+    constexpr std::int32_t kPrefetchAhead = 16;
+    const std::int32_t last_entry = first[lane_begin_[lane + 1]] - 1;  // (read only if the lane has entries)
+    for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
+        const PairKinematics& ki = kin[i];
+        const double xi = ki.position[0], yi = ki.position[1], zi = ki.position[2], ri = ki.radius;
+        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) {
+            const std::int32_t k_ahead = std::min(k + kPrefetchAhead, last_entry);
+            const char* ahead = reinterpret_cast<const char*>(&kin[partner[k_ahead]]);
+            __builtin_prefetch(ahead);
+            __builtin_prefetch(ahead + 64);  // (a record spans two cache lines)
+            __builtin_prefetch(&history[k_ahead]);
+            const PairKinematics& kj = kin[partner[k]];
+            const double sum_r = ri + kj.radius;
+            const double dx = xi - kj.position[0], dy = yi - kj.position[1], dz = zi - kj.position[2];
+            const int touch = (dx * dx + dy * dy) + dz * dz < sum_r * sum_r;  // squaredNorm's order
+            batch_entry[m] = k;
+            batch_owner[m] = i;
+            m += touch;
+            // Contact open (rare): history reset; live[k] == 0: known to be zero. Evaluated without
+            // a branch on touch, which is unpredictable.
+            const int opened = (touch ^ 1) & live[k];
+            if (opened && advance) {  // (a recomputation of stale forces leaves the history as it is)
+                history[k] = ContactHistory{};
+                live[k] = 0;
+            }
+            if (m == kBatch) run_batch();
+        }
+    }
+    run_batch();
+}
+
+void System::pair_forces_of_lane(int lane, LaneSums sums) {
+    switch (settings_.rolling) {
+        case RollingModel::none: return pair_forces_lane<NoRolling>(lane, sums);
+        case RollingModel::epsd2: return pair_forces_lane<Epsd2Rolling>(lane, sums);
+        case RollingModel::cdt: return pair_forces_lane<CdtRolling>(lane, sums);
+        case RollingModel::epsd: return pair_forces_lane<EpsdRolling>(lane, sums);
+    }
+}
+
+System::LaneSums System::lane_sums(int lane) {
+    if (lane == 0) return {particles.force.data(), particles.torque.data(), 0};
+    return {lane_force_[lane - 1].data(), lane_torque_[lane - 1].data(), lane_reach_begin_[lane]};
+}
+
+}  // namespace granary::dem
