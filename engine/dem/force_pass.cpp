@@ -123,7 +123,15 @@ void System::prepare_forces() {
     size_kinematics(n);
     copy_kinematics_first_ = !kinematics_fresh_;
     kinematics_fresh_ = false;
-    for (int lane = 0; lane < settings_.force_lanes; ++lane) lane_done_[lane].store(0, std::memory_order_relaxed);
+    const int lanes = settings_.force_lanes;
+    for (int lane = 0; lane < lanes; ++lane) lane_done_[lane].store(0, std::memory_order_relaxed);
+    if (active_threads_ > lanes) {
+        if (segments_cut_for_ != active_threads_) cut_segments(active_threads_);
+        for (int lane = 0; lane < lanes; ++lane) {
+            lane_segments_left_[lane].store(lane_segment_begin_[lane + 1] - lane_segment_begin_[lane], std::memory_order_relaxed);
+            lane_segments_zeroed_[lane].store(0, std::memory_order_relaxed);
+        }
+    }
     reset_particle_chunks();
 }
 
@@ -138,16 +146,21 @@ bool System::force_pass(bool kick, bool drift_next, int thread, int threads) {
 #pragma omp barrier
     }
     // No barrier right after the lanes: see below.
+    if (threads > lanes && segments_cut_for_ == threads) {  // one sub-segment each
 #pragma omp for schedule(static, 1) nowait
-    for (int lane = 0; lane < lanes; ++lane) {
-        // Each lane zeroes its own sums, in parallel, over its reach (beyond lane 0's, the
-        // wall pass zeroes particles.force, the totals).
-        const LaneSums sums = lane_sums(lane);
-        const std::int32_t from = lane_reach_begin_[lane] - sums.first, to = lane_reach_end_[lane] - sums.first;
-        std::fill(sums.force + from, sums.force + to, Vec3::Zero());
-        std::fill(sums.torque + from, sums.torque + to, Vec3::Zero());
-        pair_forces_of_lane(lane, sums);
-        lane_done_[lane].store(1, std::memory_order_release);
+        for (int s = 0; s < threads; ++s) sum_segment(s);
+    } else {
+#pragma omp for schedule(static, 1) nowait
+        for (int lane = 0; lane < lanes; ++lane) {
+            // Each lane zeroes its own sums, in parallel, over its reach (beyond lane 0's, the
+            // wall pass zeroes particles.force, the totals).
+            const LaneSums sums = lane_sums(lane);
+            const std::int32_t from = lane_reach_begin_[lane] - sums.first, to = lane_reach_end_[lane] - sums.first;
+            std::fill(sums.force + from, sums.force + to, Vec3::Zero());
+            std::fill(sums.torque + from, sums.torque + to, Vec3::Zero());
+            pair_forces_of_lane({lane_begin_[lane], lane_begin_[lane + 1]}, sums, nullptr);
+            lane_done_[lane].store(1, std::memory_order_release);
+        }
     }
     // A chunk of the wall pass is ready once the lanes that write its particles are done: a
     // thread done with its lane does those of its block that no running lane writes, then the

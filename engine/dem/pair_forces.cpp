@@ -1,6 +1,7 @@
 // The pair forces of one force lane: the lanes' split and reach (after a rebuild), and the
 // lane kernel that sums a lane's contacts (scalar and AVX2).
 #include <algorithm>
+#include <thread>
 
 #include "dem/lane_split.hpp"
 #include "dem/system.hpp"
@@ -14,19 +15,82 @@ namespace granary::dem {
 // per-thread timers of a discharging silo, whose upper lane holds more touching pairs and the
 // lower the hopper walls: split by entries alone, one thread would wait for the other).
 // The split depends on the state only: results stay the same for any thread count.
-void System::split_lanes() {
-    const std::int32_t n = static_cast<std::int32_t>(particles.size());
+double System::owner_cost(std::int32_t i) const {
     const std::vector<std::int32_t>& first = neighbors_.first;
     const std::vector<std::uint8_t>& live = neighbors_.live;
     const std::vector<std::int32_t>& wall_first = wall_contacts_.first;
     constexpr double kTouchingPair = 5.4, kNearWall = 15.0, kParticlePasses = 4.0;
-    auto cost = [&](std::int32_t i) {
-        std::int32_t touching = 0;
-        for (std::int32_t k = first[i]; k < first[i + 1]; ++k) touching += live[k];
-        return (first[i + 1] - first[i]) + kTouchingPair * touching + kNearWall * (wall_first[i + 1] > wall_first[i]) +
-               kParticlePasses;
-    };
-    lane_begin_ = split_evenly(n, settings_.force_lanes, cost);
+    std::int32_t touching = 0;
+    for (std::int32_t k = first[i]; k < first[i + 1]; ++k) touching += live[k];
+    return (first[i + 1] - first[i]) + kTouchingPair * touching + kNearWall * (wall_first[i + 1] > wall_first[i]) +
+           kParticlePasses;
+}
+
+void System::split_lanes() {
+    const std::int32_t n = static_cast<std::int32_t>(particles.size());
+    lane_begin_ = split_evenly(n, settings_.force_lanes, [&](std::int32_t i) { return owner_cost(i); });
+}
+
+// A lane's sub-segments balance its owners' cost as the lanes do; the particles each one is
+// the first of its lane to name are marked over the lane's reach.
+void System::cut_segments(int threads) {
+    const int lanes = settings_.force_lanes;
+    const std::vector<std::int32_t>& first = neighbors_.first;
+    const std::vector<std::int32_t>& partner = neighbors_.partner;
+    segments_.clear();
+    lane_segment_begin_.assign(1, 0);
+    first_segment_.resize(lanes);
+    constexpr int kMaxSegments = 255;  // (first_segment_ holds an index below it; 255: none)
+    for (int lane = 0; lane < lanes; ++lane) {
+        const int count = std::min(kMaxSegments - 1, threads / lanes + (lane < threads % lanes ? 1 : 0));
+        const std::int32_t lo = lane_begin_[lane], hi = lane_begin_[lane + 1];
+        const std::vector<std::int32_t> cuts =
+            split_evenly(hi - lo, count, [&](std::int32_t i) { return owner_cost(lo + i); });
+        const std::int32_t reach_begin = lane_reach_begin_[lane];
+        std::vector<std::uint8_t>& marks = first_segment_[lane];
+        marks.assign(lane_reach_end_[lane] - reach_begin, kMaxSegments);
+        for (int s = 0; s < count; ++s) {
+            const OwnerRange owners{lo + cuts[s], lo + cuts[s + 1]};
+            const auto index = static_cast<std::uint8_t>(s);
+            auto mark = [&](std::int32_t p) {
+                std::uint8_t& m = marks[p - reach_begin];
+                if (m == kMaxSegments) m = index;
+            };
+            for (std::int32_t i = owners.begin; i < owners.end; ++i) {
+                mark(i);
+                for (std::int32_t k = first[i]; k < first[i + 1]; ++k) mark(partner[k]);
+            }
+            segments_.push_back({lane, owners, index, marks.data(), reach_begin, {}});
+        }
+        lane_segment_begin_.push_back(static_cast<int>(segments_.size()));
+    }
+    segments_cut_for_ = threads;
+}
+
+void System::sum_segment(int s) {
+    SegmentSums& seg = segments_[s];
+    const int lane = seg.lane;
+    const LaneSums sums = lane_sums(lane);
+    const int count = lane_segment_begin_[lane + 1] - lane_segment_begin_[lane];
+    // The lane's sums are zeroed over its reach, a slice by each of its sub-segments, before
+    // any of them adds (they add across the slices).
+    const std::int64_t from = lane_reach_begin_[lane], span = lane_reach_end_[lane] - from;
+    const std::int64_t a = from + span * seg.segment / count - sums.first;
+    const std::int64_t b = from + span * (seg.segment + 1) / count - sums.first;
+    std::fill(sums.force + a, sums.force + b, Vec3::Zero());
+    std::fill(sums.torque + a, sums.torque + b, Vec3::Zero());
+    lane_segments_zeroed_[lane].fetch_add(1, std::memory_order_acq_rel);
+    while (lane_segments_zeroed_[lane].load(std::memory_order_acquire) < count) std::this_thread::yield();
+    seg.log.clear();
+    pair_forces_of_lane(seg.owners, sums, &seg);
+    if (lane_segments_left_[lane].fetch_sub(1, std::memory_order_acq_rel) != 1) return;
+    // The last one done folds the logs, in sub-segment order.
+    for (int t = lane_segment_begin_[lane]; t < lane_segment_begin_[lane + 1]; ++t)
+        for (const LoggedSum& e : segments_[t].log) {
+            sums.force[e.particle - sums.first] += e.force;
+            sums.torque[e.particle - sums.first] += e.torque;
+        }
+    lane_done_[lane].store(1, std::memory_order_release);
 }
 
 namespace {
@@ -47,6 +111,7 @@ void System::find_lane_reach() {
     const int lanes = settings_.force_lanes;
     lane_reach_begin_.assign(lanes, 0);
     lane_reach_end_.assign(lanes, 0);
+    segments_cut_for_ = 0;  // cut again for the new lists
     lane_force_.resize(lanes - 1);
     lane_torque_.resize(lanes - 1);
     // (A checkpoint written before the first build has no lanes yet: the next step builds them.)
@@ -106,21 +171,23 @@ template <class T>
 // IEEE operations in the same order on each contact (no FMA: target "avx2" does not enable it)
 // and sum the results in list order, so both give the same bits.
 template <class Rolling>
-void System::pair_forces_lane(int lane, LaneSums sums) {
+void System::pair_forces_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared) {
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
     static const bool avx2 = [] {
         __builtin_cpu_init();
         return __builtin_cpu_supports("avx2") != 0;
     }();
-    if (avx2) return pair_forces_lane_avx2<Rolling>(lane, sums);
+    if (avx2) return pair_forces_lane_avx2<Rolling>(owners, sums, shared);
 #endif
-    pair_forces_lane_body<Rolling, double>(lane, sums);
+    if (shared) return pair_forces_lane_body<Rolling, double, true>(owners, sums, shared);
+    pair_forces_lane_body<Rolling, double, false>(owners, sums, nullptr);
 }
 
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 template <class Rolling>
-__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(int lane, LaneSums sums) {
-    pair_forces_lane_body<Rolling, lanes::Pack4>(lane, sums);
+__attribute__((target("avx2"))) void System::pair_forces_lane_avx2(OwnerRange owners, LaneSums sums, SegmentSums* shared) {
+    if (shared) return pair_forces_lane_body<Rolling, lanes::Pack4, true>(owners, sums, shared);
+    pair_forces_lane_body<Rolling, lanes::Pack4, false>(owners, sums, nullptr);
 }
 #endif
 
@@ -163,8 +230,8 @@ struct PairGather {
 [[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<lanes::Pack4>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
 }  // namespace
 
-template <class Rolling, class T>
-[[gnu::always_inline]] inline void System::pair_forces_lane_body(int lane, LaneSums sums) {
+template <class Rolling, class T, bool kShared>
+[[gnu::always_inline]] inline void System::pair_forces_lane_body(OwnerRange owners, LaneSums sums, SegmentSums* shared) {
     constexpr int W = lanes::width<T>;
     const bool advance = advance_histories_;
     const double dt = advance ? settings_.time_step_s : 0.0;  // history increment
@@ -213,10 +280,15 @@ template <class Rolling, class T>
                 live[k] = 1;
                 if (advance) history[k] = {lane_of(h.shear_displacement, l), lane_of(h.rolling_torque, l)};
                 const Vec3 f = lane_of(r.force_i, l);
-                force[i - first_sum] += f;
-                force[j - first_sum] -= f;
-                torque[i - first_sum] += lane_of(r.torque_i, l);
-                torque[j - first_sum] += lane_of(r.torque_j, l);
+                if constexpr (kShared) {  // x - f is x + (-f), bit for bit
+                    shared->add(i, f, lane_of(r.torque_i, l), force, torque, first_sum);
+                    shared->add(j, -f, lane_of(r.torque_j, l), force, torque, first_sum);
+                } else {
+                    force[i - first_sum] += f;
+                    force[j - first_sum] -= f;
+                    torque[i - first_sum] += lane_of(r.torque_i, l);
+                    torque[j - first_sum] += lane_of(r.torque_j, l);
+                }
             }
         }
         m = 0;
@@ -225,8 +297,8 @@ template <class Rolling, class T>
     // histories are read sparsely (only the touching ones): both are prefetched a fixed number
     // of entries ahead.
     constexpr std::int32_t kPrefetchAhead = 16;
-    const std::int32_t last_entry = first[lane_begin_[lane + 1]] - 1;  // (read only if the lane has entries)
-    for (std::int32_t i = lane_begin_[lane]; i < lane_begin_[lane + 1]; ++i) {
+    const std::int32_t last_entry = first[owners.end] - 1;  // (read only if the range has entries)
+    for (std::int32_t i = owners.begin; i < owners.end; ++i) {
         const PairKinematics& ki = kin[i];
         const double xi = ki.position[0], yi = ki.position[1], zi = ki.position[2], ri = ki.radius;
         for (std::int32_t k = first[i]; k < first[i + 1]; ++k) {
@@ -255,12 +327,12 @@ template <class Rolling, class T>
     run_batch();
 }
 
-void System::pair_forces_of_lane(int lane, LaneSums sums) {
+void System::pair_forces_of_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared) {
     switch (settings_.rolling) {
-        case RollingModel::none: return pair_forces_lane<NoRolling>(lane, sums);
-        case RollingModel::epsd2: return pair_forces_lane<Epsd2Rolling>(lane, sums);
-        case RollingModel::cdt: return pair_forces_lane<CdtRolling>(lane, sums);
-        case RollingModel::epsd: return pair_forces_lane<EpsdRolling>(lane, sums);
+        case RollingModel::none: return pair_forces_lane<NoRolling>(owners, sums, shared);
+        case RollingModel::epsd2: return pair_forces_lane<Epsd2Rolling>(owners, sums, shared);
+        case RollingModel::cdt: return pair_forces_lane<CdtRolling>(owners, sums, shared);
+        case RollingModel::epsd: return pair_forces_lane<EpsdRolling>(owners, sums, shared);
     }
 }
 

@@ -12,6 +12,8 @@ System::System(const SystemSettings& s) : settings_(s), neighbors_(s.skin_m) {
     if (s.time_step_s <= 0) throw std::invalid_argument("time_step_s must be > 0");
     if (s.force_lanes < 1) throw std::invalid_argument("force_lanes must be >= 1");
     lane_done_ = std::make_unique<std::atomic<std::uint8_t>[]>(s.force_lanes);
+    lane_segments_left_ = std::make_unique<std::atomic<int>[]>(s.force_lanes);
+    lane_segments_zeroed_ = std::make_unique<std::atomic<int>[]>(s.force_lanes);
     if (s.skin_m < 0) throw std::invalid_argument("skin_m must be >= 0");
     neighbors_.set_speed_skin(s.skin_speed_time_s, s.skin_max_factor);
     // Benchmarking switch: GRANARY_FIXED_THREADS=1 turns the thread governor off (the requested

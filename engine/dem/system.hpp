@@ -5,8 +5,9 @@
 //   their members' forces after the wall forces and move them in both kicks and the drift.
 //
 // Determinism: pair forces are accumulated in a fixed number of "force lanes" (contiguous
-// blocks of owners, each summed by one thread in a fixed order, then added lane by lane),
-// so results are bit-identical for any thread count with the same force_lanes.
+// blocks of owners, each summed in a fixed order, then added lane by lane), so results are
+// bit-identical for any thread count with the same force_lanes. With more threads than lanes,
+// each lane is summed by several threads in sub-segments folded back in the lane's order.
 #include <atomic>
 #include <cstdint>
 #include <iosfwd>
@@ -102,6 +103,8 @@ public:
     struct LaneExtent {
         std::int32_t owners_begin, owners_end, reach_begin, reach_end;
     };
+    // The sub-segments the lanes are cut into for the thread count in use (0: one lane a thread).
+    int pair_force_segments() const { return active_threads_ > settings_.force_lanes ? static_cast<int>(segments_.size()) : 0; }
     LaneExtent lane_extent(int lane) const {
         return {lane_begin_.at(lane), lane_begin_.at(lane + 1), lane_reach_begin_.at(lane), lane_reach_end_.at(lane)};
     }
@@ -141,10 +144,51 @@ private:
         std::int32_t first;
     };
     LaneSums lane_sums(int lane);
-    void pair_forces_of_lane(int lane, LaneSums sums);  // for settings_.rolling
-    template <class Rolling> void pair_forces_lane(int lane, LaneSums sums);
-    template <class Rolling> void pair_forces_lane_avx2(int lane, LaneSums sums);
-    template <class Rolling, class T> void pair_forces_lane_body(int lane, LaneSums sums);
+    struct OwnerRange {
+        std::int32_t begin, end;
+    };
+    // More threads than lanes: each lane is cut into sub-segments of owners, one per thread,
+    // summed in parallel. A sub-segment adds straight into the lane's sums those particles that
+    // no earlier sub-segment of its lane names (first_segment); its contributions to the others
+    // (a thin slab at each cut) are logged in list order, and folded onto the lane's sums in
+    // sub-segment order once all are done: every particle then gets the same additions in the
+    // same order as in one pass over the lane, so the bits do not depend on the thread count.
+    struct LoggedSum {
+        std::int32_t particle;
+        Vec3 force, torque;
+    };
+    struct SegmentSums {
+        int lane;
+        OwnerRange owners;
+        std::uint8_t segment;               // its index within its lane
+        const std::uint8_t* first_segment;  // per particle of the lane's reach (indexed from reach_begin)
+        std::int32_t reach_begin;
+        std::vector<LoggedSum> log;
+        [[gnu::always_inline]] void add(std::int32_t p, const Vec3& f, const Vec3& t, Vec3* force, Vec3* torque,
+                                        std::int32_t first_sum) {
+            if (first_segment[p - reach_begin] == segment) {
+                force[p - first_sum] += f;
+                torque[p - first_sum] += t;
+            } else {
+                log.push_back({p, f, t});
+            }
+        }
+    };
+    void pair_forces_of_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared);  // for settings_.rolling
+    template <class Rolling> void pair_forces_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared);
+    template <class Rolling> void pair_forces_lane_avx2(OwnerRange owners, LaneSums sums, SegmentSums* shared);
+    template <class Rolling, class T, bool kShared>
+    void pair_forces_lane_body(OwnerRange owners, LaneSums sums, SegmentSums* shared);
+    // Sub-segments for `threads` threads (> force_lanes), cut after a rebuild or a change of
+    // the thread count; empty while each thread has a lane at most.
+    std::vector<SegmentSums> segments_;
+    std::vector<std::vector<std::uint8_t>> first_segment_;  // per lane, over its reach
+    std::vector<int> lane_segment_begin_;                   // lane l: segments_[begin[l] .. begin[l+1])
+    int segments_cut_for_ = 0;                              // the thread count segments_ fit (0: none)
+    std::unique_ptr<std::atomic<int>[]> lane_segments_left_, lane_segments_zeroed_;
+    void cut_segments(int threads);
+    void sum_segment(int s);  // sub-segment s, and the fold of its lane when it is the last done
+    double owner_cost(std::int32_t i) const;  // the lanes' cost model (split_lanes)
     template <class Rolling>
     void wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::int64_t end, WallScratch& scratch);
     template <class Rolling>
