@@ -14,7 +14,7 @@ set(GRANARY_TEST_LABELS unit physics twin service)
 set(GRANARY_unit_SUITES
     # test_dem
     BlockChunks ClosestPointOnTriangle ClumpShape ContactHistory ContactLanes ContactLaw ContactMaterial
-    ContactWalls ForceLanes HugePageArray Insertion LaneSplit MeshWall NeighborList NeighborListCloud SiloMesh
+    CheckpointFormat ContactWalls ForceLanes HugePageArray Insertion LaneSplit MeshWall NeighborList NeighborListCloud SiloMesh
     StlReader ThreadGovernor VtkWriter YieldingBarrier
     # the study format and the diagnosis's decisions on a synthetic engine
     BadStudy StudyCost StudyFiles StudyMatrix StudyPayload StudyValidation CandidateEffects CompareWithMeasured
@@ -23,7 +23,7 @@ set(GRANARY_unit_SUITES
     Authorization Eta RequestReader ServerConfig)
 set(GRANARY_physics_SUITES
     ChungOoiTest1 ChungOoiTest2 ChungOoiTest3 ChungOoiTest4 ChungOoiTest5 ChungOoiTest7 ElasticBounce
-    RollingResistance Determinism Restart RunTeam RunTeamOnThreads RigidClumps SettledBed SiloRun OutletCounter)
+    RollingResistance Determinism Restart RunTeam RunTeamOnThreads ManyThreads RigidClumps SettledBed SiloRun OutletCounter)
 set(GRANARY_twin_SUITES DiagnosisTwin ParticleShape)
 set(GRANARY_service_SUITES)
 
