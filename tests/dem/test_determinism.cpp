@@ -65,7 +65,7 @@ TEST(Determinism, SpeedSkinsGiveBitIdenticalResultsOnOneAndTwoThreads) {
     const auto two = pour(2, 2, 4000, false, true);
     const auto plain = pour(1, 2, 4000);
     EXPECT_GT(one->contact_count(), 100);
-    EXPECT_LT(one->rebuild_count(), plain->rebuild_count()) << "fast grains no longer force the rebuilds";
+    EXPECT_LT(one->rebuild_count(), plain->rebuild_count()) << "fast grains force no rebuilds of their own";
     expect_bit_identical(*one, *two);
 }
 

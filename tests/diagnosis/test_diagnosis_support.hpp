@@ -59,12 +59,10 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     c.run.segregation_samples = 10;
     c.run.threads = 1;
     c.run.force_lanes = 1;
-    // The twin tests' margins were set on trajectories at a speed-skin cap of 2 (an earlier
-    // default). At 4, the same physics with trajectories apart by round-off, two of them
-    // fall short on these ~1000-particle silos (rough hopper: "cannot tell apart" it from
-    // particle_shape; batch filling: unexplained; with 5 measured runs instead of 3, the hopper's
-    // held-out flow error was 0.245 against a bound of 0.237): their statistical power at this
-    // scale is marginal, a known limitation, not a property of the cap.
+    // Pinned at a speed-skin cap of 2: at the default cap, the same physics with trajectories
+    // apart by round-off, two of the twin tests fall short on these ~1000-particle silos (rough
+    // hopper: "cannot tell apart" from particle_shape; batch filling: unexplained). Their
+    // statistical power at this scale is marginal, a known limitation, not a property of the cap.
     c.run.speed_skin_cap = 2.0;
     return c;
 }

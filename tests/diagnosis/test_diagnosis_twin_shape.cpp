@@ -37,8 +37,7 @@ TEST(ParticleShape, RodsArchAndSlowTheTinySiloThroughItsOutlet) {
         c.run.seed = seed;
         // The rods' fines members (0.75 mm) have a Rayleigh time of 33 us: at the tiny case's
         // 20 us (60 %, above the 50 % the engine warns at) a rod squeezed at the stopper during
-        // the fill now and then spun up to 5e4 rad/s and flew out of the silo (1 run in 12 seeds
-        // with fixed skins, 2 with speed skins of cap 4). At 10 us (30 %) none did.
+        // the fill can spin up to 5e4 rad/s and fly out of the silo; at 10 us (30 %) none does.
         c.run.time_step_s = 1e-5;
         spheres.push_back(c);
         c = find_candidate("particle_shape")->apply(c, {2.6, 2.0});

@@ -68,7 +68,7 @@ TEST_F(HttpApiTest, MetricsCountFailedAttemptsApartFromLostLeases) {
     EXPECT_NE(metrics->body.find("granary_job_failures_total 1\n"), std::string::npos) << metrics->body;
     EXPECT_NE(metrics->body.find("granary_job_lost_attempts_total 1\n"), std::string::npos) << metrics->body;
     EXPECT_NE(metrics->body.find("# TYPE granary_job_lost_attempts_total counter"), std::string::npos);
-    EXPECT_EQ(metrics->body.find("failed or lost"), std::string::npos) << "failures no longer count lost leases";
+    EXPECT_EQ(metrics->body.find("failed or lost"), std::string::npos) << "the failures count excludes lost leases";
 }
 
 TEST_F(HttpApiTest, SubmittingReturnsTheStudyAndItsJobs) {
