@@ -49,7 +49,7 @@ std::deque<PlannedParticle> plan_insertion(const std::vector<InsertionSpecies>& 
             const double m = sphere_mass(d, sp.density_kg_m3);
             // Keep the last particle only if it brings the total closer to the target.
             if (mass + m - sp.target_mass_kg > sp.target_mass_kg - mass) break;
-            all.push_back({static_cast<int>(s), 0.5 * d});
+            all.push_back({static_cast<int>(s), 0, 0.5 * d});
             mass += m;
         }
     }

@@ -35,8 +35,11 @@ struct InsertionSpecies {
     double mean_particle_mass() const;  // of the distribution
 };
 
+// Checkpoints carry this struct's bytes: its padding is a field, so every byte is defined and
+// the same run writes the same checkpoint.
 struct PlannedParticle {
     int species;
+    std::int32_t padding = 0;
     double radius_m;  // of the sphere, or of the clump's volume-equivalent sphere
 };
 

@@ -16,6 +16,7 @@ struct PorosityMeasurement {
     double z_low_m = 0.0, z_high_m = 0.0;   // the sampled slab
     long long points = 0;
     bool valid = false;                     // false: the bed is too shallow for an interior region
+    char padding[7] = {};                   // checkpoints carry these bytes: every one is defined
 };
 
 PorosityMeasurement measure_bed_porosity(const dem::ParticleStore& p, const SiloLayout& layout,

@@ -47,7 +47,7 @@ void OutletCounter::after_drift(dem::System& s) {
     std::sort(crossings_.begin(), crossings_.end());
     for (const std::int64_t i : crossings_) {
         const bool clump = p.is_member(i);
-        events_.push_back({s.time(), species_of_type_.at(p.type[i]), clump ? s.clumps.mass[p.clump[i]] : p.mass[i]});
+        events_.push_back({s.time(), species_of_type_.at(p.type[i]), 0, clump ? s.clumps.mass[p.clump[i]] : p.mass[i]});
     }
     crossings_.clear();
 }

@@ -10,9 +10,11 @@
 
 namespace granary::silo {
 
+// Checkpoints carry this struct's bytes: its padding is a field, so every byte is defined.
 struct OutletEvent {
     double time_s;      // system time of the crossing
     int species;
+    std::int32_t padding = 0;
     double mass_kg;     // of the grain (a sphere, or a whole clump)
 };
 
