@@ -112,6 +112,9 @@ int main(int argc, char** argv) {
     std::stringstream snapshot;  // both thread counts start from the same state
     sys.save(snapshot);
     const std::string state = snapshot.str();
+    // What a checkpoint of this bed costs (the silo run adds its phase and time series to it).
+    std::printf("saved state: %zu bytes, %.0f bytes per particle\n", state.size(),
+                static_cast<double>(state.size()) / static_cast<double>(sys.particles.size()));
     struct Config {
         int threads;
         bool adapt;

@@ -15,6 +15,7 @@
 #include "printing.hpp"
 #include "run_command.hpp"
 #include "silo/silo_run.hpp"
+#include "slurm_command.hpp"
 #include "worker_cli.hpp"
 
 namespace {
@@ -161,10 +162,18 @@ int run_client(int argc, char** argv) {
     cli::add_id(*diagnoses, id, "STUDY_ID", "the study");
     add_connection_options(*diagnoses, conn);
 
+    auto* slurm = app.add_subcommand("slurm", "workers on a Slurm cluster");
+    slurm->require_subcommand(1);
+    SlurmSubmitLine slurm_line;
+    auto* slurm_submit_command = slurm->add_subcommand(
+        "submit", "submit a job array of granary-worker --once tasks for a study (sbatch); prints the Slurm job id");
+    add_slurm_submit_options(*slurm_submit_command, slurm_line);
+
     cli::parse(app, cli::to_args(argc, argv));
 
     if (*run) return run_command(run_line, engine);
     if (*worker) return server::run_worker("granary worker", worker_line, engine);
+    if (*slurm_submit_command) return slurm_submit(slurm_line);
     if (*submit) {
         // Meshes the file names by local path are read here and uploaded; the study names them by hash.
         const server::LocalStudy study =

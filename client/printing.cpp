@@ -145,9 +145,26 @@ std::string format_job(const json& j) {
             << number(r["beverloo_kg_s"], 4) << "), " << (r["jammed"].get<bool>() ? "jammed" : "not jammed")
             << ", porosity " << number(r["porosity"], 4) << ", " << text(r["particle_count"]) << " particles\n";
     }
-    Table t({"ATTEMPT", "STATE", "WORKER", "ENGINE", "RESUMED", "STARTED", "ENDED", "ERROR"});
+    // Where it ran: the host, its Slurm job (array job _ task) and the CPUs and memory it had.
+    auto machine = [](const json& a) {
+        std::string where = text(a["host"]);
+        const json& slurm = a.value("slurm", json());
+        if (slurm.is_object()) {
+            where += " slurm " + text(slurm["job_id"]);
+            if (slurm["array_job_id"].is_number())
+                where += " (" + text(slurm["array_job_id"]) + "_" + text(slurm["array_task_id"]) + ")";
+        }
+        if (a.value("cpus", json()).is_number()) where += ", " + text(a["cpus"]) + " cpu";
+        if (a.value("memory_bytes", json()).is_number()) {
+            char gib[32];
+            std::snprintf(gib, sizeof gib, "%.1f GiB", a["memory_bytes"].get<double>() / (1 << 30));
+            where += ", " + std::string(gib);
+        }
+        return where;
+    };
+    Table t({"ATTEMPT", "STATE", "WORKER", "MACHINE", "ENGINE", "RESUMED", "STARTED", "ENDED", "ERROR"});
     for (const auto& a : j["attempts"])
-        t.add({std::to_string(a["number"].get<int>()), text(a["state"]), text(a["worker_id"]),
+        t.add({std::to_string(a["number"].get<int>()), text(a["state"]), text(a["worker_id"]), machine(a),
                text(a["engine_version"]), a["resumed_from_checkpoint"].get<bool>() ? "yes" : "no",
                text(a["started_at"]), text(a["ended_at"]), text(a["error"])});
     out << "\n" << t.str();

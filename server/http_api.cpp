@@ -432,6 +432,42 @@ void HttpApi::worker_routes(http::Router& server) {
         if (!kept) reply["reason"] = out.reason;
         send_json(res, 200, reply);
     });
+    // The job's checkpoint, the engine's file as the body: only the latest is kept, and the
+    // worker that claims the job next downloads it (its claim says "checkpoint": {sha256, size}).
+    post(server, "/api/worker/checkpoint", {}, [this](const Request& req, Response& res, Store& store, const Query&) {
+        auto header = [&](const char* name, std::size_t max_length) {
+            if (req.get_header_value_count(name) != 1) throw bad_request(name, "required, once");
+            std::string value = req.get_header_value(name);
+            if (value.size() > max_length) throw bad_request(name, "longer than " + std::to_string(max_length));
+            return value;
+        };
+        CheckpointBlob checkpoint;
+        const std::string token = header("X-Granary-Lease-Token", 200);
+        checkpoint.sha256 = header("X-Granary-Sha256", 64);
+        const std::string size = header("X-Granary-Size-Bytes", 20);
+        auto [end, ec] = std::from_chars(size.data(), size.data() + size.size(), checkpoint.size_bytes);
+        if (size.empty() || ec != std::errc() || end != size.data() + size.size())
+            throw bad_request("X-Granary-Size-Bytes", "must be a non-negative integer, not '" + size + "'");
+        checkpoint.content = req.body;
+        LeaseOutcome out =
+            JobQueue(store, config_.queue).store_checkpoint(token, checkpoint, config_.max_checkpoint_bytes);
+        if (!out.held) return send_error(res, 409, "lease_token", out.reason);
+        send_json(res, 200, {{"state", out.job_state}, {"sha256", checkpoint.sha256}, {"size_bytes", checkpoint.size_bytes}});
+    });
+    post(server, "/api/worker/checkpoint/fetch", {},
+         [this](const Request& req, Response& res, Store& store, const Query&) {
+             json body = parse_body(req.body);
+             FieldReader r(body, "");
+             std::string token = r.string("lease_token", 200);
+             r.finish();
+             std::optional<CheckpointBlob> checkpoint;
+             LeaseOutcome out = JobQueue(store, config_.queue).fetch_checkpoint(token, checkpoint);
+             if (!out.held) return send_error(res, 409, "lease_token", out.reason);
+             if (!checkpoint) return send_error(res, 404, "checkpoint", "the job has no stored checkpoint");
+             res.status = 200;
+             res.set_header("X-Granary-Sha256", checkpoint->sha256);
+             res.set_content(std::move(checkpoint->content), "application/octet-stream");
+         });
     post(server, "/api/worker/fail", {},
          [this, lease_reply](const Request& req, Response& res, Store& store, const Query&) {
              json body = parse_body(req.body);

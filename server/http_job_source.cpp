@@ -9,8 +9,9 @@ namespace granary::server {
 
 using nlohmann::json;
 
-HttpJobSource::HttpJobSource(const std::string& server_url, std::string token, double timeout_s)
-    : url_(server_url), token_(std::move(token)), client_(std::make_unique<httplib::Client>(server_url)) {
+HttpJobSource::HttpJobSource(const std::string& server_url, std::string token, double timeout_s,
+                             std::optional<std::int64_t> study_id)
+    : url_(server_url), token_(std::move(token)), study_id_(study_id), client_(std::make_unique<httplib::Client>(server_url)) {
     if (!client_->is_valid()) throw SourceRefused("invalid server URL '" + server_url + "'");
     auto seconds = std::chrono::duration<double>(timeout_s);
     client_->set_connection_timeout(std::chrono::duration_cast<std::chrono::microseconds>(seconds / 6));
@@ -50,7 +51,9 @@ LeaseOutcome HttpJobSource::lease_call(const std::string& path, const json& body
 }
 
 ClaimOutcome HttpJobSource::claim(const WorkerIdentity& who) {
-    Reply reply = post("/api/worker/claim", wire::to_json(who));
+    json body = wire::to_json(who);
+    if (study_id_) body["study_id"] = *study_id_;
+    Reply reply = post("/api/worker/claim", body);
     try {
         return wire::claim_outcome_from_json(reply.body);
     } catch (const std::exception& e) {
@@ -103,6 +106,55 @@ LeaseOutcome HttpJobSource::store_vtk(const std::string& token, const VtkArchive
         out.job_state = body.value("state", "");
         if (!body.value("kept", false)) out.reason = body.value("reason", "not kept");
     }
+    return out;
+}
+
+// Like the VTK series: the checkpoint is the body, its hash and size travel in headers.
+LeaseOutcome HttpJobSource::store_checkpoint(const std::string& token, const CheckpointBlob& checkpoint) {
+    const std::string path = "/api/worker/checkpoint";
+    httplib::Headers headers{{"X-Granary-Lease-Token", token},
+                             {"X-Granary-Sha256", checkpoint.sha256},
+                             {"X-Granary-Size-Bytes", std::to_string(checkpoint.size_bytes)}};
+    std::lock_guard lock(mutex_);
+    auto res = client_->Post(path.c_str(), headers, checkpoint.content, "application/octet-stream");
+    if (!res) throw SourceUnavailable(url_ + path + ": " + httplib::to_string(res.error()));
+    if (res->status >= 500) throw SourceUnavailable(url_ + path + ": HTTP " + std::to_string(res->status));
+    json body = json::parse(res->body, nullptr, false);
+    std::string reason = res->body.substr(0, 200);
+    if (body.is_object() && body.contains("error") && body["error"].is_object())
+        reason = body["error"].value("field", "") + ": " + body["error"].value("reason", "");
+    LeaseOutcome out;
+    out.held = res->status != 409;
+    if (res->status == 409) {
+        out.reason = reason;
+        return out;
+    }
+    if (res->status != 200) throw SourceRefused(url_ + path + ": HTTP " + std::to_string(res->status) + " " + reason);
+    out.job_state = body.is_object() ? body.value("state", "") : "";
+    return out;
+}
+
+LeaseOutcome HttpJobSource::fetch_checkpoint(const std::string& token, std::optional<CheckpointBlob>& checkpoint) {
+    checkpoint.reset();
+    const std::string path = "/api/worker/checkpoint/fetch";
+    std::lock_guard lock(mutex_);
+    auto res = client_->Post(path.c_str(), json{{"lease_token", token}}.dump(), "application/json");
+    if (!res) throw SourceUnavailable(url_ + path + ": " + httplib::to_string(res.error()));
+    if (res->status >= 500) throw SourceUnavailable(url_ + path + ": HTTP " + std::to_string(res->status));
+    LeaseOutcome out;
+    out.held = res->status != 409;
+    if (res->status == 409) {
+        json body = json::parse(res->body, nullptr, false);
+        out.reason = body.is_object() && body.contains("error") ? body["error"].value("reason", "lease lost") : "lease lost";
+        return out;
+    }
+    if (res->status == 404) return out;   // the job has no checkpoint
+    if (res->status != 200) throw SourceRefused(url_ + path + ": HTTP " + std::to_string(res->status));
+    CheckpointBlob blob;
+    blob.sha256 = res->get_header_value("X-Granary-Sha256");
+    blob.size_bytes = res->body.size();
+    blob.content = std::move(res->body);
+    checkpoint = std::move(blob);
     return out;
 }
 

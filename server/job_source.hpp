@@ -39,6 +39,21 @@ public:
         (void)archive;
         return {true, describe() + " keeps no VTK series", ""};
     }
+    // Whether the source keeps checkpoints itself (a server: the job's next attempt may run on
+    // another machine). A source that does not leaves them in the worker's checkpoint directory.
+    virtual bool keeps_checkpoints() const { return false; }
+    // Replaces the job's stored checkpoint. SourceRefused when it is refused (too large, bad hash).
+    virtual LeaseOutcome store_checkpoint(const std::string& lease_token, const CheckpointBlob& checkpoint) {
+        (void)lease_token;
+        (void)checkpoint;
+        return {true, describe() + " keeps no checkpoints", ""};
+    }
+    // The job's stored checkpoint, unchecked (the worker checks the hash); nullopt when none.
+    virtual LeaseOutcome fetch_checkpoint(const std::string& lease_token, std::optional<CheckpointBlob>& checkpoint) {
+        (void)lease_token;
+        checkpoint.reset();
+        return {true, "", ""};
+    }
     virtual LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) = 0;
     virtual LeaseOutcome release(const std::string& lease_token) = 0;
     // The stored bytes of the mesh with this SHA-256, unchecked (the worker checks the hash);

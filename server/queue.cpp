@@ -104,16 +104,22 @@ std::optional<Claim> JobQueue::claim(const WorkerIdentity& who, std::optional<st
         Statement number = store_.prepare("SELECT COALESCE(MAX(number), 0) + 1 FROM attempts WHERE job_id = ?");
         number.bind(c.job_id).step();
         c.attempt_number = static_cast<int>(number.integer(0));
+        const WorkerHost& m = who.machine;
         store_
             .prepare("INSERT INTO attempts (job_id, number, lease_token, worker_id, host, engine_version, started_at,"
-                     " heartbeat_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?)")
-            .bind(c.job_id, c.attempt_number, c.lease_token, who.worker_id, who.host, who.engine_version, now, now)
+                     " heartbeat_at, slurm_job_id, slurm_array_job_id, slurm_array_task_id, cpus, memory_bytes)"
+                     " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
+            .bind(c.job_id, c.attempt_number, c.lease_token, who.worker_id, who.host, who.engine_version, now, now,
+                  m.slurm_job_id, m.slurm_array_job_id, m.slurm_array_task_id, m.cpus, m.memory_bytes)
             .run();
         c.attempt_id = store_.last_insert_id();
         store_.prepare("UPDATE jobs SET current_attempt_id = ? WHERE id = ?").bind(c.attempt_id, c.job_id).run();
         store_.prepare("DELETE FROM progress WHERE job_id = ?").bind(c.job_id).run();
         c.case_json = nlohmann::json::parse(case_text);
         c.checkpoint_name = instance + "-job" + std::to_string(c.job_id) + ".ckpt";
+        Statement stored = store_.prepare("SELECT sha256, size_bytes FROM job_checkpoints WHERE job_id = ?");
+        stored.bind(c.job_id);
+        if (stored.step()) c.checkpoint = CheckpointInfo{stored.text(0), static_cast<std::uint64_t>(stored.integer(1))};
         return c;
     });
 }
@@ -201,6 +207,7 @@ LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::Silo
             .bind(now, now, held->attempt_id)
             .run();
         ResultStore(store_).save(held->job_id, held->attempt_id, result);
+        store_.prepare("DELETE FROM job_checkpoints WHERE job_id = ?").bind(held->job_id).run();   // nothing to resume
         // Upsert: a job quicker than its first heartbeat has no progress row yet.
         store_
             .prepare("INSERT INTO progress (job_id, attempt_id, phase, fraction_done, simulated_time_s,"
@@ -244,6 +251,45 @@ LeaseOutcome JobQueue::store_vtk(const std::string& lease_token, const VtkArchiv
             .run();
         if (kept) *kept = !too_large;
         return {true, refusal, "running"};
+    });
+}
+
+LeaseOutcome JobQueue::store_checkpoint(const std::string& lease_token, const CheckpointBlob& checkpoint,
+                                        std::uint64_t max_bytes) {
+    if (checkpoint.sha256.size() != 64 || checkpoint.sha256.find_first_not_of("0123456789abcdef") != std::string::npos)
+        throw bad_request("X-Granary-Sha256", "must be 64 lower-case hex digits");
+    if (checkpoint.size_bytes > max_bytes)
+        throw ServiceError(ErrorKind::payload_too_large, "body",
+                           "the checkpoint is " + std::to_string(checkpoint.size_bytes) +
+                               " bytes, over max_checkpoint_bytes (" + std::to_string(max_bytes) + "); not stored");
+    if (checkpoint.content.empty()) throw bad_request("body", "empty: a checkpoint has content");
+    if (checkpoint.content.size() != checkpoint.size_bytes)
+        throw bad_request("X-Granary-Size-Bytes", "says " + std::to_string(checkpoint.size_bytes) +
+                                                      " bytes, the body has " + std::to_string(checkpoint.content.size()));
+    if (sha256_hex(checkpoint.content) != checkpoint.sha256)
+        throw bad_request("X-Granary-Sha256", "does not match the checkpoint (corrupted in transit?); not stored");
+    return store_.write([&]() -> LeaseOutcome {
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);   // refused: changes nothing
+        const double now = now_in_transaction();
+        store_
+            .prepare("INSERT OR REPLACE INTO job_checkpoints (job_id, attempt_id, sha256, size_bytes, bytes, stored_at)"
+                     " VALUES (?, ?, ?, ?, ?, ?)")
+            .bind(held->job_id, held->attempt_id, checkpoint.sha256, checkpoint.size_bytes, Blob{checkpoint.content}, now)
+            .run();
+        return {true, "", "running"};
+    });
+}
+
+LeaseOutcome JobQueue::fetch_checkpoint(const std::string& lease_token, std::optional<CheckpointBlob>& blob) {
+    blob.reset();
+    return store_.read([&]() -> LeaseOutcome {
+        auto held = find_held(lease_token);
+        if (!held) return lost(lease_token);
+        Statement s = store_.prepare("SELECT sha256, size_bytes, bytes FROM job_checkpoints WHERE job_id = ?");
+        s.bind(held->job_id);
+        if (s.step()) blob = CheckpointBlob{s.blob(2), s.text(0), static_cast<std::uint64_t>(s.integer(1))};
+        return {true, "", "running"};
     });
 }
 

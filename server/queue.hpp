@@ -32,11 +32,42 @@ struct QueueConfig {
     const Clock* clock = nullptr;       // nullptr: system_clock()
 };
 
+// Where a worker runs, as it reports it (worker_host.hpp reads it from its environment); every
+// field is optional. Stored with each attempt.
+struct WorkerHost {
+    std::optional<std::int64_t> slurm_job_id;         // SLURM_JOB_ID
+    std::optional<std::int64_t> slurm_array_job_id;   // SLURM_ARRAY_JOB_ID
+    std::optional<std::int64_t> slurm_array_task_id;  // SLURM_ARRAY_TASK_ID
+    std::optional<std::int64_t> cpus;                 // CPUs it may use
+    std::optional<std::int64_t> memory_bytes;         // memory it may use
+};
+// The bounds a server accepts (the readers refuse values outside them).
+inline constexpr std::int64_t kMaxSlurmId = 4'294'967'295;       // Slurm ids are 32-bit unsigned
+inline constexpr std::int64_t kMaxWorkerCpus = 1'000'000;
+inline constexpr std::int64_t kMaxWorkerMemoryBytes = 1ll << 60;  // an exbibyte
+
 struct WorkerIdentity {
     std::string worker_id;              // unique per worker process
     std::string host;
     std::string engine_version;         // git hash of the worker's build
+    WorkerHost machine = {};
 };
+
+// A job's checkpoint as the engine wrote it, travelling through a server (POST
+// /api/worker/checkpoint) so that the next attempt may run on another machine.
+struct CheckpointBlob {
+    std::string content;
+    std::string sha256;                 // of content, hex
+    std::uint64_t size_bytes = 0;
+};
+// A stored checkpoint, as a claim announces it: what the claimer will download.
+struct CheckpointInfo {
+    std::string sha256;
+    std::uint64_t size_bytes = 0;
+};
+// Above this a checkpoint is refused (ApiConfig::max_checkpoint_bytes). A thesis-scale case
+// (about 124 000 particles) checkpoints to well under it.
+inline constexpr std::uint64_t kDefaultMaxCheckpointBytes = 256ull << 20;
 
 struct Claim {
     std::int64_t job_id = 0;
@@ -47,6 +78,7 @@ struct Claim {
     double lease_s = 0.0;
     nlohmann::json case_json;           // silo::case_to_json of the case to run
     std::string checkpoint_name;        // file name inside the worker's checkpoint directory
+    std::optional<CheckpointInfo> checkpoint;   // the job's uploaded checkpoint, if any
 };
 
 struct ProgressReport {
@@ -101,6 +133,13 @@ public:
     // content does not match its hash or declared size.
     LeaseOutcome store_vtk(const std::string& lease_token, const VtkArchive& archive, std::uint64_t max_bytes,
                            bool* kept = nullptr);
+    // Keeps the job's checkpoint for the attempt that holds the lease, replacing any earlier
+    // one. Throws ServiceError: payload_too_large (field "body") over max_bytes, bad_request
+    // ("X-Granary-Sha256", "X-Granary-Size-Bytes") when the content does not match its hash or size.
+    LeaseOutcome store_checkpoint(const std::string& lease_token, const CheckpointBlob& checkpoint,
+                                  std::uint64_t max_bytes);
+    // The checkpoint of the job this lease holds (nullopt in `blob` when there is none).
+    LeaseOutcome fetch_checkpoint(const std::string& lease_token, std::optional<CheckpointBlob>& blob);
     // Records a failure: retried after a back-off, or failed for good when deterministic or
     // out of retries.
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic);

@@ -44,6 +44,11 @@ void apply_config_file(const std::string& path, ServerConfig& c) {
             c.api.max_vtk_bytes = static_cast<std::uint64_t>(*v);
         else
             c.api.max_vtk_bytes = std::min<std::uint64_t>(c.api.max_vtk_bytes, c.api.max_body_bytes);
+        // A checkpoint is a request body too (POST /api/worker/checkpoint).
+        if (auto v = r.optional_integer("max_checkpoint_bytes"))
+            c.api.max_checkpoint_bytes = static_cast<std::uint64_t>(*v);
+        else
+            c.api.max_checkpoint_bytes = std::min<std::uint64_t>(c.api.max_checkpoint_bytes, c.api.max_body_bytes);
         http::Limits& h = c.http;
         if (auto v = r.optional_number("header_timeout_s")) h.header_timeout_s = *v;
         if (auto v = r.optional_number("body_timeout_s")) h.body_timeout_s = *v;
@@ -84,7 +89,7 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     app.add_option("--config", config_file,
                    "JSON settings: db, host, port, token, protect_reads, threads, lease_s, max_failures,\n"
                    "max_lost_attempts, retry_backoff_s, max_particle_steps, max_study_bytes, max_body_bytes,\n"
-                   "max_mesh_bytes, max_vtk_bytes, and the connection limits (server/API.md, Limits): header_timeout_s,\n"
+                   "max_mesh_bytes, max_vtk_bytes, max_checkpoint_bytes, and the connection limits (server/API.md, Limits): header_timeout_s,\n"
                    "body_timeout_s, write_timeout_s, keep_alive_idle_s, max_keep_alive_requests,\n"
                    "max_request_line_bytes, max_header_bytes, max_header_count, max_connections,\n"
                    "max_connections_per_client, worker_threads, max_queued_requests")
@@ -138,6 +143,8 @@ ServerConfig load_server_config(const std::vector<std::string>& args) {
     check(c.api.meshes.max_mesh_bytes >= 84 && c.api.meshes.max_mesh_bytes <= c.api.max_body_bytes,
           "need 84 <= max_mesh_bytes <= max_body_bytes");
     check(c.api.max_vtk_bytes <= c.api.max_body_bytes, "need 0 <= max_vtk_bytes <= max_body_bytes");
+    check(c.api.max_checkpoint_bytes >= 1024 && c.api.max_checkpoint_bytes <= c.api.max_body_bytes,
+          "need 1024 <= max_checkpoint_bytes <= max_body_bytes");
     const http::Limits& h = c.http;
     auto seconds_ok = [](double s) { return s > 0 && s <= 3600; };
     check(seconds_ok(h.header_timeout_s), "header_timeout_s must be in (0, 3600]");

@@ -12,6 +12,7 @@
 
 #include "command_line.hpp"
 #include "diagnosis_service.hpp"
+#include "file_system_check.hpp"
 #include "http/http_server.hpp"
 #include "http_api.hpp"
 #include "server_config.hpp"
@@ -43,6 +44,10 @@ int main(int argc, char** argv) {
             if (auto* server = serving.load()) server->stop();
         });
 
+        // SQLite on NFS and its kin is not safe: refused before the file is opened.
+        check_database_file_system(config.db_path, [](const std::string& line) {
+            std::fprintf(stderr, "granary-server: warning: %s\n", line.c_str());
+        });
         HttpApi api(config.db_path, config.api);   // opens the database and applies migrations
         http::Router router;
         api.install(router);

@@ -28,6 +28,7 @@ const char* const kStates[] = {"queued", "running", "done", "failed", "cancelled
 
 json nullable(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 json nullable(const std::optional<std::string>& v) { return v ? json(*v) : json(nullptr); }
+json nullable(const std::optional<std::int64_t>& v) { return v ? json(*v) : json(nullptr); }
 
 // The study's overall state, from its job counts.
 std::string study_state(const json& counts) {
@@ -238,10 +239,17 @@ json StudyCatalog::job(std::int64_t job_id) {
         json attempts = json::array();
         Statement a = store_.prepare(
             "SELECT number, state, worker_id, host, engine_version, resumed_from_checkpoint, started_at,"
-            " heartbeat_at, ended_at, error FROM attempts WHERE job_id = ? ORDER BY number");
+            " heartbeat_at, ended_at, error, slurm_job_id, slurm_array_job_id, slurm_array_task_id, cpus,"
+            " memory_bytes FROM attempts WHERE job_id = ? ORDER BY number");
         a.bind(job_id);
         while (a.step())
             attempts.push_back({{"number", a.integer(0)},
+                                {"slurm", a.opt_integer(10) ? json{{"job_id", *a.opt_integer(10)},
+                                                                   {"array_job_id", nullable(a.opt_integer(11))},
+                                                                   {"array_task_id", nullable(a.opt_integer(12))}}
+                                                            : json(nullptr)},
+                                {"cpus", nullable(a.opt_integer(13))},
+                                {"memory_bytes", nullable(a.opt_integer(14))},
                                 {"state", a.text(1)},
                                 {"lost", a.text(1) == "lease_expired"},   // its worker vanished; not a failure
                                 {"worker_id", a.text(2)},
@@ -254,6 +262,15 @@ json StudyCatalog::job(std::int64_t job_id) {
                                 {"error", nullable(a.opt_text(9))}});
         out["attempts"] = attempts;
         add_job_vtk(store_, job_id, out);
+        Statement k = store_.prepare(
+            "SELECT c.size_bytes, c.sha256, c.stored_at, a.number FROM job_checkpoints c"
+            " JOIN attempts a ON a.id = c.attempt_id WHERE c.job_id = ?");
+        k.bind(job_id);
+        out["checkpoint"] = k.step() ? json{{"size_bytes", k.integer(0)},
+                                            {"sha256", k.text(1)},
+                                            {"stored_at", iso8601(k.real(2))},
+                                            {"attempt", k.integer(3)}}
+                                     : json(nullptr);   // none uploaded, or the job is done
 
         Statement p = store_.prepare(
             "SELECT phase, fraction_done, simulated_time_s, particles_inside, eta_s, updated_at FROM progress"

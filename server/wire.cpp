@@ -9,8 +9,31 @@ namespace granary::server::wire {
 
 using nlohmann::json;
 
+namespace {
+
+// An optional integer field within [low, high]: the worker's environment is data.
+std::optional<std::int64_t> bounded(FieldReader& r, const std::string& key, std::int64_t low, std::int64_t high) {
+    std::optional<std::int64_t> v = r.optional_integer(key);
+    if (v && (*v < low || *v > high))
+        throw bad_request(r.where(key), "must be an integer from " + std::to_string(low) + " to " + std::to_string(high));
+    return v;
+}
+
+void put(json& j, const char* key, const std::optional<std::int64_t>& v) {
+    if (v) j[key] = *v;
+}
+
+}  // namespace
+
 json to_json(const WorkerIdentity& who) {
-    return {{"worker_id", who.worker_id}, {"host", who.host}, {"engine_version", who.engine_version}};
+    json j{{"worker_id", who.worker_id}, {"host", who.host}, {"engine_version", who.engine_version}};
+    const WorkerHost& m = who.machine;
+    put(j, "slurm_job_id", m.slurm_job_id);
+    put(j, "slurm_array_job_id", m.slurm_array_job_id);
+    put(j, "slurm_array_task_id", m.slurm_array_task_id);
+    put(j, "cpus", m.cpus);
+    put(j, "memory_bytes", m.memory_bytes);
+    return j;
 }
 
 WorkerIdentity identity_from(FieldReader& body) {
@@ -18,6 +41,12 @@ WorkerIdentity identity_from(FieldReader& body) {
     who.worker_id = body.string("worker_id", 200);
     who.host = body.string("host", 255);
     who.engine_version = body.string("engine_version", 100);
+    WorkerHost& m = who.machine;
+    m.slurm_job_id = bounded(body, "slurm_job_id", 1, kMaxSlurmId);
+    m.slurm_array_job_id = bounded(body, "slurm_array_job_id", 1, kMaxSlurmId);
+    m.slurm_array_task_id = bounded(body, "slurm_array_task_id", 0, kMaxSlurmId);
+    m.cpus = bounded(body, "cpus", 1, kMaxWorkerCpus);
+    m.memory_bytes = bounded(body, "memory_bytes", 1, kMaxWorkerMemoryBytes);
     return who;
 }
 
@@ -29,7 +58,9 @@ json to_json(const Claim& c) {
             {"lease_token", c.lease_token},
             {"lease_s", c.lease_s},
             {"case", c.case_json},
-            {"checkpoint_name", c.checkpoint_name}};
+            {"checkpoint_name", c.checkpoint_name},
+            {"checkpoint", c.checkpoint ? json{{"sha256", c.checkpoint->sha256}, {"size_bytes", c.checkpoint->size_bytes}}
+                                        : json(nullptr)}};
 }
 
 Claim claim_from_json(const json& j) {
@@ -43,6 +74,16 @@ Claim claim_from_json(const json& j) {
     c.lease_s = r.number("lease_s");
     c.case_json = r.object("case");
     c.checkpoint_name = r.string("checkpoint_name", 255);
+    if (r.present("checkpoint")) {
+        FieldReader k(r.object("checkpoint"), "/checkpoint");
+        CheckpointInfo info;
+        info.sha256 = k.string("sha256", 64);
+        const std::int64_t size = k.integer("size_bytes");
+        if (size < 1) throw bad_request(k.where("size_bytes"), "must be positive");
+        info.size_bytes = static_cast<std::uint64_t>(size);
+        k.finish();
+        c.checkpoint = info;
+    }
     r.finish();
     return c;
 }

@@ -7,6 +7,8 @@
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -58,8 +60,14 @@ const char* engine_version() { return granary_commit(); }
 // One claimed job in flight: the runner on the calling thread, heartbeats on a second one.
 class Worker::JobRun {
 public:
-    JobRun(Worker& worker, const Claim& claim, bool resumed)
-        : worker_(worker), claim_(claim), resumed_(resumed) {
+    // checkpoint: the engine's checkpoint file; when the source keeps checkpoints, each new one
+    // the engine writes is uploaded between heartbeats.
+    JobRun(Worker& worker, const Claim& claim, bool resumed, std::string checkpoint)
+        : worker_(worker), claim_(claim), resumed_(resumed), checkpoint_(std::move(checkpoint)) {
+        if (!checkpoint_.empty() && worker_.source_.keeps_checkpoints()) {
+            upload_checkpoints_ = true;
+            uploaded_ = checkpoint_time();   // one resumed from is on the source already
+        }
         double lease = claim.lease_s > 0 ? claim.lease_s : 30.0;
         // Often enough to keep the lease with margin and to pass progress on while it is fresh.
         heartbeat_every_s_ = worker.options_.heartbeat_every_s > 0
@@ -83,6 +91,13 @@ public:
         progress_ = wire::progress_report(p, resumed_);
     }
 
+    // After finish(): hands the latest checkpoint to the source if it has not got it yet.
+    // Returns true when the source holds the checkpoint the run last wrote.
+    bool upload_latest_checkpoint() {
+        if (!upload_checkpoints_) return false;
+        return upload_if_new();
+    }
+
     const std::atomic<bool>* stop_flag() const { return &stop_run_; }
     bool lease_lost() const { return lease_lost_; }
     const std::string& lost_reason() const { return lost_reason_; }
@@ -93,6 +108,7 @@ private:
         auto next_beat = clock::now();   // the first beat at once: it reports a resume early
         auto next_log = clock::now() + std::chrono::duration_cast<clock::duration>(
                                            std::chrono::duration<double>(worker_.options_.progress_log_every_s));
+        auto next_upload_check = clock::now();
         std::unique_lock lock(mutex_);
         while (!finished_) {
             // The runner watches one flag; fold the worker's stop request into it promptly.
@@ -105,6 +121,12 @@ private:
                 lock.lock();
                 next_beat = clock::now() + std::chrono::duration_cast<clock::duration>(
                                                std::chrono::duration<double>(heartbeat_every_s_));
+            }
+            if (upload_checkpoints_ && !stop_run_ && now >= next_upload_check) {
+                lock.unlock();
+                upload_if_new();
+                lock.lock();
+                next_upload_check = clock::now() + std::chrono::seconds(1);
             }
             if (worker_.options_.progress_log_every_s > 0 && now >= next_log && progress_) {
                 char line[160];
@@ -119,6 +141,49 @@ private:
                                      std::chrono::duration<double>(worker_.options_.progress_log_every_s));
             }
             wake_.wait_for(lock, std::chrono::milliseconds(50));
+        }
+    }
+
+    std::optional<fs::file_time_type> checkpoint_time() const {
+        std::error_code ec;
+        auto t = fs::last_write_time(checkpoint_, ec);
+        if (ec) return std::nullopt;
+        return t;
+    }
+
+    // The engine replaces its checkpoint file by a rename, so a file opened here is always whole.
+    bool upload_if_new() {
+        const auto written = checkpoint_time();
+        if (!written) return false;
+        if (uploaded_ && *uploaded_ == *written) return true;
+        const std::string label = job_label(claim_);
+        try {
+            std::ifstream in(checkpoint_, std::ios::binary);
+            std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            if (!in.good() && !in.eof()) throw std::runtime_error("cannot read " + checkpoint_);
+            CheckpointBlob blob{std::move(content), "", 0};
+            blob.size_bytes = blob.content.size();
+            blob.sha256 = sha256_hex(blob.content);
+            const auto started = std::chrono::steady_clock::now();
+            LeaseOutcome out;
+            if (!worker_.report("checkpoint upload",
+                                [&] { out = worker_.source_.store_checkpoint(claim_.lease_token, blob); }))
+                return false;
+            if (!out.held) {
+                worker_.log(label + ": checkpoint refused, " + out.reason);
+                return false;
+            }
+            uploaded_ = written;
+            char line[160];
+            std::snprintf(line, sizeof line, ": checkpoint uploaded (%llu bytes, %.2f s)",
+                          static_cast<unsigned long long>(blob.size_bytes),
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+            worker_.log(label + line);
+            return true;
+        } catch (const std::exception& e) {
+            worker_.log(label + ": checkpoint not uploaded: " + e.what());
+            uploaded_ = written;   // the same file would fail the same way; the next one is tried
+            return false;
         }
     }
 
@@ -142,6 +207,9 @@ private:
     Worker& worker_;
     Claim claim_;
     bool resumed_;
+    std::string checkpoint_;
+    bool upload_checkpoints_ = false;
+    std::optional<fs::file_time_type> uploaded_;   // the checkpoint file's time when last handed over
     double heartbeat_every_s_;
     std::atomic<bool> stop_run_{false};
     std::atomic<bool> lease_lost_{false};
@@ -284,6 +352,46 @@ void Worker::hand_over_vtk(const Claim& claim, const fs::path& series_dir, const
     }
 }
 
+// The job's checkpoint from the source, into `path` (whole or not at all). A checkpoint already
+// here with the same hash is used as it is. One that cannot be fetched or does not match its hash
+// is not used: the run goes on from a local checkpoint or from the start, which gives the same
+// result, only later.
+void Worker::fetch_checkpoint(const Claim& claim, const std::string& path) {
+    const std::string label = job_label(claim);
+    const std::string& expected = claim.checkpoint->sha256;
+    {
+        std::ifstream in(path, std::ios::binary);
+        if (in) {
+            std::string local((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            if (sha256_hex(local) == expected) return;
+        }
+    }
+    try {
+        std::optional<CheckpointBlob> blob;
+        LeaseOutcome out = source_.fetch_checkpoint(claim.lease_token, blob);
+        if (!out.held || !blob) {
+            log(label + ": the announced checkpoint could not be fetched" + (out.held ? "" : ": " + out.reason));
+            return;
+        }
+        if (sha256_hex(blob->content) != expected) {
+            log(label + ": the fetched checkpoint does not match its SHA-256 " + expected + "; not used");
+            return;
+        }
+        const std::string tmp = path + ".fetched";
+        {
+            std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
+            file.write(blob->content.data(), static_cast<std::streamsize>(blob->content.size()));
+            file.flush();
+            if (!file) throw std::runtime_error("cannot write " + tmp);
+        }
+        fs::rename(tmp, path);
+        log(label + ": fetched its checkpoint (" + std::to_string(blob->content.size()) + " bytes) from " +
+            source_.describe());
+    } catch (const std::exception& e) {
+        log(label + ": checkpoint not fetched: " + e.what());
+    }
+}
+
 void Worker::execute(const Claim& claim) {
     const std::string label = job_label(claim);
     std::string checkpoint;
@@ -292,6 +400,7 @@ void Worker::execute(const Claim& claim) {
         fs::create_directories(options_.checkpoint_dir, ec);
         checkpoint = (fs::path(options_.checkpoint_dir) / claim.checkpoint_name).string();
     }
+    if (!checkpoint.empty() && claim.checkpoint && source_.keeps_checkpoints()) fetch_checkpoint(claim, checkpoint);
     bool resumed = !checkpoint.empty() && fs::exists(checkpoint);
     log(label + (resumed ? ": resuming from checkpoint " + checkpoint : ": started"));
 
@@ -311,7 +420,7 @@ void Worker::execute(const Claim& claim) {
         return;
     }
 
-    JobRun run(*this, claim, resumed);
+    JobRun run(*this, claim, resumed, checkpoint);
     silo::RunHooks hooks;
     hooks.on_progress = [&run](const silo::RunProgress& p) { run.on_progress(p); };
     hooks.progress_every_s = options_.progress_every_s;
@@ -366,9 +475,15 @@ void Worker::execute(const Claim& claim) {
             ++stats_.lost;
             return;
         }
+        // The checkpoint goes to the source first: the next attempt may run on another machine.
+        const bool handed_over = run.upload_latest_checkpoint();
         LeaseOutcome out;
-        report("release", [&] { out = source_.release(claim.lease_token); });
+        const bool released = report("release", [&] { out = source_.release(claim.lease_token); });
         log(label + ": interrupted and checkpointed; released to the queue");
+        if (handed_over && released && out.held) {
+            std::error_code ec;
+            fs::remove(checkpoint, ec);   // the source holds it; a copy here would only go stale
+        }
         ++stats_.released;
     } catch (const std::invalid_argument& e) {   // StudyError, DataError: the case itself is bad
         run.finish();

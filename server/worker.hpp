@@ -54,6 +54,7 @@ private:
     class JobRun;
     void execute(const Claim& claim);
     void resolve_meshes(silo::SiloCase& c);
+    void fetch_checkpoint(const Claim& claim, const std::string& path);
     void hand_over_vtk(const Claim& claim, const std::filesystem::path& series_dir, const std::string& series_name);
     template <class Fn>
     bool report(const char* what, Fn&& call);   // retries while the source is unavailable

@@ -4,10 +4,12 @@
 #include <cstdio>
 #include <memory>
 
+#include "file_system_check.hpp"
 #include "http_job_source.hpp"
 #include "local_job_source.hpp"
 #include "stop_signals.hpp"
 #include "store.hpp"
+#include "worker_host.hpp"
 
 namespace granary::server {
 
@@ -40,6 +42,7 @@ void add_worker_options(CLI::App& app, WorkerCommandLine& w) {
     app.add_flag("--once", w.options.exit_when_drained,
                  "exit once no job is queued or running (a dead worker's job is waited for)");
     cli::add_integer(app, "--max-jobs", w.options.max_jobs, 0, 1'000'000'000, "exit after N jobs (0: no limit)");
+    cli::add_integer(app, "--study", w.study_id, 0, 1'000'000'000'000, "claim only this study's jobs (0: any)");
     app.add_option("--worker-id", w.worker_id, "name in provenance and logs, 1-200 characters (default host:pid:random)")
         ->type_name("ID")
         ->check([](const std::string& id) {
@@ -55,7 +58,15 @@ int run_worker(const std::string& program, WorkerCommandLine w, const CaseRunner
         if (w.checkpoint_dir.empty())
             w.checkpoint_dir = !w.db.empty() ? checkpoint_dir_for(w.db) : "granary-checkpoints";
         w.options.checkpoint_dir = w.checkpoint_dir;
-        WorkerIdentity who{w.worker_id.empty() ? make_worker_id() : w.worker_id, host_name(), engine_version()};
+        WorkerIdentity who{w.worker_id.empty() ? make_worker_id() : w.worker_id, host_name(), engine_version(), {}};
+        who.machine = worker_host_from_environment(
+            [&](const std::string& line) { std::fprintf(stderr, "%s: %s\n", program.c_str(), line.c_str()); });
+        const std::optional<std::int64_t> study =
+            w.study_id > 0 ? std::optional<std::int64_t>(w.study_id) : std::nullopt;
+        if (!w.db.empty())
+            check_database_file_system(w.db, [&](const std::string& line) {
+                std::fprintf(stderr, "%s: warning: %s\n", program.c_str(), line.c_str());
+            });
 
         std::atomic<bool> stop{false};
         StopSignals signals([&] {
@@ -64,10 +75,10 @@ int run_worker(const std::string& program, WorkerCommandLine w, const CaseRunner
         });
         std::unique_ptr<JobSource> source;
         if (!w.db.empty())
-            source = std::make_unique<LocalJobSource>(w.db, w.queue);
+            source = std::make_unique<LocalJobSource>(w.db, w.queue, study);
         else
             source = std::make_unique<HttpJobSource>(
-                w.server_url, !w.token.empty() ? w.token : cli::env("GRANARY_TOKEN").value_or(""));
+                w.server_url, !w.token.empty() ? w.token : cli::env("GRANARY_TOKEN").value_or(""), 60.0, study);
 
         std::fprintf(stderr, "%s %s: worker %s on %s\n", program.c_str(), engine_version(), who.worker_id.c_str(),
                      source->describe().c_str());

@@ -13,6 +13,7 @@ namespace granary::server {
 // What the worker's options set; defaults are the documented ones.
 struct WorkerCommandLine {
     std::string db, server_url, token, checkpoint_dir, worker_id;
+    long long study_id = 0;   // 0: any study
     QueueConfig queue;      // with --db
     WorkerOptions options;
 };
