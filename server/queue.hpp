@@ -67,7 +67,7 @@ struct CheckpointInfo {
 };
 // Above this a checkpoint is refused (ApiConfig::max_checkpoint_bytes). A thesis-scale case
 // (about 124 000 particles) checkpoints to well under it.
-inline constexpr std::uint64_t kDefaultMaxCheckpointBytes = 256ull << 20;
+inline constexpr std::uint64_t kDefaultMaxCheckpointBytes = 64ull << 20;
 
 struct Claim {
     std::int64_t job_id = 0;

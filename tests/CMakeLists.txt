@@ -47,3 +47,14 @@ add_test(NAME WebPage.BrowserSeesProgressResultsPlotsMeasuredDataAndTokenPrompts
                  --server $<TARGET_FILE:granary-server> --worker $<TARGET_FILE:granary-worker>
                  --screenshots ${CMAKE_CURRENT_BINARY_DIR}/web-screenshots)
 set_tests_properties(WebPage.BrowserSeesProgressResultsPlotsMeasuredDataAndTokenPrompts PROPERTIES TIMEOUT 600)
+
+# Workers on a real Slurm cluster of one node that the test starts and stops itself
+# (tests/slurm/slurm_cluster_test.py): granary slurm submit, scancel of a task mid-run, the job
+# finished by another task from the checkpoint it uploaded. Exit 77 (skipped) only where Slurm
+# cannot start: not root, or the slurm-wlm and munge packages missing.
+add_test(NAME Slurm.CancelledArrayTaskIsFinishedByAnotherFromItsUploadedCheckpoint
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_cluster_test.py
+                 --server $<TARGET_FILE:granary-server> --worker $<TARGET_FILE:granary-worker>
+                 --client $<TARGET_FILE:granary>)
+set_tests_properties(Slurm.CancelledArrayTaskIsFinishedByAnotherFromItsUploadedCheckpoint
+                     PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS service)
