@@ -41,3 +41,4 @@ install(TARGETS granary granary-server granary-worker RUNTIME DESTINATION ${CMAK
 install(DIRECTORY schema/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/schema)
 install(DIRECTORY studies/ DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/studies)
 install(FILES README.md server/API.md LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/granary)
+install(PROGRAMS scripts/slurm/granary-workers.sbatch DESTINATION ${CMAKE_INSTALL_DATADIR}/granary/slurm)

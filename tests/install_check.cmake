@@ -14,7 +14,8 @@ if(NOT migrations OR NOT studies)
 endif()
 set(expected bin/granary bin/granary-server bin/granary-worker
              share/granary/schema/study-format.md share/granary/schema/study.schema.json
-             share/doc/granary/README.md share/doc/granary/API.md share/doc/granary/LICENSE)
+             share/doc/granary/README.md share/doc/granary/API.md share/doc/granary/LICENSE
+             share/granary/slurm/granary-workers.sbatch)
 foreach(m ${migrations})
   list(APPEND expected share/granary/${m})
 endforeach()
