@@ -28,7 +28,7 @@ struct ApiConfig {
     bool protect_reads = false;                 // reads need the token from loopback too (reverse proxy)
     double max_particle_steps = silo::kDefaultMaxParticleSteps;   // per case, at submission
     std::size_t max_study_bytes = 1 << 20;      // POST /api/studies
-    std::size_t max_body_bytes = 64 << 20;      // any request; results carry whole time series
+    std::size_t max_body_bytes = 160 << 20;     // any request: it carries checkpoints and whole time series
     std::uint64_t max_vtk_bytes = kDefaultMaxVtkBytes;   // a job's VTK series; over it only its size is kept
     std::uint64_t max_checkpoint_bytes = kDefaultMaxCheckpointBytes;   // a job's uploaded checkpoint; over it refused
     MeshLimits meshes;                          // POST /api/meshes and inline meshes of a study

@@ -207,7 +207,7 @@ LeaseOutcome JobQueue::complete(const std::string& lease_token, const silo::Silo
             .bind(now, now, held->attempt_id)
             .run();
         ResultStore(store_).save(held->job_id, held->attempt_id, result);
-        store_.prepare("DELETE FROM job_checkpoints WHERE job_id = ?").bind(held->job_id).run();   // nothing to resume
+        drop_checkpoint_in_transaction(held->job_id);   // nothing left to resume
         // Upsert: a job quicker than its first heartbeat has no progress row yet.
         store_
             .prepare("INSERT INTO progress (job_id, attempt_id, phase, fraction_done, simulated_time_s,"
@@ -312,6 +312,7 @@ LeaseOutcome JobQueue::fail(const std::string& lease_token, const std::string& e
         store_.prepare("UPDATE attempts SET state = 'failed', ended_at = ?, error = ? WHERE id = ?")
             .bind(now, message, held->attempt_id)
             .run();
+        if (final) drop_checkpoint_in_transaction(held->job_id);
         return {true, "", state};
     });
 }
@@ -383,12 +384,20 @@ int JobQueue::requeue_expired_in_transaction(double now) {
         store_.prepare("UPDATE attempts SET state = 'lease_expired', ended_at = ?, error = ? WHERE id = ?")
             .bind(now, message, e.attempt_id)
             .run();
+        if (final) drop_checkpoint_in_transaction(e.job_id);
     }
     return static_cast<int>(expired.size());
 }
 
+// An uploaded checkpoint is kept only while the job may still run: a retry of a failed or
+// cancelled job starts it again from the beginning (the same result, later).
+void JobQueue::drop_checkpoint_in_transaction(std::int64_t job_id) {
+    store_.prepare("DELETE FROM job_checkpoints WHERE job_id = ?").bind(job_id).run();
+}
+
 void JobQueue::cancel_in_transaction(std::int64_t job_id, const std::string& state,
                                      std::optional<std::int64_t> attempt, double now) {
+    drop_checkpoint_in_transaction(job_id);
     store_
         .prepare("UPDATE jobs SET state = 'cancelled', lease_token = NULL, lease_expires_at = NULL,"
                  " last_error = 'cancelled by user', error_kind = 'cancelled', finished_at = ?, updated_at = ?"

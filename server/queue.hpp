@@ -65,9 +65,10 @@ struct CheckpointInfo {
     std::string sha256;
     std::uint64_t size_bytes = 0;
 };
-// Above this a checkpoint is refused (ApiConfig::max_checkpoint_bytes). A thesis-scale case
-// (about 124 000 particles) checkpoints to well under it.
-inline constexpr std::uint64_t kDefaultMaxCheckpointBytes = 64ull << 20;
+// Above this a checkpoint is refused (ApiConfig::max_checkpoint_bytes): a settled bed checkpoints
+// to about 460 bytes per particle, so a thesis-scale case (about 124 000 particles) to about
+// 60 MB; this leaves room for beds with more contacts per particle.
+inline constexpr std::uint64_t kDefaultMaxCheckpointBytes = 160ull << 20;
 
 struct Claim {
     std::int64_t job_id = 0;
@@ -178,6 +179,7 @@ private:
     void cancel_in_transaction(std::int64_t job_id, const std::string& state, std::optional<std::int64_t> attempt,
                                double now);
     void requeue_in_transaction(std::int64_t job_id, double now);
+    void drop_checkpoint_in_transaction(std::int64_t job_id);
     int cancel_open_jobs(const std::string& where, std::int64_t id);   // in the caller's transaction
     double backoff_after(int failures) const;
     const std::string& instance_id();

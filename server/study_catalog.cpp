@@ -270,7 +270,7 @@ json StudyCatalog::job(std::int64_t job_id) {
                                             {"sha256", k.text(1)},
                                             {"stored_at", iso8601(k.real(2))},
                                             {"attempt", k.integer(3)}}
-                                     : json(nullptr);   // none uploaded, or the job is done
+                                     : json(nullptr);   // none uploaded, or the job has ended
 
         Statement p = store_.prepare(
             "SELECT phase, fraction_done, simulated_time_s, particles_inside, eta_s, updated_at FROM progress"

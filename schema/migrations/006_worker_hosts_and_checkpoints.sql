@@ -13,7 +13,8 @@ ALTER TABLE attempts ADD COLUMN memory_bytes INTEGER;
 
 -- The engine's checkpoint of a job as a --server worker uploaded it (POST /api/worker/checkpoint),
 -- the latest one only; the worker that claims the job next downloads it and resumes from it.
--- Deleted when the job is done. bytes is the engine's checkpoint file as written.
+-- Deleted when the job is done, failed for good or cancelled. bytes is the engine's checkpoint
+-- file as written.
 CREATE TABLE job_checkpoints (
     job_id      INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
     attempt_id  INTEGER NOT NULL REFERENCES attempts (id),

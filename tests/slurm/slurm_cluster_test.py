@@ -266,6 +266,12 @@ def main():
         print(f"slurm_cluster_test: SKIPPED: Slurm cannot start here: {reason}", flush=True)
         return SKIP
 
+    # Stopped from outside (ctest, Ctrl-C): still end the cluster and remove the folder.
+    def interrupted(signum, _frame):
+        raise Failure(f"stopped by signal {signum}")
+    signal.signal(signal.SIGTERM, interrupted)
+    signal.signal(signal.SIGINT, interrupted)
+
     folder = tempfile.mkdtemp(prefix="granary-slurm-test-")
     cluster = Cluster(folder)
     server = None
