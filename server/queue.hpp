@@ -66,8 +66,8 @@ struct CheckpointInfo {
     std::uint64_t size_bytes = 0;
 };
 // Above this a checkpoint is refused (ApiConfig::max_checkpoint_bytes): a settled bed checkpoints
-// to about 460 bytes per particle, so a thesis-scale case (about 124 000 particles) to about
-// 60 MB; this leaves room for beds with more contacts per particle.
+// to 460-480 bytes per particle, so a thesis-scale case (about 124 000 particles) to about
+// 60-65 MB; this leaves room for beds with more contacts per particle.
 inline constexpr std::uint64_t kDefaultMaxCheckpointBytes = 160ull << 20;
 
 struct Claim {
