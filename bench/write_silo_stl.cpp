@@ -14,7 +14,6 @@
 #include <iostream>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,16 +21,13 @@
 
 #include "dem/mesh_wall.hpp"
 #include "dem/stl_reader.hpp"
+#include "silo/silo_model.hpp"
 #include "silo/study.hpp"
 #include "command_line.hpp"
 #include "study_loading.hpp"
 
 using granary::dem::Triangle;
 using granary::dem::Vec3;
-
-namespace {
-
-}  // namespace
 
 int main(int argc, char** argv) {
     std::string outdir, study_path, case_name;
@@ -63,12 +59,11 @@ int main(int argc, char** argv) {
         return 1;
     }
 
-    const double r_bin = 0.5 * g.bin_diameter_m;
-    const double r_out = 0.5 * g.outlet_diameter_m;
-    const double angle = g.hopper_angle_deg * std::numbers::pi / 180.0;
-    const double z_out = -(r_bin - r_out) / std::tan(angle);
+    // The layout the analytic walls of a run are built from (build_silo_model).
+    const granary::silo::SiloLayout layout = granary::silo::SiloLayout::from(g);
+    const double r_bin = layout.bin_radius_m, r_out = layout.outlet_radius_m, z_out = layout.outlet_z_m;
     const granary::dem::SiloMesh mesh =
-        granary::dem::make_silo_mesh(r_bin, 0.0, g.bin_height_m, r_out, z_out, facets);
+        granary::dem::make_silo_mesh(r_bin, 0.0, layout.bin_top_z_m, r_out, z_out, facets);
 
     // Outlet disc for the mass-flow counter: a fan, 10 % wider than the outlet so a centre
     // crossing the outlet plane always crosses the disc. Normal +z.
