@@ -8,18 +8,15 @@
 #include "digest.hpp"
 #include "errors.hpp"
 #include "result_store.hpp"
+#include "silo/case_json.hpp"
 #include "silo/study.hpp"
+#include "text_clip.hpp"
 
 namespace granary::server {
 
 namespace {
 
-constexpr std::size_t kMaxErrorLength = 4000;
 constexpr double kClockStepTolerance_s = 1.0;   // smaller differences are read jitter, not a step
-
-std::string clip(const std::string& text) {
-    return text.size() <= kMaxErrorLength ? text : text.substr(0, kMaxErrorLength) + "...";
-}
 
 double finite_or(double x, double fallback) { return std::isfinite(x) ? x : fallback; }
 

@@ -13,8 +13,10 @@
 
 #include "clock.hpp"
 #include "digest.hpp"
+#include "silo/case_json.hpp"
 #include "silo/study.hpp"
 #include "silo/study_meshes.hpp"
+#include "text_clip.hpp"
 #include "ustar.hpp"
 #include "version.hpp"
 #include "wire.hpp"
@@ -28,13 +30,6 @@ namespace granary::server {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr std::size_t kMaxErrorLength = 4000;
-
-std::string clip(std::string text) {
-    if (text.size() > kMaxErrorLength) text = text.substr(0, kMaxErrorLength) + "...";
-    return text;
-}
 
 std::string job_label(const Claim& c) {
     std::string name = c.case_json.is_object() && c.case_json.contains("name") && c.case_json["name"].is_string()
