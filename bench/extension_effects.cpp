@@ -23,10 +23,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/field_table.hpp"
 #include "silo/candidate_effects.hpp"
 #include "silo/diagnosis.hpp"
 #include "silo/study.hpp"
-#include "silo/study_fields.hpp"
 #include "command_line.hpp"
 #include "study_loading.hpp"
 
@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
                 if (v == values.end()) continue;
                 std::string text;
                 for (std::size_t k = 0; k < v->second.size(); ++k)
-                    text += (k ? ", " : "") + e.parameters.at(k).name + " = " + granary::silo::detail::format_number(v->second[k]);
+                    text += (k ? ", " : "") + e.parameters.at(k).name + " = " + granary::analysis::format_number(v->second[k]);
                 runs.push_back({name, e.name, text, e.apply(*base, v->second)});
             }
         }

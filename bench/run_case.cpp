@@ -38,6 +38,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "silo/case_json.hpp"
+#include "silo/result_json.hpp"
 #include "silo/silo_run.hpp"
 #include "silo/study.hpp"
 #include "command_line.hpp"

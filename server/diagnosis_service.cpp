@@ -14,6 +14,7 @@
 #include "local_job_source.hpp"
 #include "measured_catalog.hpp"
 #include "result_store.hpp"
+#include "silo/case_json.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
 #include "worker.hpp"

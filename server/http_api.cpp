@@ -15,6 +15,7 @@
 #include "measured_catalog.hpp"
 #include "metrics.hpp"
 #include "results_report.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
 #include "web_views.hpp"

@@ -2,6 +2,7 @@
 
 #include <httplib.h>
 
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "wire.hpp"
 

@@ -1,94 +1,70 @@
 #pragma once
-// Strict reading of a JSON object from a request: typed getters that name the offending field
-// (as a JSON pointer) and finish(), which rejects any key that was not read.
-#include <cmath>
+// Request bodies: the engine's strict object reader (analysis/field_table.hpp) with its refusals
+// as bad_request, and the parsing of a body into JSON.
 #include <cstdint>
 #include <optional>
-#include <set>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/field_table.hpp"
 #include "errors.hpp"
 
 namespace granary::server {
 
+// analysis::ObjectReader whose DataError reaches the caller as ServiceError (bad_request), the
+// error every request handler maps to its response.
 class FieldReader {
-public:
-    FieldReader(const nlohmann::json& object, std::string path) : object_(object), path_(std::move(path)) {
-        if (!object_.is_object()) throw bad_request(path_.empty() ? "/" : path_, "must be a JSON object");
+    template <class Read>
+    static std::invoke_result_t<Read> as_bad_request(Read&& read) {
+        try {
+            return read();
+        } catch (const analysis::DataError& e) {
+            throw bad_request(e.field, e.reason);
+        }
     }
+
+public:
+    FieldReader(const nlohmann::json& object, std::string path)
+        : reader_(as_bad_request([&] { return analysis::ObjectReader(object, std::move(path)); })) {}
 
     std::string string(const std::string& key, std::size_t max_length = 4096) {
-        const auto& v = require(key);
-        if (!v.is_string()) throw bad_request(where(key), "must be a string");
-        auto s = v.get<std::string>();
-        if (s.size() > max_length)
-            throw bad_request(where(key), "longer than " + std::to_string(max_length) + " characters");
-        return s;
+        return as_bad_request([&] { return reader_.string(key, max_length); });
     }
     std::optional<std::string> optional_string(const std::string& key, std::size_t max_length = 4096) {
-        if (!present(key)) return std::nullopt;
-        return string(key, max_length);
+        return as_bad_request([&] { return reader_.optional_string(key, max_length); });
     }
     double number(const std::string& key) {
-        const auto& v = require(key);
-        if (!v.is_number()) throw bad_request(where(key), "must be a number");
-        double d = v.get<double>();
-        if (!std::isfinite(d)) throw bad_request(where(key), "must be finite");
-        return d;
+        return as_bad_request([&] { return reader_.number(key); });
     }
-    std::optional<double> optional_number(const std::string& key) {   // absent or null: nullopt
-        if (!present(key)) return std::nullopt;
-        return number(key);
+    std::optional<double> optional_number(const std::string& key) {
+        return as_bad_request([&] { return reader_.optional_number(key); });
     }
     std::int64_t integer(const std::string& key) {
-        const auto& v = require(key);
-        if (!v.is_number_integer()) throw bad_request(where(key), "must be an integer");
-        if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX))
-            throw bad_request(where(key), "out of range");
-        return v.get<std::int64_t>();
+        return as_bad_request([&] { return reader_.integer(key); });
     }
     std::optional<std::int64_t> optional_integer(const std::string& key) {
-        if (!present(key)) return std::nullopt;
-        return integer(key);
+        return as_bad_request([&] { return reader_.optional_integer(key); });
     }
     bool boolean(const std::string& key) {
-        const auto& v = require(key);
-        if (!v.is_boolean()) throw bad_request(where(key), "must be true or false");
-        return v.get<bool>();
+        return as_bad_request([&] { return reader_.boolean(key); });
     }
     std::optional<bool> optional_boolean(const std::string& key) {
-        if (!present(key)) return std::nullopt;
-        return boolean(key);
+        return as_bad_request([&] { return reader_.optional_boolean(key); });
     }
     const nlohmann::json& object(const std::string& key) {
-        const auto& v = require(key);
-        if (!v.is_object()) throw bad_request(where(key), "must be a JSON object");
-        return v;
+        return as_bad_request([&]() -> const nlohmann::json& { return reader_.object(key); });
     }
-    bool present(const std::string& key) {
-        read_.insert(key);
-        return object_.contains(key) && !object_.at(key).is_null();
-    }
-    std::string where(const std::string& key) const { return path_ + "/" + key; }
-
-    // Every key must have been read: unknown fields are mistakes, not extensions.
+    bool present(const std::string& key) { return reader_.present(key); }
+    std::string where(const std::string& key) const { return reader_.where(key); }
     void finish() const {
-        for (const auto& [key, value] : object_.items())
-            if (!read_.count(key)) throw bad_request(where(key), "unknown field");
+        as_bad_request([&] { reader_.finish(); });
     }
 
 private:
-    const nlohmann::json& require(const std::string& key) {
-        read_.insert(key);
-        if (!object_.contains(key) || object_.at(key).is_null()) throw bad_request(where(key), "is required");
-        return object_.at(key);
-    }
-
-    const nlohmann::json& object_;
-    std::string path_;
-    std::set<std::string> read_;
+    analysis::ObjectReader reader_;
 };
 
 // Refuses JSON nested deeper than max_depth before it is parsed: a megabyte of "[[[[" must

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "clock.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 
 namespace granary::server {

@@ -10,6 +10,7 @@
 #include "csv.hpp"
 #include "errors.hpp"
 #include "job_lookup.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "svg_png.hpp"
 

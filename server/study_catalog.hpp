@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mesh_catalog.hpp"
+#include "silo/silo_result.hpp"
 #include "silo/study.hpp"
 #include "store.hpp"
 

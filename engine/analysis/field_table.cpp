@@ -1,14 +1,14 @@
-// Value conversions and range checks of the study codec (study_fields.hpp).
+// Value conversions, range checks and the object reader of the strict JSON reader (field_table.hpp).
+#include "analysis/field_table.hpp"
+
 #include <climits>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
-#include "silo/study_fields.hpp"
+namespace granary::analysis {
 
-namespace granary::silo::detail {
-
-void fail(const std::string& where, const std::string& reason) { throw StudyError(where, reason); }
+void fail(const std::string& where, const std::string& reason) { throw DataError(where, reason); }
 
 std::string escape_token(const std::string& key) {
     std::string out;
@@ -27,32 +27,6 @@ std::string format_number(double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.6g", v);
     return buf;
-}
-
-const EnumNames<RollingModel>& enum_names(RollingModel) {
-    static const EnumNames<RollingModel> names{{RollingModel::epsd2, "epsd2"},
-                                               {RollingModel::cdt, "cdt"},
-                                               {RollingModel::epsd, "epsd"},
-                                               {RollingModel::none, "none"}};
-    return names;
-}
-
-const EnumNames<SizeDistribution>& enum_names(SizeDistribution) {
-    static const EnumNames<SizeDistribution> names{{SizeDistribution::single, "single"},
-                                                   {SizeDistribution::uniform_diameter, "uniform_diameter"},
-                                                   {SizeDistribution::uniform_volume, "uniform_volume"}};
-    return names;
-}
-
-const EnumNames<MeshUnit>& enum_names(MeshUnit) {
-    static const EnumNames<MeshUnit> names{{MeshUnit::m, "m"}, {MeshUnit::mm, "mm"}};
-    return names;
-}
-
-const EnumNames<FillingProtocol>& enum_names(FillingProtocol) {
-    static const EnumNames<FillingProtocol> names{{FillingProtocol::stream, "stream"},
-                                                  {FillingProtocol::batches, "batches"}};
-    return names;
 }
 
 void decode(const json& j, double& v, const std::string& where, const ReadMode& m) {
@@ -168,38 +142,78 @@ Check<int> between(int lo, int hi) {
     };
 }
 
-// A path would make whoever runs the case open a file of its own host: meshes travel as content.
-void decode(const json& j, std::optional<MeshRef>& v, const std::string& where, const ReadMode& m) {
-    if (j.is_null()) {
-        v.reset();
-        return;
-    }
-    if (j.is_string())
-        fail(where, "a mesh is named by its content, {\"sha256\": \"<64 hex digits>\"[, \"unit\": \"mm\"]}, "
-                    "never by a path (granary submit and granary run upload the file a study file names)");
-    if (!j.is_object()) fail(where, "must be {\"sha256\": ...} or null");
-    MeshRef ref;
-    for (const auto& [key, value] : j.items()) {
-        const std::string at = where + "/" + escape_token(key);
-        if (key == "sha256") {
-            if (!value.is_string() || !is_sha256_hex(value.get<std::string>()))
-                fail(at, "must be the SHA-256 of the STL file: 64 lowercase hex digits");
-            ref.sha256 = value.get<std::string>();
-        } else if (key == "unit") {
-            decode(value, ref.unit, at, m);
-        } else if (key == "path") {
-            fail(at, "a path is read by granary submit and granary run only; send {\"sha256\": ...}");
-        } else {
-            fail(at, "unknown field (a mesh reference has sha256 and unit)");
-        }
-    }
-    if (ref.sha256.empty()) fail(where + "/sha256", "required");
-    v = std::move(ref);
+ObjectReader::ObjectReader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
+    if (!object_.is_object()) fail(path_.empty() ? "/" : path_, "must be an object");
 }
 
-json encode(const std::optional<MeshRef>& v) {
-    if (!v) return nullptr;
-    return {{"sha256", v->sha256}, {"unit", encode(v->unit)}};
+std::string ObjectReader::where(const std::string& key) const { return path_ + "/" + escape_token(key); }
+
+bool ObjectReader::present(const std::string& key) {
+    read_.insert(key);
+    return object_.contains(key) && !object_.at(key).is_null();
 }
 
-}  // namespace granary::silo::detail
+const json& ObjectReader::require(const std::string& key) {
+    if (!present(key)) fail(where(key), "required");
+    return object_.at(key);
+}
+
+std::string ObjectReader::string(const std::string& key, std::size_t max_length) {
+    std::string s;
+    decode(require(key), s, where(key), kCheckedInput);
+    if (s.size() > max_length) fail(where(key), "longer than " + std::to_string(max_length) + " characters");
+    return s;
+}
+
+std::optional<std::string> ObjectReader::optional_string(const std::string& key, std::size_t max_length) {
+    if (!present(key)) return std::nullopt;
+    return string(key, max_length);
+}
+
+double ObjectReader::number(const std::string& key, const Check<double>& check) {
+    double v = 0.0;
+    decode(require(key), v, where(key), kCheckedInput);
+    if (check)
+        if (auto why = check(v)) fail(where(key), *why);
+    return v;
+}
+
+std::optional<double> ObjectReader::optional_number(const std::string& key, const Check<double>& check) {
+    if (!present(key)) return std::nullopt;
+    return number(key, check);
+}
+
+std::int64_t ObjectReader::integer(const std::string& key) {
+    long long v = 0;
+    decode(require(key), v, where(key), kCheckedInput);
+    return v;
+}
+
+std::optional<std::int64_t> ObjectReader::optional_integer(const std::string& key) {
+    if (!present(key)) return std::nullopt;
+    return integer(key);
+}
+
+bool ObjectReader::boolean(const std::string& key) {
+    bool v = false;
+    decode(require(key), v, where(key), kCheckedInput);
+    return v;
+}
+
+std::optional<bool> ObjectReader::optional_boolean(const std::string& key) {
+    if (!present(key)) return std::nullopt;
+    return boolean(key);
+}
+
+const json& ObjectReader::object(const std::string& key) {
+    const json& v = require(key);
+    if (!v.is_object()) fail(where(key), "must be an object");
+    return v;
+}
+
+void ObjectReader::finish() const {
+    for (const auto& [key, value] : object_.items())
+        if (!read_.contains(key)) fail(where(key), "unknown field");
+}
+
+}  // namespace granary::analysis

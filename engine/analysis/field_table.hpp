@@ -1,8 +1,10 @@
 #pragma once
-// Internal to the study code: a small table-driven JSON codec. A Table<T> lists the leaf fields
-// of T by JSON pointer; Codec<T> reads an object against it (rejecting unknown fields, wrong
-// types and out-of-range values, each named by pointer) and writes T back. Study files, case
-// payloads and results all go through it, so every field is read and checked in one place.
+// The strict JSON reader: typed values, range checks, and field tables. A Table<T> lists the
+// leaf fields of T by JSON pointer; Codec<T> reads an object against it (rejecting unknown
+// fields, wrong types and out-of-range values) and writes T back. ObjectReader reads one object
+// key by key, for inputs that are not a struct. Every refusal is a DataError naming the JSON
+// pointer of the field and the reason. Study files, case payloads, results and the server's
+// requests all read through here.
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -16,37 +18,33 @@
 
 #include <nlohmann/json.hpp>
 
-#include "silo/silo_case.hpp"
-#include "silo/silo_result.hpp"
-#include "silo/study.hpp"
+#include "analysis/data_error.hpp"
 
-namespace granary::silo::detail {
+namespace granary::analysis {
 
 using json = nlohmann::json;
 
-[[noreturn]] void fail(const std::string& where, const std::string& reason);
+[[noreturn]] void fail(const std::string& where, const std::string& reason);   // throws DataError
 std::string escape_token(const std::string& key);   // JSON pointer escaping: ~ -> ~0, / -> ~1
 std::string format_number(double v);                // shortest readable form, e.g. 2.16, 3, 1e-05
 
-// Study files are checked strictly; payloads (case, result) only for structure and type, and
-// may carry NaN/inf (written as null / "inf" / "-inf") because results can contain them.
-// Results must carry every field: a result missing one is not a result (it would read as zeros).
+// Input (study files, requests) is checked strictly; payloads that the engine wrote itself only
+// for structure and type, and may carry NaN/inf (written as null / "inf" / "-inf") because
+// results can contain them. A complete payload must carry every field: a result missing one is
+// not a result (it would read as zeros).
 struct ReadMode {
     bool check_ranges = true;
     bool allow_nonfinite = false;
     bool require_all = false;
 };
-inline constexpr ReadMode kStudyMode{true, false};
-inline constexpr ReadMode kPayloadMode{false, true};
-inline constexpr ReadMode kResultMode{false, true, true};
+inline constexpr ReadMode kCheckedInput{true, false};
+inline constexpr ReadMode kPayload{false, true};
+inline constexpr ReadMode kCompletePayload{false, true, true};
 
 // ---- values <-> JSON ----
+// An enum is read and written by name: its namespace provides enum_names(E) (found by ADL).
 template <class E>
 using EnumNames = std::vector<std::pair<E, std::string>>;
-const EnumNames<RollingModel>& enum_names(RollingModel);
-const EnumNames<SizeDistribution>& enum_names(SizeDistribution);
-const EnumNames<FillingProtocol>& enum_names(FillingProtocol);
-const EnumNames<MeshUnit>& enum_names(MeshUnit);
 
 void decode(const json& j, double& v, const std::string& where, const ReadMode& m);
 void decode(const json& j, int& v, const std::string& where, const ReadMode& m);
@@ -55,8 +53,6 @@ void decode(const json& j, std::uint64_t& v, const std::string& where, const Rea
 void decode(const json& j, bool& v, const std::string& where, const ReadMode& m);
 void decode(const json& j, std::string& v, const std::string& where, const ReadMode& m);
 void decode(const json& j, std::optional<std::string>& v, const std::string& where, const ReadMode& m);
-// A mesh: null, or {"sha256": "<64 lowercase hex>"[, "unit": "m" | "mm"]}. A path is refused.
-void decode(const json& j, std::optional<MeshRef>& v, const std::string& where, const ReadMode& m);
 
 json encode(double v);
 inline json encode(int v) { return v; }
@@ -65,7 +61,6 @@ inline json encode(std::uint64_t v) { return v; }
 inline json encode(bool v) { return v; }
 inline json encode(const std::string& v) { return v; }
 inline json encode(const std::optional<std::string>& v) { return v ? json(*v) : json(nullptr); }
-json encode(const std::optional<MeshRef>& v);
 
 template <class E>
     requires std::is_enum_v<E>
@@ -126,7 +121,7 @@ struct Field {
 template <class T>
 using Table = std::vector<Field<T>>;
 
-// Accessor to a member, usable on const and non-const objects: AT(geometry.bin_diameter_m).
+// Accessor to a member, usable on const and non-const objects: GRANARY_AT(geometry.bin_diameter_m).
 #define GRANARY_AT(member) [](auto& s_) -> auto& { return s_.member; }
 
 template <class T, class Acc, class V = std::remove_cvref_t<std::invoke_result_t<Acc, T&>>>
@@ -235,15 +230,36 @@ Field<T> list_field(std::string path, Acc acc, Table<S> sub) {
             }};
 }
 
-// ---- the section tables shared by study files and case payloads ----
-Table<SiloGeometry> geometry_table();
-Table<MaterialSpec> material_table();
-Table<ContactSpec> contact_table();        // rolling model and the seven pairs, not the wall material
-Table<SpeciesSpec> size_table(bool with_nominal_diameter);  // diameter, distribution, cut bounds
-Table<FillingSpec> filling_table();
-Table<RunControl> run_table();
+// ---- one object, key by key ----
+// For inputs read into locals rather than a struct (requests, configuration): typed getters
+// with the same checks as the tables, and finish(), which refuses any key that was not read.
+// A key that is absent or null is missing: the getter of a required key refuses it, the
+// optional_ getter returns nullopt.
+class ObjectReader {
+public:
+    ObjectReader(const json& object, std::string path);   // path: the object's JSON pointer ("" at the top)
 
-const Codec<SiloCase>& case_codec();
-std::vector<std::string> study_field_paths();   // every leaf a study file may set
+    std::string string(const std::string& key, std::size_t max_length = 4096);
+    std::optional<std::string> optional_string(const std::string& key, std::size_t max_length = 4096);
+    double number(const std::string& key, const Check<double>& check = {});
+    std::optional<double> optional_number(const std::string& key, const Check<double>& check = {});
+    std::int64_t integer(const std::string& key);
+    std::optional<std::int64_t> optional_integer(const std::string& key);
+    bool boolean(const std::string& key);
+    std::optional<bool> optional_boolean(const std::string& key);
+    const json& object(const std::string& key);
+    bool present(const std::string& key);   // marks the key read
+    std::string where(const std::string& key) const;   // the key's JSON pointer
 
-}  // namespace granary::silo::detail
+    // Every key must have been read: unknown fields are mistakes, not extensions.
+    void finish() const;
+
+private:
+    const json& require(const std::string& key);
+
+    const json& object_;
+    std::string path_;
+    std::set<std::string> read_;
+};
+
+}  // namespace granary::analysis

@@ -1,11 +1,74 @@
-// The field tables of SiloCase's parts (shared with study files) and the lossless JSON payloads
-// of a case and of a result. Field names are the C++ member names, units included.
-#include "silo/study_fields.hpp"
+// The field tables of a case's sections and the JSON forms of its value types (case_fields.hpp).
+#include "silo/case_fields.hpp"
+
+#include "silo/study.hpp"   // kMaxThreads
 
 #define AT(member) GRANARY_AT(member)
 
 namespace granary::silo {
-namespace detail {
+
+using namespace granary::analysis;
+
+const EnumNames<RollingModel>& enum_names(RollingModel) {
+    static const EnumNames<RollingModel> names{{RollingModel::epsd2, "epsd2"},
+                                               {RollingModel::cdt, "cdt"},
+                                               {RollingModel::epsd, "epsd"},
+                                               {RollingModel::none, "none"}};
+    return names;
+}
+
+const EnumNames<SizeDistribution>& enum_names(SizeDistribution) {
+    static const EnumNames<SizeDistribution> names{{SizeDistribution::single, "single"},
+                                                   {SizeDistribution::uniform_diameter, "uniform_diameter"},
+                                                   {SizeDistribution::uniform_volume, "uniform_volume"}};
+    return names;
+}
+
+const EnumNames<MeshUnit>& enum_names(MeshUnit) {
+    static const EnumNames<MeshUnit> names{{MeshUnit::m, "m"}, {MeshUnit::mm, "mm"}};
+    return names;
+}
+
+const EnumNames<FillingProtocol>& enum_names(FillingProtocol) {
+    static const EnumNames<FillingProtocol> names{{FillingProtocol::stream, "stream"},
+                                                  {FillingProtocol::batches, "batches"}};
+    return names;
+}
+
+// A path would make whoever runs the case open a file of its own host: meshes travel as content.
+void decode(const json& j, std::optional<MeshRef>& v, const std::string& where, const ReadMode& m) {
+    if (j.is_null()) {
+        v.reset();
+        return;
+    }
+    if (j.is_string())
+        fail(where, "a mesh is named by its content, {\"sha256\": \"<64 hex digits>\"[, \"unit\": \"mm\"]}, "
+                    "never by a path (granary submit and granary run upload the file a study file names)");
+    if (!j.is_object()) fail(where, "must be {\"sha256\": ...} or null");
+    MeshRef ref;
+    for (const auto& [key, value] : j.items()) {
+        const std::string at = where + "/" + escape_token(key);
+        if (key == "sha256") {
+            if (!value.is_string() || !is_sha256_hex(value.get<std::string>()))
+                fail(at, "must be the SHA-256 of the STL file: 64 lowercase hex digits");
+            ref.sha256 = value.get<std::string>();
+        } else if (key == "unit") {
+            analysis::decode(value, ref.unit, at, m);
+        } else if (key == "path") {
+            fail(at, "a path is read by granary submit and granary run only; send {\"sha256\": ...}");
+        } else {
+            fail(at, "unknown field (a mesh reference has sha256 and unit)");
+        }
+    }
+    if (ref.sha256.empty()) fail(where + "/sha256", "required");
+    v = std::move(ref);
+}
+
+json encode(const std::optional<MeshRef>& v) {
+    if (!v) return nullptr;
+    return {{"sha256", v->sha256}, {"unit", analysis::encode(v->unit)}};
+}
+
 
 Table<SiloGeometry> geometry_table() {
     using G = SiloGeometry;
@@ -97,104 +160,6 @@ Table<RunControl> run_table() {
             field<R>("/force_lanes", AT(force_lanes), at_least(1)),
             field<R>("/speed_skin_cap", AT(speed_skin_cap), interval(1, 8, false, false)),
             field<R>("/seed", AT(seed))};
-}
-
-namespace {
-Table<SpeciesSpec> species_table() {
-    using S = SpeciesSpec;
-    Table<S> t{field<S>("/name", AT(name)), field<S>("/mass_fraction", AT(mass_fraction))};
-    for (Field<S>& f : size_table(true)) t.push_back(std::move(f));
-    mount(t, "/material", material_table(), AT(material));
-    return t;
-}
-}  // namespace
-
-const Codec<SiloCase>& case_codec() {
-    static const Codec<SiloCase> codec([] {
-        using C = SiloCase;
-        Table<C> t{field<C>("/name", AT(name)),
-                   field<C>("/diameter_ratio", AT(diameter_ratio)),
-                   field<C>("/fines_fraction", AT(fines_fraction)),
-                   field<C>("/replicate", AT(replicate)),
-                   field<C>("/scale", AT(scale)),
-                   field<C>("/scale_geometry", AT(scale_geometry)),
-                   field<C>("/fill_mass_kg", AT(fill_mass_kg)),
-                   list_field<C>("/species", AT(species), species_table())};
-        mount(t, "/geometry", geometry_table(), AT(geometry));
-        mount(t, "/contact", contact_table(), AT(contact));
-        mount(t, "/contact/wall_material", material_table(), AT(contact.wall_material));
-        mount(t, "/filling", filling_table(), AT(filling));
-        mount(t, "/run", run_table(), AT(run));
-        return t;
-    }());
-    return codec;
-}
-
-namespace {
-const Codec<SiloResult>& result_codec() {
-    static const Codec<SiloResult> codec([] {
-        using R = SiloResult;
-        using F = FlowRateFit;
-        const Table<SpeciesMass> fill{field<SpeciesMass>("/name", AT(name)),
-                                      field<SpeciesMass>("/target_kg", AT(target_kg)),
-                                      field<SpeciesMass>("/achieved_kg", AT(achieved_kg)),
-                                      field<SpeciesMass>("/count", AT(count))};
-        const Table<TimeSample> sample{field<TimeSample>("/time_s", AT(time_s)),
-                                       field<TimeSample>("/discharged_kg", AT(discharged_kg)),
-                                       field<TimeSample>("/inside_kg", AT(inside_kg)),
-                                       field<TimeSample>("/particles_inside", AT(particles_inside))};
-        const Table<SegregationSample> segregation{
-            field<SegregationSample>("/mass_kg", AT(mass_kg)),
-            field<SegregationSample>("/fines_fraction", AT(fines_fraction)),
-            field<SegregationSample>("/fines_ratio", AT(fines_ratio)),
-            field<SegregationSample>("/cumulative_mass_ratio", AT(cumulative_mass_ratio))};
-        const Table<F> flow{field<F>("/rate_kg_s", AT(rate_kg_s)),
-                            field<F>("/intercept_kg", AT(intercept_kg)),
-                            field<F>("/r_squared", AT(r_squared)),
-                            field<F>("/window_start_s", AT(window_start_s)),
-                            field<F>("/window_end_s", AT(window_end_s)),
-                            field<F>("/valid", AT(valid))};
-        Table<R> t{field<R>("/case_name", AT(case_name)),
-                   field<R>("/replicate", AT(replicate)),
-                   field<R>("/scale", AT(scale)),
-                   list_field<R>("/fill", AT(fill), fill),
-                   field<R>("/particle_count", AT(particle_count)),
-                   field<R>("/fill_time_s", AT(fill_time_s)),
-                   field<R>("/settle_time_s", AT(settle_time_s)),
-                   field<R>("/discharge_time_s", AT(discharge_time_s)),
-                   field<R>("/jammed", AT(jammed)),
-                   field<R>("/mass_left_kg", AT(mass_left_kg)),
-                   field<R>("/porosity", AT(porosity)),
-                   field<R>("/bulk_density_kg_m3", AT(bulk_density_kg_m3)),
-                   field<R>("/beverloo_kg_s", AT(beverloo_kg_s)),
-                   field<R>("/arteaga_tuzun_limit", AT(arteaga_tuzun_limit)),
-                   list_field<R>("/series", AT(series), sample),
-                   list_field<R>("/segregation", AT(segregation), segregation),
-                   field<R>("/steps", AT(steps)),
-                   field<R>("/wall_seconds", AT(wall_seconds)),
-                   field<R>("/warnings", AT(warnings))};
-        mount(t, "/flow", flow, AT(flow));
-        return t;
-    }());
-    return codec;
-}
-}  // namespace
-}  // namespace detail
-
-nlohmann::json case_to_json(const SiloCase& c) { return detail::case_codec().write(c); }
-
-SiloCase case_from_json(const nlohmann::json& j) {
-    SiloCase c;
-    detail::case_codec().read(j, "", c, detail::kPayloadMode);
-    return c;
-}
-
-nlohmann::json result_to_json(const SiloResult& r) { return detail::result_codec().write(r); }
-
-SiloResult result_from_json(const nlohmann::json& j) {
-    SiloResult r;
-    detail::result_codec().read(j, "", r, detail::kResultMode);
-    return r;
 }
 
 }  // namespace granary::silo

@@ -7,6 +7,7 @@
 
 #include "dem/mesh_wall.hpp"
 #include "silo/grain_shape.hpp"
+#include "silo/time_step_check.hpp"
 
 namespace granary::silo {
 
@@ -35,11 +36,12 @@ dem::RollingModel to_dem(RollingModel m) {
     return dem::RollingModel::epsd2;
 }
 
-namespace {
-
 dem::Material to_dem(const MaterialSpec& m) {
     return {m.youngs_modulus_pa, m.poisson_ratio, m.density_kg_m3};
 }
+
+namespace {
+
 dem::PairCoefficients to_dem(const PairSpec& p) {
     return {p.restitution, p.sliding_friction, p.rolling_friction};
 }
@@ -121,13 +123,9 @@ SiloModel build_silo_model(const SiloCase& c) {
     }
 
     // The fastest contact is the smallest particle's: refuse a step that does not resolve it.
+    if (const auto why = time_step_beyond_rayleigh(c)) throw std::invalid_argument("run.time_step_s: " + *why);
     double min_rayleigh = 1e300;
-    for (const SpeciesSpec& s : c.species)
-        min_rayleigh = std::min(min_rayleigh, dem::rayleigh_time(0.5 * smallest_sphere_diameter(s), to_dem(s.material)));
-    if (c.run.time_step_s > min_rayleigh)
-        throw std::invalid_argument("run.time_step_s: " + std::to_string(c.run.time_step_s) +
-                                    " s exceeds the Rayleigh time of the smallest particle (" +
-                                    std::to_string(min_rayleigh) + " s)");
+    for (const SpeciesSpec& s : c.species) min_rayleigh = std::min(min_rayleigh, rayleigh_time_s(s));
     if (c.run.time_step_s > c.run.max_time_step_fraction_of_rayleigh * min_rayleigh)
         m.warnings.push_back("time step is " + std::to_string(100.0 * c.run.time_step_s / min_rayleigh) +
                              " % of the smallest Rayleigh time");

@@ -38,6 +38,7 @@ struct SiloModel {
 SiloModel build_silo_model(const SiloCase& c);
 
 dem::RollingModel to_dem(RollingModel m);
+dem::Material to_dem(const MaterialSpec& m);
 
 // The triangles attached to a mesh reference; std::invalid_argument naming `field` and the hash
 // when nobody resolved it (a run never falls back to reading a file).

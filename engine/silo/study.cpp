@@ -12,15 +12,17 @@
 #include <set>
 
 #include "silo/grain_shape.hpp"
-#include "silo/study_fields.hpp"
+#include "silo/time_step_check.hpp"
+#include "analysis/field_table.hpp"
+#include "silo/case_fields.hpp"
 
 #define AT(member) GRANARY_AT(member)
 
 namespace granary::silo {
 namespace {
 
-using detail::fail;
-using detail::format_number;
+using analysis::fail;
+using analysis::format_number;
 using json = nlohmann::json;
 
 constexpr long long kMaxParticles = 5'000'000;   // ~1 KB each in the engine: about 5 GB, under 8 GiB
@@ -34,7 +36,7 @@ struct Draft {
     SpeciesSpec fines{.name = "fines"};   // nominal diameter = coarse diameter / DR
     double fill_mass_kg = 2.274;    // before scale (thesis case C)
     int replicates = 1;
-    detail::Origins origin;
+    analysis::Origins origin;
 
     // Where a field was set (a pointer into the file), or its own path if left at the default.
     std::string at(const std::string& path) const {
@@ -43,27 +45,27 @@ struct Draft {
     }
 };
 
-const detail::Codec<Draft>& study_codec() {
-    static const detail::Codec<Draft> codec([] {
-        using detail::field;
-        using detail::mount;
-        detail::Table<Draft> t{
-            field<Draft>("/particles/diameter_ratio", AT(c.diameter_ratio), detail::greater_than(1)),
+const analysis::Codec<Draft>& study_codec() {
+    static const analysis::Codec<Draft> codec([] {
+        using analysis::field;
+        using analysis::mount;
+        analysis::Table<Draft> t{
+            field<Draft>("/particles/diameter_ratio", AT(c.diameter_ratio), analysis::greater_than(1)),
             field<Draft>("/particles/fines_fraction", AT(c.fines_fraction),
-                         detail::interval(0, 1, false, false)),
-            field<Draft>("/particles/fill_mass_kg", AT(fill_mass_kg), detail::interval(1e-6, 1e3, false, false)),
-            field<Draft>("/run/replicates", AT(replicates), detail::at_least(1)),
-            field<Draft>("/run/scale", AT(c.scale), detail::interval(0, 1, true, false)),
+                         analysis::interval(0, 1, false, false)),
+            field<Draft>("/particles/fill_mass_kg", AT(fill_mass_kg), analysis::interval(1e-6, 1e3, false, false)),
+            field<Draft>("/run/replicates", AT(replicates), analysis::at_least(1)),
+            field<Draft>("/run/scale", AT(c.scale), analysis::interval(0, 1, true, false)),
             field<Draft>("/run/scale_geometry", AT(c.scale_geometry))};
-        mount(t, "/geometry", detail::geometry_table(), AT(c.geometry));
-        mount(t, "/materials/coarse", detail::material_table(), AT(coarse.material));
-        mount(t, "/materials/fines", detail::material_table(), AT(fines.material));
-        mount(t, "/materials/wall", detail::material_table(), AT(c.contact.wall_material));
-        mount(t, "/contact", detail::contact_table(), AT(c.contact));
-        mount(t, "/particles/coarse", detail::size_table(true), AT(coarse));
-        mount(t, "/particles/fines", detail::size_table(false), AT(fines));
-        mount(t, "/filling", detail::filling_table(), AT(c.filling));
-        mount(t, "/run", detail::run_table(), AT(c.run));
+        mount(t, "/geometry", geometry_table(), AT(c.geometry));
+        mount(t, "/materials/coarse", material_table(), AT(coarse.material));
+        mount(t, "/materials/fines", material_table(), AT(fines.material));
+        mount(t, "/materials/wall", material_table(), AT(c.contact.wall_material));
+        mount(t, "/contact", contact_table(), AT(c.contact));
+        mount(t, "/particles/coarse", size_table(true), AT(coarse));
+        mount(t, "/particles/fines", size_table(false), AT(fines));
+        mount(t, "/filling", filling_table(), AT(c.filling));
+        mount(t, "/run", run_table(), AT(c.run));
         return t;
     }());
     return codec;
@@ -80,7 +82,7 @@ bool is_safe_name(const std::string& s) {   // names end up in file names and UR
 
 std::string read_name(const json& obj, const std::string& where) {
     std::string name;
-    detail::decode(obj.at("name"), name, where, detail::kStudyMode);
+    analysis::decode(obj.at("name"), name, where, analysis::kCheckedInput);
     if (!is_safe_name(name)) fail(where, "must be 1-100 characters from A-Z a-z 0-9 . _ -, starting with a letter or digit");
     return name;
 }
@@ -119,7 +121,7 @@ std::vector<Axis> read_matrix(const json& file, const Draft& base) {
     const json& m = file["matrix"];
     if (!m.is_object() || m.empty()) fail("/matrix", "must be an object of field -> list of values");
     for (const auto& [key, values] : m.items()) {
-        const std::string where = "/matrix/" + detail::escape_token(key);
+        const std::string where = "/matrix/" + analysis::escape_token(key);
         const std::string path = key.starts_with("/") ? key : "/particles/" + key;
         if (!key.starts_with("/") && key != "diameter_ratio" && key != "fines_fraction")
             fail(where, "unknown field (use diameter_ratio, fines_fraction or a JSON pointer)");
@@ -128,7 +130,7 @@ std::vector<Axis> read_matrix(const json& file, const Draft& base) {
         for (std::size_t i = 0; i < values.size(); ++i) {   // check each value once, up front
             Draft scratch = base;
             study_codec().read_leaf(path, values[i], where + "/" + std::to_string(i), scratch,
-                                    detail::kStudyMode);
+                                    analysis::kCheckedInput);
         }
         axes.push_back({path, where, label_of(path), values});
     }
@@ -165,14 +167,14 @@ std::vector<Entry> read_entries(const json& file, const Draft& base) {
         if (!list[i].is_object()) fail(e.where, "must be an object");
         if (list[i].contains("name")) e.name = read_name(list[i], e.where + "/name");
         check_description(list[i], e.where);
-        study_codec().read(list[i], e.where, e.draft, detail::kStudyMode, &e.draft.origin, kEntryKeys);
+        study_codec().read(list[i], e.where, e.draft, analysis::kCheckedInput, &e.draft.origin, kEntryKeys);
         entries.push_back(std::move(e));
     }
     return entries;
 }
 
 // ---- building and checking one case ----
-// Same as dem::InsertionSpecies::mean_particle_mass (kept local, see rayleigh_time).
+// Same as dem::InsertionSpecies::mean_particle_mass, on the case's spec rather than the engine's species.
 double mean_particle_mass(const SpeciesSpec& s) {
     const double a = s.diameter_min_m, b = s.diameter_max_m;
     double d3 = s.diameter_m * s.diameter_m * s.diameter_m;   // mean of d^3 over particles
@@ -181,13 +183,6 @@ double mean_particle_mass(const SpeciesSpec& s) {
     else if (s.distribution == SizeDistribution::uniform_volume)
         d3 = (a * a * a + b * b * b) / 2;     // particle volume uniform in [a^3, b^3] by number
     return s.material.density_kg_m3 * std::numbers::pi / 6 * d3;
-}
-
-// Same formula as dem::rayleigh_time; kept here so parsing a study needs no engine core.
-double rayleigh_time(double radius_m, const MaterialSpec& m) {
-    const double shear_modulus = m.youngs_modulus_pa / (2 * (1 + m.poisson_ratio));
-    return std::numbers::pi * radius_m * std::sqrt(m.density_kg_m3 / shear_modulus) /
-           (0.1631 * m.poisson_ratio + 0.8766);
 }
 
 void shrink_geometry(SiloCase& c) {
@@ -272,14 +267,7 @@ void check_run(const Draft& d, const SiloCase& c) {
         fail(d.at("/run/vtk_interval_s"), "is shorter than sample_interval_s (0: no snapshots)");
     if (c.run.segregation_slice_s > 0 && c.run.segregation_slice_s < c.run.sample_interval_s)
         fail(d.at("/run/segregation_slice_s"), "is shorter than sample_interval_s (0: segregation_samples slices)");
-    for (const SpeciesSpec& s : c.species) {
-        const double t_r = rayleigh_time(smallest_sphere_diameter(s) / 2, s.material);
-        if (c.run.time_step_s > t_r)
-            fail(d.at("/run/time_step_s"),
-                 "time step " + format_number(c.run.time_step_s) + " s exceeds the Rayleigh time " +
-                     format_number(t_r) + " s of the smallest " + s.name + " sphere (d = " +
-                     mm(smallest_sphere_diameter(s)) + (s.aspect_ratio > 1 ? ", a clump member" : "") + ")");
-    }
+    if (const auto why = time_step_beyond_rayleigh(c)) fail(d.at("/run/time_step_s"), *why);
 }
 
 void check_cost(const Draft& d, const SiloCase& c, const StudyLimits& limits) {
@@ -375,7 +363,7 @@ void expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes, co
             for (std::size_t k = 0; k < axes.size(); ++k)
                 study_codec().read_leaf(axes[k].path, axes[k].values[point[k]],
                                         axes[k].where + "/" + std::to_string(point[k]), d,
-                                        detail::kStudyMode, &d.origin);
+                                        analysis::kCheckedInput, &d.origin);
             const std::string name = case_name(e, axes, point, d);
             if (cases.size() + static_cast<std::size_t>(d.replicates) > kMaxCases)
                 fail(axes.empty() ? d.at("/run/replicates") : count_at,
@@ -396,7 +384,7 @@ void expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes, co
 
 }  // namespace
 
-std::vector<std::string> detail::study_field_paths() {
+std::vector<std::string> study_field_paths() {
     std::vector<std::string> paths;
     for (const auto& f : study_codec().fields()) paths.push_back(f.path);
     return paths;
@@ -412,7 +400,7 @@ Study parse_study(const json& file, const StudyLimits& limits) {
     study.name = read_name(file, "/name");
     study.source = file;
     Draft base;
-    study_codec().read(file, "", base, detail::kStudyMode, &base.origin, kTopLevelKeys);
+    study_codec().read(file, "", base, analysis::kCheckedInput, &base.origin, kTopLevelKeys);
     const std::vector<Axis> axes = read_matrix(file, base);
     expand(read_entries(file, base), axes, limits, study);
     for (const Axis& a : axes)

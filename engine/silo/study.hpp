@@ -1,23 +1,19 @@
 #pragma once
 // Study files (schema/study-format.md): parse, validate fully, expand the matrix into cases.
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/data_error.hpp"
 #include "silo/silo_case.hpp"
-#include "silo/silo_result.hpp"
 
 namespace granary::silo {
 
 // Bad input: names the offending field (a JSON pointer such as "/matrix/diameter_ratio/1")
-// and the reason. Nothing has been changed when this is thrown.
-struct StudyError : std::invalid_argument {
-    std::string field, reason;
-    StudyError(std::string f, std::string r)
-        : std::invalid_argument(f + ": " + r), field(std::move(f)), reason(std::move(r)) {}
-};
+// and the reason. Nothing has been changed when this is thrown. The strict JSON reader's
+// error (analysis/field_table.hpp), which every check of a study file throws.
+using StudyError = analysis::DataError;
 
 // A matrix axis as the results name it: "diameter_ratio", "fines_fraction", or the last two
 // tokens of its pointer ("coarse_hopper.rolling_friction", as in case names).
@@ -63,12 +59,8 @@ struct StudyLimits {
 Study parse_study(const nlohmann::json& study_file, const StudyLimits& limits = {});
 Study parse_study_text(const std::string& text, const StudyLimits& limits = {});   // malformed JSON -> "/"
 
-// Lossless round trip of a case (the job payload in the queue).
-nlohmann::json case_to_json(const SiloCase& c);
-SiloCase case_from_json(const nlohmann::json& j);      // throws StudyError
-
-nlohmann::json result_to_json(const SiloResult& r);
-SiloResult result_from_json(const nlohmann::json& j);
+// Every leaf a study file may set, as a JSON pointer ("/geometry/bin_diameter_m").
+std::vector<std::string> study_field_paths();
 
 // Rough particle count of a case, used to refuse cases that would not fit in memory.
 long long estimated_particle_count(const SiloCase& c);

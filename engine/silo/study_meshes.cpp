@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "silo/study_fields.hpp"
+#include "analysis/field_table.hpp"
 
 namespace granary::silo {
 
@@ -39,7 +39,7 @@ void for_each_mesh_field(json& study_file, const MeshFieldVisitor& visit) {
             bool mesh_axis = false;
             for (const char* k : kMeshKeys) mesh_axis = mesh_axis || key == std::string("/geometry/") + k;
             if (!mesh_axis || !values.is_array()) continue;
-            const std::string at = "/matrix/" + detail::escape_token(key);
+            const std::string at = "/matrix/" + analysis::escape_token(key);
             for (std::size_t i = 0; i < values.size(); ++i) visit(values[i], at + "/" + std::to_string(i));
         }
     }

@@ -10,6 +10,7 @@
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"
+#include "silo/case_json.hpp"
 
 namespace granary::server {
 namespace {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "result_store.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"

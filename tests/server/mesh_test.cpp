@@ -17,6 +17,7 @@
 #include "mesh_catalog.hpp"
 #include "mesh_files.hpp"
 #include "result_store.hpp"
+#include "silo/result_json.hpp"
 #include "silo/silo_run.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"

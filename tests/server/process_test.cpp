@@ -7,6 +7,8 @@
 #include "queue.hpp"
 #include "result_store.hpp"
 #include "study_catalog.hpp"
+#include "silo/case_json.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"

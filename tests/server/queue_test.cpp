@@ -8,6 +8,8 @@
 #include "errors.hpp"
 #include "queue.hpp"
 #include "result_store.hpp"
+#include "silo/case_json.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "study_catalog.hpp"
 #include "support/fake_runner.hpp"

@@ -7,6 +7,7 @@
 
 #include "analysis/metrics.hpp"
 #include "silo/candidate_effects.hpp"
+#include "silo/case_json.hpp"
 #include "silo/diagnosis.hpp"
 #include "silo/study.hpp"
 #include "test_diagnosis_support.hpp"

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include "silo/study.hpp"
-#include "silo/study_fields.hpp"
 
 using namespace granary::silo;
 using nlohmann::json;
@@ -122,7 +121,7 @@ TEST(StudyFiles, SchemaAndFormatDocumentEveryField) {
     walk(walk, schema, "");
 
     std::set<std::string> accepted{"/format_version", "/name", "/description", "/matrix", "/cases"};
-    for (const std::string& p : granary::silo::detail::study_field_paths()) accepted.insert(p);
+    for (const std::string& p : granary::silo::study_field_paths()) accepted.insert(p);
     EXPECT_EQ(in_schema, accepted);
     for (const std::string& p : accepted) {
         const std::string key = p.substr(p.rfind('/') + 1);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "silo/case_json.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 
 using namespace granary::silo;

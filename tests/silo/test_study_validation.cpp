@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "silo/case_json.hpp"
 #include "silo/study.hpp"
 
 using namespace granary::silo;
