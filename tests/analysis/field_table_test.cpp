@@ -5,22 +5,13 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/field_table.hpp"
+#include "data_error_field.hpp"
 
 using namespace granary::analysis;
+using granary::analysis::test::data_error_text;
 using nlohmann::json;
 
 namespace {
-
-// "field: reason" of the DataError a call throws, or a marker when it throws none.
-template <class Call>
-std::string refusal(Call&& call) {
-    try {
-        call();
-    } catch (const DataError& e) {
-        return e.field + ": " + e.reason;
-    }
-    return "<accepted>";
-}
 
 struct Probe {
     double length_m = 1.0;
@@ -52,27 +43,27 @@ TEST(ObjectReader, ReadsTypedValuesAndRefusesEachMistakeByPointer) {
     EXPECT_FALSE(r.optional_string("absent"));
     EXPECT_NO_THROW(r.finish());
 
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "/request").integer("x"); }), "/request/x: must be an integer");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").string("n"); }), "/n: must be a string");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").number("gone"); }), "/gone: required");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").boolean("name"); }), "/name: must be true or false");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").object("name"); }), "/name: must be an object");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").string("name", 0); }), "/name: longer than 0 characters");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").number("x", interval(0, 1, false, false)); }),
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "/request").integer("x"); }), "/request/x: must be an integer");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").string("n"); }), "/n: must be a string");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").number("gone"); }), "/gone: required");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").boolean("name"); }), "/name: must be true or false");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").object("name"); }), "/name: must be an object");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").string("name", 0); }), "/name: longer than 0 characters");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").number("x", interval(0, 1, false, false)); }),
               "/x: 1.5 is outside [0, 1]");
-    EXPECT_EQ(refusal([&] { ObjectReader(json::array(), "/list"); }), "/list: must be an object");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(json::array(), "/list"); }), "/list: must be an object");
 }
 
 TEST(ObjectReader, FinishRefusesTheFirstKeyNotRead) {
     const json body = json::parse(R"({"known": 1, "a/b": 2})");
     ObjectReader r(body, "");
     r.integer("known");
-    EXPECT_EQ(refusal([&] { r.finish(); }), "/a~1b: unknown field");
+    EXPECT_EQ(data_error_text([&] { r.finish(); }), "/a~1b: unknown field");
 }
 
 TEST(ObjectReader, RefusesIntegersBeyondTheSignedRange) {
     const json body = json::parse(R"({"big": 18446744073709551615})");
-    EXPECT_EQ(refusal([&] { ObjectReader(body, "").integer("big"); }), "/big: integer too large");
+    EXPECT_EQ(data_error_text([&] { ObjectReader(body, "").integer("big"); }), "/big: integer too large");
 }
 
 TEST(FieldTable, ReadsNestedFieldsAndNamesTheRefusedOneByPointer) {
@@ -83,7 +74,7 @@ TEST(FieldTable, ReadsNestedFieldsAndNamesTheRefusedOneByPointer) {
     EXPECT_TRUE(p.inner.on);
 
     auto read = [](const char* text) {
-        return refusal([&] {
+        return data_error_text([&] {
             Probe q;
             probe_codec().read(json::parse(text), "/cases/0", q, kCheckedInput);
         });
@@ -103,7 +94,7 @@ TEST(FieldTable, CompletePayloadMustCarryEveryFieldAndSkipsRangeChecks) {
 
     json partial = written;
     partial["inner"].erase("on");
-    EXPECT_EQ(refusal([&] {
+    EXPECT_EQ(data_error_text([&] {
                   Probe q;
                   probe_codec().read(partial, "", q, kCompletePayload);
               }),
