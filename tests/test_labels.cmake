@@ -17,7 +17,7 @@ set(GRANARY_unit_SUITES
     ContactWalls ForceLanes HugePageArray Insertion LaneSplit MeshWall NeighborList NeighborListCloud SiloMesh
     StlReader ThreadGovernor VtkWriter YieldingBarrier
     # the study format and the diagnosis's decisions on a synthetic engine
-    BadStudy StudyCost StudyFiles StudyMatrix StudyPayload StudyValidation CandidateEffects CompareWithMeasured
+    BadStudy StudyCost StudyFiles StudyMatrix StudyPayload StudyValidation TimeStepCheck CandidateEffects CompareWithMeasured
     DiagnosisLogic
     # test_server's tests of one piece without a database or a socket
     Authorization Eta RequestReader ServerConfig)
