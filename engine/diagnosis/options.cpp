@@ -1,14 +1,13 @@
 #include "diagnosis/options.hpp"
 
-#include "silo/study.hpp"
-#include "silo/study_fields.hpp"
+#include "analysis/field_table.hpp"
 
 namespace granary::diagnosis {
 
 namespace {
 
 using nlohmann::json;
-namespace codec = silo::detail;
+namespace codec = analysis;
 
 // Bounds: what a diagnosis can use (two replicates are the least an error model rests on; more
 // runs than these cost hours without changing a verdict).
@@ -39,12 +38,12 @@ const codec::Codec<DiagnosisOptions>& options_codec() {
     return c;
 }
 
-// The table's reader names a bad field by a StudyError; to the diagnosis it is a bad option.
+// The table's reader names a bad field by a DataError; to the diagnosis it is a bad option.
 template <class F>
 void as_option_error(F&& read) {
     try {
         read();
-    } catch (const silo::StudyError& e) {
+    } catch (const analysis::DataError& e) {
         throw DiagnosisError(e.field, e.reason);
     }
 }
@@ -73,7 +72,7 @@ DiagnosisOptions options_from_json(const json& object) {
     for (const auto& [key, value] : object.items())
         if (!value.is_null()) given[key] = value;
     DiagnosisOptions o;
-    as_option_error([&] { options_codec().read(given, "", o, codec::kStudyMode); });
+    as_option_error([&] { options_codec().read(given, "", o, codec::kCheckedInput); });
     check_relations(o);
     return o;
 }
@@ -83,7 +82,7 @@ json options_to_json(const DiagnosisOptions& o) { return options_codec().write(o
 void check_options(const DiagnosisOptions& o) {
     // Each value through the table's own bounds: written, then read back strictly.
     DiagnosisOptions copy;
-    as_option_error([&] { options_codec().read(options_codec().write(o), "", copy, codec::kStudyMode); });
+    as_option_error([&] { options_codec().read(options_codec().write(o), "", copy, codec::kCheckedInput); });
     check_relations(o);
 }
 

@@ -13,6 +13,7 @@
 #include "jobs/local_job_source.hpp"
 #include "catalog/measured_catalog.hpp"
 #include "store/result_store.hpp"
+#include "silo/case_json.hpp"
 #include "silo/study.hpp"
 #include "catalog/study_catalog.hpp"
 #include "jobs/worker.hpp"

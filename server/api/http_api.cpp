@@ -15,6 +15,7 @@
 #include "catalog/measured_catalog.hpp"
 #include "api/metrics.hpp"
 #include "catalog/results_report.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "catalog/study_catalog.hpp"
 #include "api/web_views.hpp"

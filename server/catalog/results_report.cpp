@@ -10,6 +10,7 @@
 #include "catalog/csv.hpp"
 #include "common/errors.hpp"
 #include "catalog/job_lookup.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "catalog/svg_png.hpp"
 

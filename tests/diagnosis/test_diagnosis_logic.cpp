@@ -8,6 +8,7 @@
 #include "analysis/metrics.hpp"
 #include "diagnosis/candidate_effects.hpp"
 #include "diagnosis/report.hpp"
+#include "silo/case_json.hpp"
 #include "silo/study.hpp"
 #include "test_diagnosis_support.hpp"
 

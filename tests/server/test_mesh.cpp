@@ -17,6 +17,7 @@
 #include "catalog/mesh_catalog.hpp"
 #include "catalog/mesh_files.hpp"
 #include "store/result_store.hpp"
+#include "silo/result_json.hpp"
 #include "silo/silo_run.hpp"
 #include "silo/study.hpp"
 #include "catalog/study_catalog.hpp"

@@ -7,6 +7,8 @@
 #include "store/queue.hpp"
 #include "store/result_store.hpp"
 #include "catalog/study_catalog.hpp"
+#include "silo/case_json.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "support/fake_runner.hpp"
 #include "support/study_db.hpp"

@@ -8,6 +8,8 @@
 #include "common/errors.hpp"
 #include "store/queue.hpp"
 #include "store/result_store.hpp"
+#include "silo/case_json.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "catalog/study_catalog.hpp"
 #include "support/fake_runner.hpp"
