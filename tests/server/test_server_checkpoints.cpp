@@ -12,6 +12,7 @@
 #include "store/file_system_check.hpp"
 #include "store/result_store.hpp"
 #include "silo/silo_run.hpp"
+#include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"
