@@ -8,22 +8,12 @@
 #include "silo/study.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"
+#include "support/tiny_study.hpp"
 
 namespace granary::testing {
 namespace {
 
 using nlohmann::json;
-
-// One coarse species, 2 % of the thesis fill (about 1 300 grains) in the full-size rig: seconds of
-// wall time, long enough to interrupt (at 0.5 % the job is over in half a second, before it can be
-// killed).
-const char* const kTinyStudy = R"({
-  "format_version": 1,
-  "name": "tiny",
-  "particles": {"fill_mass_kg": 2.28},
-  "run": {"scale": 0.02, "scale_geometry": false, "max_fill_time_s": 0.3, "max_settle_time_s": 0.2,
-          "max_discharge_time_s": 1.5, "jam_time_s": 0.3, "seed": 7, "replicates": 1, "threads": 2}
-})";
 
 json stored_result(const std::string& db) {
     server::Store store(db);

@@ -17,21 +17,13 @@
 #include "support/in_process_server.hpp"
 #include "support/study_db.hpp"
 #include "support/test_env.hpp"
+#include "support/tiny_study.hpp"
 #include "jobs/worker_host.hpp"
 
 namespace granary::testing {
 namespace {
 
 using nlohmann::json;
-
-// One coarse species, 2 % of the thesis fill: seconds of wall time, long enough to interrupt.
-const char* const kTinyStudy = R"({
-  "format_version": 1,
-  "name": "tiny",
-  "particles": {"fill_mass_kg": 2.28},
-  "run": {"scale": 0.02, "scale_geometry": false, "max_fill_time_s": 0.3, "max_settle_time_s": 0.2,
-          "max_discharge_time_s": 1.5, "jam_time_s": 0.3, "seed": 7, "replicates": 1, "threads": 2}
-})";
 
 httplib::Result post_checkpoint(httplib::Client& client, const std::string& token, const std::string& bytes,
                                 const std::string& sha, const std::string& size) {
