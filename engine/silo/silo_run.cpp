@@ -143,6 +143,9 @@ private:
     }
     std::vector<double> inside_mass(long long& count) const;
     void report_progress(Clock::time_point start);
+    // The fraction done at this process's first report: a resumed run's ETA extrapolates from
+    // the work done since it resumed, not from the whole run's fraction over this process's time.
+    double fraction_at_first_report_ = -1.0;
     SiloResult collect_results(double wall_seconds) const;
 
     const SiloCase& case_;
@@ -295,7 +298,9 @@ void SiloRun::report_progress(Clock::time_point start) {
     if (state_.phase == Phase::discharge || state_.phase == Phase::done)
         pr.discharge_time_s = sys_.time() - state_.discharge_start_s;
     const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-    if (pr.fraction_done > 0.01) pr.eta_s = wall * (1.0 - pr.fraction_done) / pr.fraction_done;
+    if (fraction_at_first_report_ < 0) fraction_at_first_report_ = pr.fraction_done;
+    const double done_here = pr.fraction_done - fraction_at_first_report_;
+    if (done_here > 0.01) pr.eta_s = wall * (1.0 - pr.fraction_done) / done_here;
     hooks_.on_progress(pr);
 }
 

@@ -215,6 +215,33 @@ TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
     EXPECT_EQ(resumed.steps, reference.steps);
 }
 
+// A resumed run extrapolates its ETA from the work done since it resumed: at its first report,
+// with nothing done yet in this process, the ETA is unknown, not the whole run's fraction over
+// a fraction of a second of wall time.
+TEST(SiloRun, AResumedRunsFirstReportHasNoEtaFromWorkItDidNotDo) {
+    const SiloCase c = tiny_silo(0.3);
+    const std::string path = private_temp_path("granary_test_eta.ckpt").string();
+    std::filesystem::remove(path);
+    std::atomic<bool> stop{false};
+    RunHooks hooks;
+    hooks.checkpoint_path = path;
+    hooks.stop_requested = &stop;
+    hooks.progress_every_s = 0.0;
+    int calls = 0;
+    hooks.on_progress = [&](const RunProgress& p) {
+        if (p.phase == "discharge" && ++calls == 20) stop = true;
+    };
+    EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
+    stop = false;
+    std::vector<RunProgress> reports;
+    hooks.on_progress = [&](const RunProgress& p) { reports.push_back(p); };
+    run_silo_case(c, hooks);
+    std::filesystem::remove(path);
+    ASSERT_GE(reports.size(), 2u);
+    EXPECT_GT(reports.front().fraction_done, 0.4);  // resumed mid-discharge
+    EXPECT_EQ(reports.front().eta_s, -1.0);
+}
+
 // The checkpoint's bytes are fixed by its format: the one written when a run of a fixed case
 // is interrupted at a fixed point has a known digest (a change of layout or order shows here).
 TEST(SiloRun, TheCheckpointOfAFixedInterruptionHasTheFormatsBytes) {
