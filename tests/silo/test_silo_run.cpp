@@ -166,8 +166,9 @@ std::filesystem::path private_temp_path(const std::string& name) {
     return std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "-" + name);
 }
 
-SiloResult interrupt_mid_discharge_and_resume(const SiloCase& c, RunHooks hooks, const std::string& checkpoint_name) {
-    const std::string path = private_temp_path(checkpoint_name).string();
+// Runs c until its `report`-th discharge progress report and interrupts it there: the checkpoint
+// is left at `path`, and `hooks` are ready to resume from it.
+void interrupt_at_discharge_report(const SiloCase& c, RunHooks& hooks, const std::string& path, int report) {
     std::filesystem::remove(path);
     std::atomic<bool> stop{false};
     hooks.checkpoint_path = path;
@@ -175,13 +176,17 @@ SiloResult interrupt_mid_discharge_and_resume(const SiloCase& c, RunHooks hooks,
     hooks.progress_every_s = 0.0;
     int calls = 0;
     hooks.on_progress = [&](const RunProgress& p) {
-        if (p.phase == "discharge" && ++calls == 20) stop = true;  // interrupt mid-discharge
+        if (p.phase == "discharge" && ++calls == report) stop = true;
     };
     EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
     EXPECT_TRUE(std::filesystem::exists(path));
-
-    stop = false;
+    hooks.stop_requested = nullptr;
     hooks.on_progress = nullptr;
+}
+
+SiloResult interrupt_mid_discharge_and_resume(const SiloCase& c, RunHooks hooks, const std::string& checkpoint_name) {
+    const std::string path = private_temp_path(checkpoint_name).string();
+    interrupt_at_discharge_report(c, hooks, path, 20);
     const SiloResult resumed = run_silo_case(c, hooks);
     std::filesystem::remove(path);
     return resumed;
@@ -221,18 +226,8 @@ TEST(SiloRun, ResumedRunEndsBitIdenticalToAnUninterruptedOne) {
 TEST(SiloRun, AResumedRunsFirstReportHasNoEtaFromWorkItDidNotDo) {
     const SiloCase c = tiny_silo(0.3);
     const std::string path = private_temp_path("granary_test_eta.ckpt").string();
-    std::filesystem::remove(path);
-    std::atomic<bool> stop{false};
     RunHooks hooks;
-    hooks.checkpoint_path = path;
-    hooks.stop_requested = &stop;
-    hooks.progress_every_s = 0.0;
-    int calls = 0;
-    hooks.on_progress = [&](const RunProgress& p) {
-        if (p.phase == "discharge" && ++calls == 20) stop = true;
-    };
-    EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
-    stop = false;
+    interrupt_at_discharge_report(c, hooks, path, 20);
     std::vector<RunProgress> reports;
     hooks.on_progress = [&](const RunProgress& p) { reports.push_back(p); };
     run_silo_case(c, hooks);
@@ -247,17 +242,8 @@ TEST(SiloRun, AResumedRunsFirstReportHasNoEtaFromWorkItDidNotDo) {
 TEST(SiloRun, TheCheckpointOfAFixedInterruptionHasTheFormatsBytes) {
     const SiloCase c = tiny_silo(0.3);
     const std::string path = private_temp_path("granary_test_format.ckpt").string();
-    std::filesystem::remove(path);
-    std::atomic<bool> stop{false};
     RunHooks hooks;
-    hooks.checkpoint_path = path;
-    hooks.stop_requested = &stop;
-    hooks.progress_every_s = 0.0;
-    int calls = 0;
-    hooks.on_progress = [&](const RunProgress& p) {
-        if (p.phase == "discharge" && ++calls == 3) stop = true;
-    };
-    EXPECT_THROW(run_silo_case(c, hooks), RunInterrupted);
+    interrupt_at_discharge_report(c, hooks, path, 3);
     std::ifstream in(path, std::ios::binary);
     std::stringstream bytes;
     bytes << in.rdbuf();
