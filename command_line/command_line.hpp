@@ -91,4 +91,7 @@ std::vector<std::string> to_args(int argc, char** argv, int first = 1);
 // The environment variable, or nullopt when unset or empty.
 std::optional<std::string> env(const char* name);
 
+// "a,b,,c" split at sep, empty items dropped: a list option's value.
+std::vector<std::string> split_list(const std::string& s, char sep);
+
 }  // namespace granary::cli

@@ -66,7 +66,7 @@ struct KernelConstants {
           damping_factor(-1.8257418583505538 * c.beta) {}  // 2 sqrt(5/6)
 };
 
-// ---- The kernel over a number type T (lanes.hpp): double, or Pack4 for four contacts ------
+// ---- The kernel over a number type T (lanes.hpp): double, or a pack of 4 or 8 contacts ---
 // The Eigen-typed structs above are the kernel's interface for one contact; these are the same
 // quantities with every scalar a T.
 template <class T>
@@ -87,7 +87,7 @@ struct ContactResponseOf {
     lanes::Vec3Of<T> force_i, torque_i, torque_j;
 };
 
-// The KernelConstants the kernel reads, per contact (in a Pack4, per lane).
+// The KernelConstants the kernel reads, per contact (in a pack, per lane).
 template <class T>
 struct KernelConstantsOf {
     T normal_stiffness_factor, normal_dashpot_stiffness, tangential_stiffness_factor, damping_factor;

@@ -4,6 +4,7 @@
 
 #include <thread>
 
+#include "dem/kernel_lanes.hpp"
 #include "dem/system.hpp"
 
 namespace granary::dem {
@@ -119,6 +120,7 @@ void System::wall_forces_gravity_and_kick(bool kick, std::int64_t begin, std::in
 
 void System::prepare_forces() {
     const std::size_t n = particles.size();
+    kernel_lanes_ = kernel_lanes();  // (here, serially: a bad GRANARY_KERNEL_LANES throws out of the run)
     neighbors_.sync_live();
     size_kinematics(n);
     copy_kinematics_first_ = !kinematics_fresh_;

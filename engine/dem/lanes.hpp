@@ -1,13 +1,16 @@
 #pragma once
 // Number types for the contact kernel, which is written once over a type T:
 //   double   one contact (walls, tests, CPUs without AVX2);
-//   Pack4    four contacts side by side, one per lane of a 256-bit register (particle pairs).
-// Every operation on a Pack4 is the same IEEE operation on each lane as on a double (add,
-// multiply, divide and square root are correctly rounded; no fused multiply-add, no
-// reassociation), so a contact gets the same bits in either form. The kernel is the seam that
+//   Pack4    four contacts side by side, one per lane of a 256-bit register (AVX2);
+//   Pack8    eight, one per lane of a 512-bit register (AVX-512).
+// Every operation on a pack is the same IEEE operation on each lane as on a double (add,
+// multiply, divide and square root are correctly rounded; no fused multiply-add: the engine is
+// built with -ffp-contract=off, as AVX-512 has FMA; no reassociation), so a contact gets the
+// same bits in any form. The kernel is the seam that
 // keeps it so: branches become select(), and Vec3Of spells out Eigen's evaluation order.
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 #include "dem/vec3.hpp"
 
@@ -20,24 +23,31 @@ namespace granary::dem::lanes {
 
 using Pack4 = double __attribute__((vector_size(32)));    // GCC/Clang vector extension
 using Mask4 = decltype(Pack4{} > Pack4{});  // 64-bit integer lanes, all ones where a comparison holds
-constexpr int kPackLanes = 4;
+using Pack8 = double __attribute__((vector_size(64)));
+using Mask8 = decltype(Pack8{} > Pack8{});
+
+// Width-generic access, so one loop body serves every type: T holds width<T> contacts.
+template <class T> constexpr int width = 1;
+template <> constexpr int width<Pack4> = 4;
+template <> constexpr int width<Pack8> = 8;
+template <class T> constexpr bool is_pack = width<T> > 1;
 
 [[gnu::always_inline]] inline double sqrt(double a) { return std::sqrt(a); }
-[[gnu::always_inline]] inline Pack4 sqrt(Pack4 a) {
-    Pack4 r;  // one vsqrtpd (the engine is built with -fno-math-errno)
-    for (int l = 0; l < kPackLanes; ++l) r[l] = std::sqrt(a[l]);
+template <class P, class = std::enable_if_t<is_pack<P>>>
+[[gnu::always_inline]] inline P sqrt(P a) {
+    P r;  // one vsqrtpd (the engine is built with -fno-math-errno)
+    for (int l = 0; l < width<P>; ++l) r[l] = std::sqrt(a[l]);
     return r;
 }
 [[gnu::always_inline]] inline double abs(double a) { return std::abs(a); }
-[[gnu::always_inline]] inline Pack4 abs(Pack4 a) {  // clears the sign bit, as fabs does
-    return reinterpret_cast<Pack4>(reinterpret_cast<Mask4>(a) & 0x7fffffffffffffffL);
+template <class P, class = std::enable_if_t<is_pack<P>>>
+[[gnu::always_inline]] inline P abs(P a) {  // clears the sign bit, as fabs does
+    using Mask = decltype(P{} > P{});
+    return reinterpret_cast<P>(reinterpret_cast<Mask>(a) & 0x7fffffffffffffffL);
 }
 [[gnu::always_inline]] inline double select(bool c, double a, double b) { return c ? a : b; }
 [[gnu::always_inline]] inline Pack4 select(Mask4 c, Pack4 a, Pack4 b) { return c ? a : b; }
-
-// Width-generic access, so one loop body serves both types: T holds width<T> contacts.
-template <class T> constexpr int width = 1;
-template <> constexpr int width<Pack4> = kPackLanes;
+[[gnu::always_inline]] inline Pack8 select(Mask8 c, Pack8 a, Pack8 b) { return c ? a : b; }
 
 template <class T> [[gnu::always_inline]] inline T load(const double* p);  // width<T> values
 template <> [[gnu::always_inline]] inline double load<double>(const double* p) { return *p; }
@@ -46,11 +56,18 @@ template <> [[gnu::always_inline]] inline Pack4 load<Pack4>(const double* p) {
     std::memcpy(&v, p, sizeof v);
     return v;
 }
+template <> [[gnu::always_inline]] inline Pack8 load<Pack8>(const double* p) {
+    Pack8 v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
 template <class T> [[gnu::always_inline]] inline T broadcast(double a);  // every lane a
 template <> [[gnu::always_inline]] inline double broadcast<double>(double a) { return a; }
 template <> [[gnu::always_inline]] inline Pack4 broadcast<Pack4>(double a) { return Pack4{a, a, a, a}; }  // keeps -0
+template <> [[gnu::always_inline]] inline Pack8 broadcast<Pack8>(double a) { return Pack8{a, a, a, a, a, a, a, a}; }
 [[gnu::always_inline]] inline double lane(double v, int) { return v; }
 [[gnu::always_inline]] inline double lane(Pack4 v, int l) { return v[l]; }
+[[gnu::always_inline]] inline double lane(Pack8 v, int l) { return v[l]; }
 
 // A 3-vector of T. Component order of dot products and cross products is Eigen's (a test pins
 // it against Eigen::Vector3d), so that T = double reproduces the Eigen expressions bit for bit.

@@ -126,6 +126,7 @@ Lists to_lists(const std::vector<std::vector<int>>& lists) {
 // and the face beside it within round-off). Faces sort before edges before vertices, so the
 // face (the longest-lived feature) is the one kept.
 void merge_coincident(std::vector<WallTouch>& out, std::size_t begin, const Vec3& x, double tie) {
+    if (out.size() - begin < 2) return;  // (most spheres: one touch or none)
     std::sort(out.begin() + begin, out.end(), [&](const WallTouch& a, const WallTouch& b) {
         if (a.feature != b.feature) return a.feature < b.feature;
         return (a.point - x).squaredNorm() < (b.point - x).squaredNorm();
@@ -182,17 +183,19 @@ MeshWall::MeshWall(int material_type, std::string label, std::span<const Triangl
     weld(triangles, tolerance);
     build_edges(tolerance);
     classify(options.coplanar_angle);
+    build_geometry();
     build_bins(options.bin_size);
-    build_planes();
 }
 
-void MeshWall::build_planes() {
-    planes_.resize(faces_.size());
+void MeshWall::build_geometry() {
+    geometry_.resize(faces_.size());
     for (int f = 0; f < num_faces(); ++f) {
-        if (degenerate(f)) continue;  // (never tested)
         const Triangle t = triangle(f);
+        geometry_[f] = {t, Vec3::Zero(), 0.0};
+        if (degenerate(f)) continue;  // (its plane is never tested)
         const Vec3 n = (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]).normalized();
-        planes_[f] = {n, n.dot(t.v[0])};
+        geometry_[f].normal = n;
+        geometry_[f].offset = n.dot(t.v[0]);
     }
 }
 
@@ -322,7 +325,7 @@ Triangle MeshWall::triangle(int f) const {
 }
 
 double MeshWall::distance2(int f, const Vec3& x) const {
-    return (closest_point_on_triangle(x, triangle(f)).point - x).squaredNorm();
+    return (closest_point_on_triangle(x, geometry_[f].corners).point - x).squaredNorm();
 }
 
 Feature MeshWall::decode(int feature) const {
@@ -359,7 +362,7 @@ void MeshWall::touches(const Vec3& x, double radius, std::span<const int> candid
     for (int f : candidates) {
         if (degenerate(f)) continue;
         if (!near_plane(f, x, radius)) continue;
-        const TrianglePoint hit = closest_point_on_triangle(x, triangle(f));
+        const TrianglePoint hit = closest_point_on_triangle(x, geometry_[f].corners);
         if ((hit.point - x).squaredNorm() >= radius * radius) continue;
         int feature;
         if (resolve_feature(f, hit, x, tie * tie, feature)) out.push_back({feature, hit.point});

@@ -109,19 +109,22 @@ private:
     Lists edge_faces_, vertex_faces_;
     std::vector<char> edge_active_, vertex_active_;
     std::vector<int> patch_;  // lowest face index of each face's flat patch
-    // Each face's plane, unit normal n and offset n.a: a sphere farther from the plane than its
-    // radius cannot touch the face, which spares most closest-point searches.
-    struct Plane {
+    // What the every-step contact search reads of a face, in one record (two cache lines, rather
+    // than a face's vertex indices and then three scattered vertices): its welded corners, and
+    // its plane, unit normal n and offset n.a. A sphere farther from the plane than its radius
+    // cannot touch the face, which spares most closest-point searches.
+    struct FaceGeometry {
+        Triangle corners;
         Vec3 normal;
         double offset;
     };
-    std::vector<Plane> planes_;
-    void build_planes();
+    std::vector<FaceGeometry> geometry_;
+    void build_geometry();
     // False when x is farther than distance from face f's plane, so from the face. The margin
     // (far above round-off) leaves every near case to the exact closest-point test, whose
     // outcome is then the same as without this check.
     bool near_plane(int f, const Vec3& x, double distance) const {
-        const double from_plane = planes_[f].normal.dot(x) - planes_[f].offset;
+        const double from_plane = geometry_[f].normal.dot(x) - geometry_[f].offset;
         return from_plane * from_plane < (1.0 + 1e-6) * distance * distance;
     }
 

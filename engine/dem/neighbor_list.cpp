@@ -152,10 +152,11 @@ std::vector<std::int32_t> NeighborList::sort_by_cell(ParticleStore& p, CellGrid&
     for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[cell_of[i] + 1];
     for (std::int64_t c = 0; c < cells; ++c) grid.cell_start[c + 1] += grid.cell_start[c];
     std::vector<std::int32_t> order(n);
-    {
-        std::vector<std::int32_t> fill(grid.cell_start.begin(), grid.cell_start.end() - 1);
-        for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
-    }
+    // Scattered through cell_start itself (no copy of the grid, up to 8 entries a particle): each
+    // cell's start advances to the next one's, and is shifted back after.
+    for (std::size_t i = 0; i < n; ++i) order[grid.cell_start[cell_of[i]]++] = static_cast<std::int32_t>(i);
+    std::copy_backward(grid.cell_start.begin(), grid.cell_start.end() - 1, grid.cell_start.end());
+    grid.cell_start[0] = 0;
     p.permute(order);
     return order;
 }

@@ -1,5 +1,5 @@
 // The pair forces of one force lane: the lanes' split and reach (after a rebuild), and the
-// lane kernel that sums a lane's contacts (scalar and AVX2).
+// lane kernel that sums a lane's contacts (scalar, AVX2 and AVX-512).
 #include <algorithm>
 #include <thread>
 
@@ -140,7 +140,7 @@ void System::find_lane_reach() {
 
 namespace {
 
-// A pair contact seen from its owner i (per-owner values broadcast, T = double or Pack4), with
+// A pair contact seen from its owner i (per-owner values broadcast, T = double or a pack), with
 // the expressions grouped as in contact-model.md.
 template <class T>
 [[gnu::always_inline]] inline ContactStateOf<T> pair_state(const lanes::Vec3Of<T>& d, T ri, T rj, T mi, T mj,
@@ -166,18 +166,17 @@ template <class T>
 
 }  // namespace
 
-// The lane kernel is compiled twice: for the baseline x86-64, one contact at a time (T = double),
-// and with AVX2 for four contacts per register (T = Pack4), chosen at run time. Both do the same
-// IEEE operations in the same order on each contact (no FMA: target "avx2" does not enable it)
-// and sum the results in list order, so both give the same bits.
+// The lane kernel is compiled three times: for the baseline x86-64, one contact at a time
+// (T = double); with AVX2, four contacts per register (T = Pack4); and with AVX-512, eight
+// (T = Pack8); the widest the CPU runs is chosen at run time (kernel_lanes.hpp). All do the same
+// IEEE operations in the same order on each contact (no FMA: the engine is built with
+// -ffp-contract=off, and target "avx2" has none to contract to) and sum the results in list
+// order, so all give the same bits.
 template <class Rolling>
 void System::pair_forces_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared) {
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-    static const bool avx2 = [] {
-        __builtin_cpu_init();
-        return __builtin_cpu_supports("avx2") != 0;
-    }();
-    if (avx2) return pair_forces_lane_avx2<Rolling>(owners, sums, shared);
+    if (kernel_lanes_ == 8) return pair_forces_lane_avx512<Rolling>(owners, sums, shared);
+    if (kernel_lanes_ == 4) return pair_forces_lane_avx2<Rolling>(owners, sums, shared);
 #endif
     if (shared) return pair_forces_lane_body<Rolling, double, true>(owners, sums, shared);
     pair_forces_lane_body<Rolling, double, false>(owners, sums, nullptr);
@@ -189,6 +188,12 @@ __attribute__((target("avx2"))) void System::pair_forces_lane_avx2(OwnerRange ow
     if (shared) return pair_forces_lane_body<Rolling, lanes::Pack4, true>(owners, sums, shared);
     pair_forces_lane_body<Rolling, lanes::Pack4, false>(owners, sums, nullptr);
 }
+template <class Rolling>
+__attribute__((target("avx512f,avx512dq"))) void System::pair_forces_lane_avx512(OwnerRange owners, LaneSums sums,
+                                                                                SegmentSums* shared) {
+    if (shared) return pair_forces_lane_body<Rolling, lanes::Pack8, true>(owners, sums, shared);
+    pair_forces_lane_body<Rolling, lanes::Pack8, false>(owners, sums, nullptr);
+}
 #endif
 
 namespace {
@@ -196,10 +201,11 @@ namespace {
 template <class T>
 struct PairGather {
     static constexpr int W = lanes::width<T>;
-    alignas(32) double d[3][W], radius_i[W], radius_j[W], mass_i[W], mass_j[W];
-    alignas(32) double velocity_i[3][W], velocity_j[3][W], omega_i[3][W], omega_j[3][W];
-    alignas(32) double shear[3][W], rolling[3][W];
-    alignas(32) double constants[6][W];
+    static constexpr std::size_t kAlign = sizeof(double) * W;  // a row per register, none split across cache lines
+    alignas(kAlign) double d[3][W], radius_i[W], radius_j[W], mass_i[W], mass_j[W];
+    alignas(kAlign) double velocity_i[3][W], velocity_j[3][W], omega_i[3][W], omega_j[3][W];
+    alignas(kAlign) double shear[3][W], rolling[3][W];
+    alignas(kAlign) double constants[6][W];
 
     template <class Kinematics>
     [[gnu::always_inline]] void set(int l, const Kinematics& ki, const Kinematics& kj, const KernelConstants& kc,
@@ -227,7 +233,8 @@ struct PairGather {
 };
 
 [[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<double>& v, int) { return {v.x, v.y, v.z}; }
-[[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<lanes::Pack4>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
+template <class P, class = std::enable_if_t<lanes::is_pack<P>>>
+[[gnu::always_inline]] inline Vec3 lane_of(const lanes::Vec3Of<P>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
 }  // namespace
 
 template <class Rolling, class T, bool kShared>
@@ -256,7 +263,7 @@ template <class Rolling, class T, bool kShared>
     std::int32_t batch_entry[kBatch], batch_owner[kBatch];
     int m = 0;
     PairGather<T> g;
-    const auto run_batch = [&]() __attribute__((always_inline)) {  // (inlined: the AVX2 target applies)
+    const auto run_batch = [&]() __attribute__((always_inline)) {  // (inlined: the AVX2 or AVX-512 target applies)
         for (int q = 0; q < m; q += W) {
             const int count = std::min(W, m - q);
             for (int l = 0; l < W; ++l) {  // spare lanes repeat the last contact, unused

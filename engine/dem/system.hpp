@@ -177,6 +177,8 @@ private:
     void pair_forces_of_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared);  // for settings_.rolling
     template <class Rolling> void pair_forces_lane(OwnerRange owners, LaneSums sums, SegmentSums* shared);
     template <class Rolling> void pair_forces_lane_avx2(OwnerRange owners, LaneSums sums, SegmentSums* shared);
+    template <class Rolling> void pair_forces_lane_avx512(OwnerRange owners, LaneSums sums, SegmentSums* shared);
+    int kernel_lanes_ = 1;  // the pair kernel's width this step (kernel_lanes.hpp), set by prepare_forces
     template <class Rolling, class T, bool kShared>
     void pair_forces_lane_body(OwnerRange owners, LaneSums sums, SegmentSums* shared);
     // Sub-segments for `threads` threads (> force_lanes), cut after a rebuild or a change of

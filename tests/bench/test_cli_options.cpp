@@ -86,6 +86,12 @@ TEST(CommandLine, UnknownOptionsAndExtraArgumentsAreRefusedNamingThem) {
     EXPECT_EQ(usage_error({"submit", "f.json", "--csv"}), "unknown option --csv");
 }
 
+TEST(CommandLine, AListOptionSplitsAtItsSeparatorAndDropsEmptyItems) {
+    EXPECT_EQ(granary::cli::split_list("a,b,,c,", ','), (std::vector<std::string>{"a", "b", "c"}));
+    EXPECT_EQ(granary::cli::split_list("", ','), std::vector<std::string>{});
+    EXPECT_EQ(granary::cli::split_list("one", ','), std::vector<std::string>{"one"});
+}
+
 TEST(CommandLine, DoubleDashEndsTheOptions) {
     Demo d;
     parse(d.app, {"submit", "--", "--lease.json"});
@@ -127,6 +133,9 @@ TEST(BenchSettledBedOptions, BadArgumentsAreRefusedWithExitStatus2) {
     EXPECT_EQ(exit_status_of("--particles 99999999999"), 2);
     EXPECT_EQ(exit_status_of("--fines-diameter 0"), 2);
     EXPECT_EQ(exit_status_of("extra"), 2);
+    EXPECT_EQ(exit_status_of("--thread-counts 0"), 2);
+    EXPECT_EQ(exit_status_of("--thread-counts 1,x"), 2);
+    EXPECT_EQ(exit_status_of("--bed"), 2);
     EXPECT_EQ(exit_status_of("--help"), 0);
     EXPECT_EQ(exit_status_of("--version"), 0);
 }
