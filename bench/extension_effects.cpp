@@ -17,7 +17,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -37,14 +36,6 @@ namespace {
 
 [[noreturn]] void usage(const std::string& why) {
     std::exit(granary::cli::report_usage_error(granary::cli::UsageError(why), "extension_effects"));
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    for (std::string item; std::getline(in, item, sep);)
-        if (!item.empty()) out.push_back(item);
-    return out;
 }
 
 // Values inside each candidate's physical range, clearly away from the baseline: what a lab with
@@ -114,13 +105,13 @@ int main(int argc, char** argv) {
     app.add_option("--models", model_list, "baseline and candidates to run (default all)")->type_name("baseline,NAME");
     app.add_option("--out", out_path, "also write the rows as JSON here")->type_name("FILE.json");
     if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
-    case_names = split(case_list, ',');
-    if (!model_list.empty()) models = split(model_list, ',');
+    case_names = granary::cli::split_list(case_list, ',');
+    if (!model_list.empty()) models = granary::cli::split_list(model_list, ',');
     for (const std::string& v : value_settings) {
         const auto eq = v.find('=');
         if (eq == std::string::npos) usage("--value wants candidate=v1[,v2], got " + v);
         std::vector<double> parsed;
-        for (const std::string& x : split(v.substr(eq + 1), ',')) {
+        for (const std::string& x : granary::cli::split_list(v.substr(eq + 1), ',')) {
             char* end = nullptr;
             const double d = std::strtod(x.c_str(), &end);
             if (x.empty() || *end != '\0' || !std::isfinite(d)) usage("--value " + v.substr(0, eq) + ": '" + x + "' is not a number");

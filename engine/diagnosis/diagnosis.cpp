@@ -5,6 +5,7 @@
 
 #include "diagnosis/fit.hpp"
 #include "diagnosis/held_out.hpp"
+#include "diagnosis/sequential.hpp"
 #include "diagnosis/verdict.hpp"
 
 namespace granary::diagnosis {
@@ -88,33 +89,14 @@ int planned_runs(const std::vector<CandidateState>& states, const CaseSplit& spl
 // (the error model's spread), and its paired runs scored on the training and held-out cases.
 Baseline run_baseline(const CaseSplit& split, const MeasuredDataset& measured, const DiagnosisOptions& opt,
                       StageRunner& stages, DiagnosisReport& report) {
-    const int Rb = opt.baseline_replicates, Rc = opt.fit_replicates;
+    const int Rb = opt.baseline_replicates;
     const std::vector<SiloResult> base_results = stages.run(replicate(split.matched, Rb, opt.seed), "baseline",
                                                             "baseline model on " + std::to_string(split.matched.size()) + " cases");
-    report.baseline = compare_with_measured(split.matched, base_results, measured, opt.compare);
-    report.baseline.label = "baseline";
     Baseline b;
-    b.comparison = &report.baseline;
-    b.candidate_options = opt.compare;
-    b.candidate_options.spread_from = &report.baseline;
-    // The candidates run with the seeds of the first fit_replicates baseline replicates (common
-    // random numbers: with the same seed the fill starts alike), so they are compared with those
-    // baseline runs, not with the mean of all of them; the rest only sharpen the spread.
-    std::vector<SiloResult> paired_results;
-    for (std::size_t i = 0; i < base_results.size(); ++i)
-        if (static_cast<int>(i % static_cast<std::size_t>(Rb)) < Rc) paired_results.push_back(base_results[i]);
-    b.paired = compare_with_measured(split.matched, paired_results, measured, b.candidate_options);
-    b.paired.label = "baseline (paired seeds)";
-    b.training = scored_points(b.paired, report.baseline, split.training_names, opt.compare.robust_k);
-    b.held_out = scored_points(b.paired, report.baseline, split.held_out_names, opt.compare.robust_k);
+    b.runs = by_replicate(base_results, split.matched.size(), static_cast<std::size_t>(Rb));
+    score_baseline(b, split, measured, opt, report);
     if (b.held_out.residual.empty()) report.warnings.push_back("the held-out cases have nothing to score");
     return b;
-}
-
-std::vector<CandidateResult> results_of(std::vector<CandidateState>& states) {
-    std::vector<CandidateResult> out;
-    for (CandidateState& s : states) out.push_back(std::move(s.res));
-    return out;
 }
 
 }  // namespace
@@ -131,14 +113,18 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases, const Meas
     for (const SiloCase& c : split.training) report.training_cases.push_back(c.name);
     for (const SiloCase& c : split.held_out) report.held_out_cases.push_back(c.name);
     std::vector<CandidateState> states = candidate_states(opt, split, report);
+    const std::vector<CandidateResult> unavailable = report.candidates;
 
-    StageRunner stages{opt, runner, progress};
+    StageRunner stages{opt, runner, progress, 0, 0, 0.0, {}};
     stages.runs_planned = planned_runs(states, split, opt);
-    const Baseline baseline = run_baseline(split, measured, opt, stages, report);
+    Baseline baseline = run_baseline(split, measured, opt, stages, report);
     fit_candidates(states, split, measured, baseline, opt, stages);
-    const std::map<std::string, ScoredPoints> all_points = score_held_out(states, split, measured, baseline, opt, stages);
-    conclude(report, results_of(states), all_points, opt);
+    run_held_out(states, split, baseline, opt, stages);
+    conclude_from(states, unavailable, score_held_out(states, split, measured, baseline, opt), opt, report);
+    const SequentialContext context{split, measured, opt, stages, baseline, states, unavailable};
+    add_replicates_where_close(context, report);
 
+    report.stages = stages.spent;
     report.runs = stages.runs_done;
     report.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     stages.runs_planned = stages.runs_done;

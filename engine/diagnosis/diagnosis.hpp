@@ -5,9 +5,12 @@
 // neighbours, or a half step towards the range end beyond a best end point), then scored on the
 // held-out cases. Candidates are ranked by held-out improvement over the baseline, penalised
 // for parameters (chi-square with the replicate spread as the error model, comparison.hpp, + 2
-// per parameter). The report (verdict.hpp) names the cause, or two causes that cannot be told
-// apart, or says there is no significant discrepancy. JSON, text and plots: report.hpp.
+// per parameter). Where a decision of the verdict is close to its threshold, replicates are
+// added within a run budget (sequential.hpp). The report (verdict.hpp) names the cause, or two
+// causes that cannot be told apart, or says there is no significant discrepancy, and which
+// decisions stayed marginal. JSON, text and plots: report.hpp.
 #include <functional>
+#include <limits>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -32,11 +35,19 @@ namespace granary::diagnosis {
 using DiagnosisRunner = silo::BatchRunner;
 
 struct DiagnosisProgress {
-    std::string stage;                   // "baseline", "fit", "refine", "held_out", "done"
+    std::string stage;                   // "baseline", "fit", "refine", "held_out", "replicates", "done"
     std::string message;
     int runs_done = 0;
-    int runs_planned = 0;                // estimate; grows if refinements are added
+    int runs_planned = 0;                // estimate; grows if refinements or replicates are added
     double fraction = 0.0;               // runs_done / runs_planned
+    int stage_runs_done = 0;             // of the current step of the stage (one hand-over of runs)
+    int stage_runs_planned = 0;
+    // Measured wall time per run so far (the runner's batches), and the time left at that rate:
+    // of the diagnosis ((runs_planned - runs_done) x it) and of the current step of the stage;
+    // NaN until a batch has been timed.
+    double seconds_per_run = std::numeric_limits<double>::quiet_NaN();
+    double eta_seconds = std::numeric_limits<double>::quiet_NaN();
+    double stage_eta_seconds = std::numeric_limits<double>::quiet_NaN();
 };
 using DiagnosisProgressFn = std::function<void(const DiagnosisProgress&)>;
 
@@ -97,6 +108,28 @@ struct CandidateResult {
     std::vector<CaseGain> gains;
 };
 
+// A decision of the verdict and how far it is from its threshold. z is measured in the units of
+// its threshold: the baseline's chi^2 excess scaled so that its threshold maps to discrepancy_z,
+// the best candidate's improvement_z, best_vs_second_z.
+struct Decision {
+    std::string name;                    // "baseline_discrepancy", "held_out_improvement", "best_vs_second"
+    std::string subject;                 // "baseline", the candidate, or "first vs second"
+    double z = 0.0, threshold = 0.0;
+    bool marginal = false;               // |z - threshold| < decision_margin (at the end)
+    int replicates = 0;                  // replicates its z rests on
+    int runs_per_replicate = 0;          // runs one more replicate costs
+    int runs_added = 0;                  // replicates added for it by the sequential design, in runs
+    // Estimated further runs for z to reach threshold + decision_margin if its noise scales as
+    // 1 / sqrt(replicates) and the signal stays; -1 when z <= 0 (more runs would not clear it).
+    int runs_to_clear = 0;
+};
+
+struct StageSpend {                      // what one stage of the diagnosis cost
+    std::string stage;
+    int runs = 0;
+    double wall_seconds = 0.0;           // time in the runner
+};
+
 struct DiagnosisReport {
     Verdict verdict = Verdict::no_significant_discrepancy;
     std::vector<std::string> causes;     // 0, 1 or 2 candidate names
@@ -108,7 +141,15 @@ struct DiagnosisReport {
     // held-out, both fitted on the same training cases) / its noise; below options.distinguish_z
     // the verdict is cannot_tell_apart.
     double best_vs_second_z = 0.0;
+    // The decisions, after the sequential design (sequential.hpp) and why it stopped:
+    // "every decision is clear", "the run budget is spent", "the fixed stages spent the run budget".
+    std::vector<Decision> decisions;
+    std::string sequential_stop;
+    std::vector<StageSpend> stages;      // in the order first run
     int runs = 0;
+    // Of runs, those the runner took from runs it already had (made by an earlier diagnosis,
+    // same case, seed and engine build) instead of running them again; set by the runner's owner.
+    int runs_reused = 0;
     double wall_seconds = 0.0;
     nlohmann::json options;              // the options used: options_to_json
     std::vector<std::string> warnings;

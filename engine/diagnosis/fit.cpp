@@ -142,6 +142,29 @@ struct Fit {
 
 }  // namespace
 
+ModelComparison paired_baseline(const Baseline& baseline, const CaseSplit& split, const analysis::MeasuredDataset& measured,
+                                std::size_t replicates) {
+    ModelComparison paired =
+        compare_with_measured(split.matched, case_major(baseline.runs, replicates), measured, baseline.candidate_options);
+    paired.label = "baseline (paired seeds)";
+    return paired;
+}
+
+void score_baseline(Baseline& b, const CaseSplit& split, const analysis::MeasuredDataset& measured, const DiagnosisOptions& opt,
+                    DiagnosisReport& report) {
+    report.baseline = compare_with_measured(split.matched, case_major(b.runs, b.runs.size()), measured, opt.compare);
+    report.baseline.label = "baseline";
+    b.comparison = &report.baseline;
+    b.candidate_options = opt.compare;
+    b.candidate_options.spread_from = &report.baseline;
+    // The candidates run with the seeds of the first fit_replicates baseline replicates (common
+    // random numbers: with the same seed the fill starts alike), so they are compared with those
+    // baseline runs, not with the mean of all of them; the rest only sharpen the spread.
+    b.paired = paired_baseline(b, split, measured, static_cast<std::size_t>(opt.fit_replicates));
+    b.training = scored_points(b.paired, report.baseline, split.training_names, opt.compare.robust_k);
+    b.held_out = scored_points(b.paired, report.baseline, split.held_out_names, opt.compare.robust_k);
+}
+
 void fit_candidates(std::vector<CandidateState>& states, const CaseSplit& split, const analysis::MeasuredDataset& measured,
                     const Baseline& baseline, const DiagnosisOptions& opt, StageRunner& stages) {
     const Fit fit{split, measured, baseline, opt, stages};

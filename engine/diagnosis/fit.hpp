@@ -28,10 +28,15 @@ struct CandidateState {
     std::vector<Evaluation> evals;
     int best = -1;                        // index into evals
     bool nested = false;
+    // Runs at the fitted point, per replicate ([r][case]): the training cases (the fit's own
+    // replicates, then any the sequential design adds) and the held-out cases. Empty held_out
+    // runs: the candidate was not held out (no probe beat the baseline on the training cases).
+    ReplicateRuns fitted_training, fitted_held_out;
 };
 
 // The baseline every candidate is judged against.
 struct Baseline {
+    ReplicateRuns runs;                            // [r][matched case], replicate r with seed + r
     const ModelComparison* comparison = nullptr;   // all its replicates: the spread (the report's)
     CompareOptions candidate_options;              // spread_from = comparison
     // Its first fit_replicates replicates, whose seeds the candidates' runs share (common
@@ -39,6 +44,14 @@ struct Baseline {
     ModelComparison paired;
     ScoredPoints training, held_out;
 };
+
+// The baseline's first `replicates` replicates, compared with the measured data with the spread
+// of all of them: what a candidate run with those seeds is paired with.
+ModelComparison paired_baseline(const Baseline& baseline, const CaseSplit& split,
+                                const analysis::MeasuredDataset& measured, std::size_t replicates);
+// The report's baseline from all of b.runs, and b's spread source, paired runs and scored points.
+void score_baseline(Baseline& b, const CaseSplit& split, const analysis::MeasuredDataset& measured,
+                    const DiagnosisOptions& options, DiagnosisReport& report);
 
 // Fits every state's candidate; its evaluations and best point are left in the state.
 void fit_candidates(std::vector<CandidateState>& states, const CaseSplit& split,

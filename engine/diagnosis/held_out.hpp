@@ -10,10 +10,18 @@
 
 namespace granary::diagnosis {
 
-// Fills each state's result; returns per evaluated candidate its scored points over every
-// matched case at the fitted parameters (what two candidates are told apart by).
+// Records each state's probes and fitted point, and runs every candidate that fitted the
+// training cases better than the baseline on the held-out cases, fit_replicates times
+// (CandidateState::fitted_training and fitted_held_out).
+void run_held_out(std::vector<CandidateState>& states, const CaseSplit& split, const Baseline& baseline,
+                  const DiagnosisOptions& options, StageRunner& stages);
+
+// Fills each state's result from its runs at the fitted point (any number of replicates: a
+// candidate with R held-out replicates is paired with the baseline's first R); returns per
+// held-out candidate its scored points over every matched case at the fitted parameters (what
+// two candidates are told apart by). Runs nothing: called again when replicates are added.
 std::map<std::string, ScoredPoints> score_held_out(std::vector<CandidateState>& states, const CaseSplit& split,
                                                    const analysis::MeasuredDataset& measured, const Baseline& baseline,
-                                                   const DiagnosisOptions& options, StageRunner& stages);
+                                                   const DiagnosisOptions& options);
 
 }  // namespace granary::diagnosis

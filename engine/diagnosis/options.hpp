@@ -41,6 +41,16 @@ struct DiagnosisOptions {
     double distinguish_z = 2.0;                // best vs runner-up: below this they are not told apart
     double min_explained_fraction = 0.5;       // see CandidateResult::explains
     int max_runs_per_batch = 0;                // 0: a stage's runs in one batch
+    // Sequential design (sequential.hpp): after the fixed stages, replicates are added where a
+    // decision's z lies within decision_margin of its threshold, while the diagnosis's runs (the
+    // fixed stages' included) stay within run_budget; the fixed stages are never cut.
+    int run_budget = 40;
+    double decision_margin = 1.0;
+    // Below 1: diagnose_across_scales (scale_transfer.hpp) fits on the cases shrunk to this
+    // share of their fill and confirms at their own scale with confirm_replicates runs per case
+    // and model. diagnose() itself runs at the cases' scale.
+    double fit_scale = 1.0;
+    int confirm_replicates = 2;
     // discrepancy_z, early_end, final_start and robust_k are options; match_tolerance and the
     // spread floors are the error model's constants. spread_from is set by the diagnosis.
     CompareOptions compare;

@@ -231,6 +231,19 @@ json to_json(const DiagnosisReport& r) {
                          {"gains", gains},
                          {"fitted_comparison", c.fitted_comparison ? to_json(*c.fitted_comparison) : json(nullptr)}});
     }
+    json decisions = json::array();
+    for (const Decision& d : r.decisions)
+        decisions.push_back({{"name", d.name},
+                             {"subject", d.subject},
+                             {"z", num(d.z)},
+                             {"threshold", num(d.threshold)},
+                             {"marginal", d.marginal},
+                             {"replicates", d.replicates},
+                             {"runs_per_replicate", d.runs_per_replicate},
+                             {"runs_added", d.runs_added},
+                             {"runs_to_clear", d.runs_to_clear}});
+    json stages = json::array();
+    for (const StageSpend& s : r.stages) stages.push_back({{"stage", s.stage}, {"runs", s.runs}, {"wall_seconds", num(s.wall_seconds)}});
     return {{"verdict", verdict_name(r.verdict)},
             {"causes", r.causes},
             {"summary", r.summary},
@@ -239,7 +252,11 @@ json to_json(const DiagnosisReport& r) {
             {"baseline", to_json(r.baseline)},
             {"candidates", cands},
             {"best_vs_second_z", num(r.best_vs_second_z)},
+            {"decisions", decisions},
+            {"sequential_stop", r.sequential_stop},
+            {"stages", stages},
             {"runs", r.runs},
+            {"runs_reused", r.runs_reused},
             {"wall_seconds", num(r.wall_seconds)},
             {"options", r.options},
             {"warnings", r.warnings}};
@@ -289,7 +306,25 @@ std::string to_text(const DiagnosisReport& r) {
         for (const FitProbe& p : c.probes) out << " [" << params_text(c.parameters, p.parameters) << ": " << fixed(p.training_chi_square, 1) << "]";
         out << "\n";
     }
-    out << "\nRuns: " << r.runs << ", wall " << fixed(r.wall_seconds, 0) << " s\n";
+    out << "\nDECISIONS (z against threshold; marginal within " << fmt(r.options.value("decision_margin", 0.0))
+        << "; sequential design: " << r.sequential_stop << ")\n";
+    for (const Decision& d : r.decisions) {
+        out << "  " << d.name << " (" << d.subject << "): ";
+        if (std::isfinite(d.z))
+            out << "z " << fixed(d.z, 2) << ", threshold " << fixed(d.threshold, 2) << ", " << d.replicates << " replicates: "
+                << (d.marginal ? "MARGINAL" : "clear");
+        else
+            out << "n/a";
+        if (d.runs_added > 0) out << "; " << d.runs_added << " runs added";
+        if (d.marginal)
+            out << "; " << (d.runs_to_clear > 0 ? "about " + std::to_string(d.runs_to_clear) + " more runs to settle it"
+                                                : std::string("more runs would not settle it"));
+        out << "\n";
+    }
+    out << "\nRuns: " << r.runs << " (" << r.runs_reused << " reused from earlier diagnoses), wall " << fixed(r.wall_seconds, 0) << " s";
+    for (const StageSpend& s : r.stages)
+        out << (&s == &r.stages.front() ? " (" : ", ") << s.stage << " " << s.runs << " runs " << fixed(s.wall_seconds, 0) << " s";
+    out << (r.stages.empty() ? "\n" : ")\n");
     for (const std::string& w : r.warnings) out << "warning: " << w << "\n";
     return out.str();
 }

@@ -185,10 +185,10 @@ double mean_particle_mass(const SpeciesSpec& s) {
     return s.material.density_kg_m3 * std::numbers::pi / 6 * d3;
 }
 
-void shrink_geometry(SiloCase& c) {
+void shrink_geometry(SiloCase& c, double volume_factor) {
     // Volumes scale with the fill mass, lengths with its cube root; the outlet keeps its size
     // because the flow rate and arching depend on outlet / particle diameter.
-    const double f = std::cbrt(c.scale);
+    const double f = std::cbrt(volume_factor);
     c.geometry.bin_diameter_m *= f;
     c.geometry.bin_height_m *= f;
     c.filling.region_radius_m *= f;
@@ -202,7 +202,7 @@ SiloCase build_case(const Draft& d, const std::string& name, int replicate) {
     c.replicate = replicate;
     c.run.seed = d.c.run.seed + static_cast<std::uint64_t>(replicate);
     c.fill_mass_kg = d.fill_mass_kg * c.scale;
-    if (c.scale_geometry) shrink_geometry(c);
+    if (c.scale_geometry) shrink_geometry(c, c.scale);
     SpeciesSpec coarse = d.coarse;
     coarse.mass_fraction = 1 - c.fines_fraction;
     c.species = {coarse};
@@ -383,6 +383,18 @@ void expand(const std::vector<Entry>& entries, const std::vector<Axis>& axes, co
 }
 
 }  // namespace
+
+SiloCase rescaled(const SiloCase& c, double factor) {
+    if (!(factor > 0 && factor <= 1)) throw StudyError("/run/scale", "a rescale factor must be in (0, 1]");
+    if (c.geometry.bin_stl || c.geometry.hopper_stl)
+        throw StudyError("/run/scale_geometry", "STL walls cannot be shrunk");
+    SiloCase out = c;
+    out.scale = c.scale * factor;
+    out.scale_geometry = true;
+    out.fill_mass_kg = c.fill_mass_kg * factor;
+    shrink_geometry(out, factor);
+    return out;
+}
 
 std::vector<std::string> study_field_paths() {
     std::vector<std::string> paths;

@@ -59,6 +59,11 @@ struct StudyLimits {
 Study parse_study(const nlohmann::json& study_file, const StudyLimits& limits = {});
 Study parse_study_text(const std::string& text, const StudyLimits& limits = {});   // malformed JSON -> "/"
 
+// The case at `factor` (0, 1] of its fill: fill mass x factor, bin, hopper and insertion region
+// x factor^(1/3), the outlet kept (as run.scale with scale_geometry; scale multiplied by factor,
+// scale_geometry set). Throws StudyError for a factor out of range or STL walls.
+SiloCase rescaled(const SiloCase& c, double factor);
+
 // Every leaf a study file may set, as a JSON pointer ("/geometry/bin_diameter_m").
 std::vector<std::string> study_field_paths();
 

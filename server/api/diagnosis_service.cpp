@@ -8,11 +8,13 @@
 
 #include "store/clock.hpp"
 #include "diagnosis/report.hpp"
+#include "diagnosis/scale_transfer.hpp"
 #include "common/digest.hpp"
 #include "common/errors.hpp"
 #include "jobs/local_job_source.hpp"
 #include "catalog/measured_catalog.hpp"
 #include "store/result_store.hpp"
+#include "store/run_cache.hpp"
 #include "silo/case_json.hpp"
 #include "silo/study.hpp"
 #include "catalog/study_catalog.hpp"
@@ -76,6 +78,14 @@ json DiagnosisCatalog::submit(std::int64_t study_id, const json& options, const 
     } catch (const diagnosis::DiagnosisError& e) {
         throw refused(e);
     }
+    if (parsed.fit_scale < 1.0)
+        for (const silo::SiloCase& c : study.cases) {
+            try {
+                silo::rescaled(c, parsed.fit_scale);
+            } catch (const silo::StudyError& e) {
+                throw bad_request("/fit_scale", "case " + c.name + " cannot be shrunk: " + e.reason);
+            }
+        }
 
     auto [id, created] = store_.write([&]() -> std::pair<std::int64_t, bool> {
         if (auto id = existing()) return {*id, false};   // a concurrent twin won the race
@@ -201,21 +211,35 @@ public:
     Drive(DiagnosisOrchestrator& o, std::int64_t id, std::int64_t study_id, const std::atomic<bool>& stop)
         : o_(o), store_(o.db_path_), id_(id), study_id_(study_id), stop_(stop) {}
 
+    // Runs the batch: a case this engine build has run before (in any diagnosis) is taken from
+    // the run cache; the others become jobs, and each that a worker of this build finishes is
+    // entered in the cache.
     std::vector<silo::SiloResult> run_batch(const std::vector<silo::SiloCase>& cases) {
-        const std::vector<std::int64_t> ids = store_.write([&] {
-            std::vector<std::int64_t> out;
+        RunCache cache(store_, o_.options_.engine_build);
+        std::vector<std::string> texts;
+        std::vector<std::optional<silo::SiloResult>> out(cases.size());
+        int from_cache = 0;
+        for (std::size_t i = 0; i < cases.size(); ++i) {
+            texts.push_back(silo::case_to_json(cases[i]).dump());
+            std::optional<RunCache::Hit> hit = cache.find(texts[i]);
+            if (!hit) continue;
+            ++from_cache;
+            if (hit->diagnosis_id != id_) ++runs_reused_;   // its own runs, found again after a resume, are not reuse
+            out[i] = std::move(hit->result);
+        }
+        std::map<std::size_t, std::int64_t> ids;   // case index -> job, for the cases not in the cache
+        store_.write([&] {
             const double now = now_unix();
-            for (const silo::SiloCase& c : cases) {
-                const std::string json_text = silo::case_to_json(c).dump();
-                const std::string key = sha256_hex("diagnosis " + std::to_string(id_) + "\n" + json_text);
-                out.push_back(JobQueue::enqueue(store_, study_id_, std::nullopt, c, o_.options_.queue.max_failures, now,
-                                                id_, key));
+            for (std::size_t i = 0; i < cases.size(); ++i) {
+                if (out[i]) continue;
+                const std::string key = sha256_hex("diagnosis " + std::to_string(id_) + "\n" + texts[i]);
+                ids[i] = JobQueue::enqueue(store_, study_id_, std::nullopt, cases[i], o_.options_.queue.max_failures, now,
+                                           id_, key);
             }
-            return out;
         });
         std::map<std::int64_t, std::pair<std::string, std::string>> state;   // job -> (state, last error)
-        auto ended = [&](std::int64_t job) {
-            const std::string& st = state[job].first;
+        auto ended = [&](const std::pair<const std::size_t, std::int64_t>& job) {
+            const std::string& st = state[job.second].first;
             return st == "done" || st == "failed" || st == "cancelled";
         };
         for (int reported = -1;;) {
@@ -223,25 +247,32 @@ public:
             Statement s = store_.prepare("SELECT id, state, COALESCE(last_error, '') FROM jobs WHERE diagnosis_id = ?");
             s.bind(id_);
             while (s.step()) state[s.integer(0)] = {s.text(1), s.text(2)};
-            const int finished = static_cast<int>(std::count_if(ids.begin(), ids.end(), ended));
+            const int finished = from_cache + static_cast<int>(std::count_if(ids.begin(), ids.end(), ended));
             if (finished != reported || lease_half_gone()) {
                 reported = finished;
                 write_progress(finished, static_cast<int>(cases.size()));
             }
-            if (finished == static_cast<int>(ids.size())) break;
+            if (finished == static_cast<int>(cases.size())) break;
             if (stop_.load()) throw OrchestratorStopping{};
             std::this_thread::sleep_for(std::chrono::duration<double>(o_.options_.poll_s));
         }
-        std::vector<silo::SiloResult> out;
         ResultStore results(store_);
-        for (std::size_t i = 0; i < cases.size(); ++i) {
-            const auto& [st, error] = state[ids[i]];
-            std::optional<silo::SiloResult> r = st == "done" ? results.load(ids[i]) : std::nullopt;
-            out.push_back(r ? std::move(*r) : failed_result(cases[i], st, error));
+        for (const auto& [i, job] : ids) {
+            const auto& [st, error] = state[job];
+            std::optional<silo::SiloResult> r = st == "done" ? results.load(job) : std::nullopt;
+            out[i] = r ? std::move(*r) : failed_result(cases[i], st, error);
         }
+        store_.write([&] {
+            for (const auto& [i, job] : ids)
+                if (state[job].first == "done") cache.remember(job, engine_version());
+        });
         in_batch_ = 0;
-        return out;
+        std::vector<silo::SiloResult> batch;
+        for (auto& r : out) batch.push_back(std::move(*r));
+        return batch;
     }
+
+    int runs_reused() const { return runs_reused_; }
 
     void on_progress(const diagnosis::DiagnosisProgress& p) {
         last_ = p;
@@ -253,6 +284,11 @@ public:
     // Ends the diagnosis (status done, failed or cancelled) if this orchestrator still holds it.
     void finish(const std::string& status, const std::optional<std::string>& error,
                 const diagnosis::DiagnosisReport* report) {
+        if (!report) return finish(status, error, std::nullopt, std::nullopt, std::nullopt);
+        finish(status, error, diagnosis::verdict_name(report->verdict), diagnosis::to_json(*report), diagnosis::to_text(*report));
+    }
+    void finish(const std::string& status, const std::optional<std::string>& error, const std::optional<std::string>& verdict,
+                const std::optional<json>& report_json, const std::optional<std::string>& report_text) {
         const double now = now_unix();
         store_.write([&] {
             store_
@@ -262,10 +298,10 @@ public:
                          " message = CASE WHEN ?1 = 'done' THEN 'finished' ELSE COALESCE(?2, message) END,"
                          " owner = NULL, lease_expires_at = NULL, finished_at = ?6, updated_at = ?6"
                          " WHERE id = ?7 AND owner = ?8 AND status = 'running'")
-                .bind(status, error, report ? std::optional(diagnosis::verdict_name(report->verdict)) : std::nullopt,
-                      report ? std::optional(diagnosis::to_json(*report).dump(-1, ' ', false, json::error_handler_t::replace))
-                             : std::nullopt,
-                      report ? std::optional(diagnosis::to_text(*report)) : std::nullopt, now, id_, o_.owner_)
+                .bind(status, error, verdict,
+                      report_json ? std::optional(report_json->dump(-1, ' ', false, json::error_handler_t::replace))
+                                  : std::nullopt,
+                      report_text, now, id_, o_.owner_)
                 .run();
         });
     }
@@ -318,6 +354,7 @@ private:
     const std::atomic<bool>& stop_;
     diagnosis::DiagnosisProgress last_;
     int in_batch_ = 0;
+    int runs_reused_ = 0;
     std::chrono::steady_clock::time_point last_write_ = std::chrono::steady_clock::now();
 };
 
@@ -359,11 +396,22 @@ bool DiagnosisOrchestrator::run_one(const std::atomic<bool>& stop, std::optional
         const silo::Study study = StudyCatalog(store).parsed_study(taken->study_id);
         const analysis::MeasuredDataset measured = MeasuredCatalog(store).by_id(taken->measured_id).data;
         const diagnosis::DiagnosisOptions options = diagnosis::options_from_json(json::parse(taken->options));
-        const diagnosis::DiagnosisReport report = diagnosis::diagnose(
-            study.cases, measured, options, [&](const std::vector<silo::SiloCase>& c) { return drive.run_batch(c); },
-            [&](const diagnosis::DiagnosisProgress& p) { drive.on_progress(p); });
-        drive.finish("done", std::nullopt, &report);
-        log(label + ": done, " + diagnosis::verdict_name(report.verdict));
+        const auto run = [&](const std::vector<silo::SiloCase>& c) { return drive.run_batch(c); };
+        const auto on_progress = [&](const diagnosis::DiagnosisProgress& p) { drive.on_progress(p); };
+        if (options.fit_scale < 1.0) {
+            diagnosis::ScaleTransferReport report =
+                diagnosis::diagnose_across_scales(study.cases, measured, options, run, on_progress);
+            report.runs_reused = drive.runs_reused();
+            drive.finish("done", std::nullopt, diagnosis::verdict_name(report.reduced.verdict), diagnosis::to_json(report),
+                         diagnosis::to_text(report));
+            log(label + ": done, " + diagnosis::verdict_name(report.reduced.verdict) +
+                (report.carries_over ? ", carries over to the measured scale" : ""));
+        } else {
+            diagnosis::DiagnosisReport report = diagnosis::diagnose(study.cases, measured, options, run, on_progress);
+            report.runs_reused = drive.runs_reused();
+            drive.finish("done", std::nullopt, &report);
+            log(label + ": done, " + diagnosis::verdict_name(report.verdict));
+        }
     } catch (const OrchestratorStopping&) {
         drive.release();
         log(label + ": stopping; released (it resumes when an orchestrator starts again)");

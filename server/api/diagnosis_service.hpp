@@ -7,6 +7,8 @@
 //  - DiagnosisOrchestrator: drives open diagnoses with diagnosis::diagnose. Its runner puts every
 //    case of a batch into the job queue as a job of the study (diagnosis_id set), keyed by
 //    SHA-256(diagnosis id, case JSON), waits for the workers and returns the results in order;
+//    a case run before under the same engine build, by any diagnosis, is taken from the run
+//    cache (store/run_cache.hpp) instead, and the report counts those in runs_reused;
 //    a failed or cancelled job comes back as a failed result (no segregation samples, invalid
 //    flow fit), as the runner contract of diagnosis/diagnosis.hpp says. The orchestrator holds a
 //    lease on the diagnosis, renewed while it waits; after a stop (lease released) or a crash
@@ -25,6 +27,7 @@
 
 #include "store/queue.hpp"
 #include "diagnosis/diagnosis.hpp"
+#include "silo/engine_identity.hpp"
 #include "store/store.hpp"
 #include "jobs/worker.hpp"
 
@@ -57,6 +60,8 @@ struct OrchestratorOptions {
     QueueConfig queue;            // max_failures of the runs; lease_s: the orchestrator's lease
     double poll_s = 0.25;         // how often the runner looks at its jobs and the loop for work
     std::function<void(const std::string&)> log;   // one line per event; default: stderr
+    // The identity the run cache (store/run_cache.hpp) is keyed by: this build's.
+    std::string engine_build = silo::engine_build_identity();
 };
 
 class DiagnosisOrchestrator {

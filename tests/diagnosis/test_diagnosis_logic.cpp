@@ -8,6 +8,8 @@
 #include "analysis/metrics.hpp"
 #include "diagnosis/candidate_effects.hpp"
 #include "diagnosis/report.hpp"
+#include "diagnosis/sequential.hpp"
+#include "diagnosis_power_tally.hpp"
 #include "silo/case_json.hpp"
 #include "silo/study.hpp"
 #include "test_diagnosis_support.hpp"
@@ -17,11 +19,10 @@ using namespace granary::diagnosis;
 using granary::diagnosis::test::measured_from_runs;
 using granary::diagnosis::test::SyntheticEngine;
 using granary::diagnosis::test::tiny_case;
+using granary::diagnosis::test::two_cases;
 namespace analysis = granary::analysis;
 
 namespace {
-
-std::vector<SiloCase> two_cases() { return {tiny_case("f0.20", 0.2), tiny_case("f0.40", 0.4)}; }
 
 // "Measured" data: one synthetic run per case, seeds the diagnosis does not use.
 analysis::MeasuredDataset synthetic_measured(const std::vector<SiloCase>& truth, const SyntheticEngine& engine,
@@ -409,4 +410,254 @@ TEST(DiagnosisLogic, FailedRunsMakeACandidateUnscorableNotTheDiagnosisFail) {
         }
     ASSERT_FALSE(r.causes.empty()) << to_text(r);
     EXPECT_EQ(r.causes.front(), "lab_filling");
+}
+
+// ---------------------------------------------------------------- sequential design (synthetic engine)
+
+namespace {
+
+// A lean start: two baseline replicates, one per probe, three candidates (16 runs for the
+// fixed stages here), so the run budget leaves room for replicates.
+DiagnosisOptions lean_options(int run_budget) {
+    DiagnosisOptions o;
+    o.baseline_replicates = 2;
+    o.fit_replicates = 1;
+    o.candidates = {"hopper_roughness", "lab_filling", "size_spread"};
+    o.run_budget = run_budget;
+    return o;
+}
+
+std::vector<SiloCase> with_rough_hopper(double sliding, double rolling_factor) {
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("hopper_roughness")->apply(c, {sliding, rolling_factor}));
+    return truth;
+}
+
+// The report without what differs between two runs of the same diagnosis (wall times) or
+// between two budgets (the options and the sequential design's own record).
+nlohmann::json outcome_json(const DiagnosisReport& r) {
+    nlohmann::json j = to_json(r);
+    for (const char* key : {"wall_seconds", "stages", "options", "decisions", "sequential_stop", "summary"}) j.erase(key);
+    return j;
+}
+
+const Decision* decision(const DiagnosisReport& r, const std::string& name) {
+    for (const Decision& d : r.decisions)
+        if (d.name == name) return &d;
+    return nullptr;
+}
+
+}  // namespace
+
+TEST(DiagnosisSequential, ClearDecisionsSpendNoExtraRuns) {
+    // Over draws of the measured data: where every decision is clear after the fixed stages, a
+    // roomy budget spends nothing more; where one is marginal, it gets replicates. Both happen
+    // among these draws (about half each), so neither branch is untested.
+    const std::vector<SiloCase> truth = with_rough_hopper(0.8, 1.6);
+    int all_clear = 0, some_marginal = 0;
+    for (std::uint64_t seed = 900; seed < 912; ++seed) {
+        const DiagnosisReport tight = diagnose_synthetic(truth, lean_options(1), seed);
+        const DiagnosisReport roomy = diagnose_synthetic(truth, lean_options(200), seed);
+        const bool marginal = std::any_of(tight.decisions.begin(), tight.decisions.end(), [](const Decision& d) { return d.marginal; });
+        if (marginal) {
+            ++some_marginal;
+            EXPECT_GT(roomy.runs, tight.runs) << "seed " << seed << ": a marginal decision gets replicates\n" << to_text(roomy);
+            continue;
+        }
+        ++all_clear;
+        EXPECT_EQ(roomy.verdict, Verdict::cause_named) << to_text(roomy);
+        EXPECT_EQ(roomy.sequential_stop, "every decision is clear") << to_text(roomy);
+        EXPECT_EQ(roomy.runs, tight.runs) << "seed " << seed << ": a budget unused by clear decisions is not spent";
+        EXPECT_EQ(outcome_json(roomy), outcome_json(tight));
+        EXPECT_NE(decision(roomy, "held_out_improvement"), nullptr) << "the baseline is off: the candidates decide";
+        for (const Decision& d : roomy.decisions) {
+            EXPECT_EQ(d.runs_added, 0) << d.name;
+            EXPECT_GE(std::abs(d.z - d.threshold), 1.0) << d.name;
+        }
+        for (const StageSpend& st : roomy.stages) EXPECT_NE(st.stage, "replicates");
+    }
+    EXPECT_GE(all_clear, 3);
+    EXPECT_GE(some_marginal, 3);
+}
+
+TEST(DiagnosisSequential, BaselineWithinNoiseSpendsNothingOnTheCandidates) {
+    const DiagnosisReport r = diagnose_synthetic(two_cases(), lean_options(200), 901);
+    EXPECT_EQ(r.verdict, Verdict::no_significant_discrepancy) << to_text(r);
+    ASSERT_EQ(r.decisions.size(), 1u) << to_text(r) << "\nthe candidates do not decide when the baseline is clearly within noise";
+    EXPECT_EQ(r.decisions[0].name, "baseline_discrepancy");
+    EXPECT_FALSE(r.decisions[0].marginal);
+    EXPECT_EQ(r.runs, diagnose_synthetic(two_cases(), lean_options(1), 901).runs);
+}
+
+TEST(DiagnosisSequential, MarginalDecisionsGetReplicatesUntilTheBudget) {
+    // A margin wider than any z distance here makes every decision marginal: replicates are
+    // added to the closest one until the next would pass the budget.
+    DiagnosisOptions o = lean_options(40);
+    o.decision_margin = 10.0;
+    const std::vector<SiloCase> truth = with_rough_hopper(0.8, 1.6);
+    const int fixed_runs = diagnose_synthetic(truth, lean_options(1)).runs;
+    std::vector<DiagnosisProgress> seen;
+    const SyntheticEngine engine;
+    const DiagnosisReport r = diagnose(two_cases(), synthetic_measured(truth, engine), o, engine.runner(),
+                                       [&](const DiagnosisProgress& p) { seen.push_back(p); });
+    EXPECT_TRUE(r.sequential_stop == "the run budget is spent" || r.sequential_stop == "every decision is clear")
+        << to_text(r);
+    EXPECT_LE(r.runs, 40);
+    EXPECT_GT(r.runs, 40 - 2 * 2 - 2) << "stops only when the next replicate (at most 6 runs here) would not fit";
+    int added = 0;
+    for (const Decision& d : r.decisions) added += d.runs_added;
+    EXPECT_EQ(added, r.runs - fixed_runs);
+    ASSERT_FALSE(r.stages.empty());
+    EXPECT_EQ(r.stages.back().stage, "replicates");
+    EXPECT_EQ(r.stages.back().runs, r.runs - fixed_runs);
+    const Decision* base = decision(r, "baseline_discrepancy");
+    ASSERT_NE(base, nullptr);
+    EXPECT_TRUE(base->marginal);
+    EXPECT_GT(base->replicates, 2) << "baseline replicates were added";
+    const std::string text = to_text(r);
+    EXPECT_NE(text.find("baseline_discrepancy (baseline): z"), std::string::npos) << text;
+    EXPECT_NE(text.find("MARGINAL"), std::string::npos) << text;
+    EXPECT_NE(r.summary.find("Marginal: baseline_discrepancy"), std::string::npos) << r.summary;
+    EXPECT_TRUE(std::any_of(seen.begin(), seen.end(), [](const DiagnosisProgress& p) { return p.stage == "replicates"; }));
+    // Deterministic: the same inputs and seed give the same runs and the same report.
+    const DiagnosisReport again = diagnose(two_cases(), synthetic_measured(truth, engine), o, engine.runner());
+    EXPECT_EQ(outcome_json(again), outcome_json(r));
+    EXPECT_EQ(again.runs, r.runs);
+}
+
+TEST(DiagnosisSequential, RunsToClearFollowTheSquareRootOfTheReplicates) {
+    Decision d;
+    d.threshold = 2.33;
+    d.replicates = 2;
+    d.runs_per_replicate = 3;
+    d.z = 2.0;   // needs 2 (3.33 / 2)^2 = 5.54 replicates: 4 more, 12 runs
+    EXPECT_EQ(runs_to_clear(d, 1.0), 12);
+    d.z = 3.5;
+    EXPECT_EQ(runs_to_clear(d, 1.0), 0) << "already beyond the margin";
+    d.z = -0.5;
+    EXPECT_EQ(runs_to_clear(d, 1.0), -1) << "no signal for more runs to sharpen";
+}
+
+TEST(DiagnosisSequential, ProgressCarriesTheStageStepAndAnEta) {
+    const SyntheticEngine engine;
+    std::vector<DiagnosisProgress> seen;
+    DiagnosisOptions o = lean_options(40);
+    o.max_runs_per_batch = 2;
+    const DiagnosisReport r = diagnose(two_cases(), synthetic_measured(with_rough_hopper(0.8, 1.6), engine), o, engine.runner(),
+                                       [&](const DiagnosisProgress& p) { seen.push_back(p); });
+    ASSERT_FALSE(seen.empty());
+    EXPECT_TRUE(std::isnan(seen.front().eta_seconds)) << "no run timed yet";
+    bool saw_eta = false;
+    for (const DiagnosisProgress& p : seen) {
+        EXPECT_LE(p.stage_runs_done, p.stage_runs_planned) << p.stage;
+        if (p.runs_done > 0) {
+            EXPECT_GE(p.seconds_per_run, 0.0);
+            EXPECT_NEAR(p.eta_seconds, p.seconds_per_run * (p.runs_planned - p.runs_done), 1e-9);
+            EXPECT_NEAR(p.stage_eta_seconds, p.seconds_per_run * (p.stage_runs_planned - p.stage_runs_done), 1e-9);
+            EXPECT_LE(p.stage_eta_seconds, p.eta_seconds + 1e-9) << "a step is part of what is left";
+            saw_eta = true;
+        }
+    }
+    EXPECT_TRUE(saw_eta);
+    EXPECT_DOUBLE_EQ(seen.back().eta_seconds, 0.0) << "done";
+    int runs = 0;
+    std::vector<std::string> stage_names;
+    for (const StageSpend& s : r.stages) {
+        runs += s.runs;
+        stage_names.push_back(s.stage);
+        EXPECT_GE(s.wall_seconds, 0.0);
+    }
+    EXPECT_EQ(runs, r.runs);
+    EXPECT_EQ(stage_names.front(), "baseline");
+    EXPECT_NE(std::find(stage_names.begin(), stage_names.end(), "held_out"), stage_names.end());
+    EXPECT_NE(to_text(r).find("baseline " + std::to_string(r.stages.front().runs) + " runs"), std::string::npos);
+}
+
+TEST(DiagnosisSequential, AWeakEffectGetsBaselineReplicatesAndTheReportNamesWhatStayedMarginal) {
+    // A hopper barely rougher than the baseline's: in most draws of the measured data (19 of 20
+    // seeds measured) the baseline's discrepancy is within the margin of its threshold after the
+    // fixed stages, so baseline replicates are added until it is clear or the budget is spent.
+    const std::vector<SiloCase> truth = with_rough_hopper(0.75, 1.0);
+    int marginal_draws = 0, baseline_replicated = 0;
+    for (std::uint64_t seed = 900; seed < 910; ++seed) {
+        const DiagnosisReport fixed_only = diagnose_synthetic(truth, lean_options(1), seed);
+        const Decision* before = decision(fixed_only, "baseline_discrepancy");
+        ASSERT_NE(before, nullptr);
+        if (!before->marginal) continue;
+        ++marginal_draws;
+        EXPECT_EQ(fixed_only.sequential_stop, "the fixed stages left too little of the run budget");
+
+        const DiagnosisReport r = diagnose_synthetic(truth, lean_options(40), seed);
+        EXPECT_TRUE(r.sequential_stop == "the run budget is spent" || r.sequential_stop == "every decision is clear")
+            << to_text(r);
+        EXPECT_LE(r.runs, 40);
+        EXPECT_GT(r.runs, fixed_only.runs);
+        // The replicates go to the decision closest to its threshold: the baseline's, unless
+        // another came closer.
+        int added = 0;
+        for (const Decision& d : r.decisions) added += d.runs_added;
+        EXPECT_EQ(added, r.runs - fixed_only.runs) << "seed " << seed;
+        const Decision* after = decision(r, "baseline_discrepancy");
+        ASSERT_NE(after, nullptr);
+        baseline_replicated += after->runs_added > 0;
+        EXPECT_GE(after->replicates, 2 + after->runs_added / 2) << "one replicate: one run per mixture (more where a candidate needed its pair)";
+        if (after->marginal) {
+            EXPECT_NE(to_text(r).find("baseline_discrepancy (baseline): z"), std::string::npos);
+            EXPECT_NE(r.summary.find("Marginal: baseline_discrepancy"), std::string::npos) << r.summary;
+            EXPECT_NE(after->runs_to_clear, 0);
+        }
+    }
+    EXPECT_GE(marginal_draws, 7) << "of 10 draws";
+    EXPECT_GE(baseline_replicated, marginal_draws / 2) << "the baseline's decision got replicates in most marginal draws";
+}
+
+// ---------------------------------------------------------------- bench/diagnosis_power's tally
+
+TEST(DiagnosisPower, EachVerdictFallsInItsCellOfTheConfusionMatrix) {
+    using granary::bench::classify;
+    using granary::bench::PowerOutcome;
+    EXPECT_EQ(classify("hopper_roughness", "cause_named", {"hopper_roughness"}), PowerOutcome::right);
+    EXPECT_EQ(classify("hopper_roughness", "cause_named", {"pair_rolling"}), PowerOutcome::wrong_cause);
+    EXPECT_EQ(classify("hopper_roughness", "cannot_tell_apart", {"pair_rolling", "hopper_roughness"}),
+              PowerOutcome::cannot_tell_apart);
+    EXPECT_EQ(classify("hopper_roughness", "cannot_tell_apart", {"pair_rolling", "size_spread"}), PowerOutcome::wrong_cause);
+    EXPECT_EQ(classify("hopper_roughness", "unexplained", {}), PowerOutcome::unexplained);
+    EXPECT_EQ(classify("hopper_roughness", "no_significant_discrepancy", {}), PowerOutcome::missed);
+    EXPECT_EQ(classify("baseline", "no_significant_discrepancy", {}), PowerOutcome::right);
+    EXPECT_EQ(classify("baseline", "cause_named", {"size_spread"}), PowerOutcome::false_alarm);
+    EXPECT_EQ(classify("baseline", "unexplained", {}), PowerOutcome::false_alarm);
+    EXPECT_THROW(classify("baseline", "maybe", {}), std::invalid_argument);
+}
+
+TEST(DiagnosisPower, TallyCountsOutcomesRunsAndTimePerHiddenEffectAndConfiguration) {
+    const auto record = [](const std::string& hidden, const std::string& verdict, std::vector<std::string> causes, int runs,
+                           double wall, const std::string& config = "lean") {
+        return nlohmann::json{{"hidden", hidden}, {"verdict", verdict}, {"causes", causes}, {"runs", runs},
+                              {"wall_seconds", wall}, {"config", config}};
+    };
+    const std::vector<nlohmann::json> records = {
+        record("lab_filling", "cause_named", {"lab_filling"}, 30, 100.0),
+        record("lab_filling", "cannot_tell_apart", {"lab_filling", "size_spread"}, 40, 140.0),
+        record("lab_filling", "cause_named", {"lab_filling"}, 36, 120.0),
+        record("baseline", "no_significant_discrepancy", {}, 20, 60.0),
+        record("baseline", "unexplained", {}, 26, 80.0),
+        record("lab_filling", "unexplained", {}, 50, 500.0, "other options"),
+    };
+    const auto rows = granary::bench::tally(records, "lean");
+    ASSERT_EQ(rows.size(), 2u);
+    const granary::bench::PowerRow& filling = rows.at("lab_filling");
+    EXPECT_EQ(filling.experiments, 3) << "the other configuration's record is left out";
+    EXPECT_EQ(filling.counts.at(granary::bench::PowerOutcome::right), 2);
+    EXPECT_EQ(filling.counts.at(granary::bench::PowerOutcome::cannot_tell_apart), 1);
+    EXPECT_EQ(filling.counts.count(granary::bench::PowerOutcome::unexplained), 0u);
+    EXPECT_EQ(filling.runs, 106);
+    EXPECT_DOUBLE_EQ(filling.wall_seconds, 360.0);
+    const granary::bench::PowerRow& none = rows.at("baseline");
+    EXPECT_EQ(none.counts.at(granary::bench::PowerOutcome::right), 1);
+    EXPECT_EQ(none.counts.at(granary::bench::PowerOutcome::false_alarm), 1);
+    EXPECT_EQ(granary::bench::tally(records).at("lab_filling").experiments, 4) << "no configuration given: every record";
+    const std::string table = granary::bench::table_text(rows);
+    EXPECT_NE(table.find("false_alarm"), std::string::npos);
+    EXPECT_NE(table.find("lab_filling"), std::string::npos);
+    EXPECT_NE(table.find("35.3"), std::string::npos) << "mean runs per diagnosis\n" << table;
 }

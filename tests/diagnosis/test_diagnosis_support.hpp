@@ -67,6 +67,9 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     return c;
 }
 
+// The two mixtures of the synthetic-engine tests: 20 % and 40 % fines.
+inline std::vector<SiloCase> two_cases() { return {tiny_case("f0.20", 0.2), tiny_case("f0.40", 0.4)}; }
+
 // The lab's view of some runs of each case (results matched to cases by name): every trolley
 // sample of every run, merged in order of M/M0, as fines_ratio rows (a sample that ties an earlier
 // x, such as each run's last at M/M0 = 1, moves up by 1e-9), and one flow_rate row per run, as

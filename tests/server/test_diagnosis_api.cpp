@@ -11,6 +11,7 @@
 #include "support/diagnosis_support.hpp"
 #include "support/fake_runner.hpp"
 #include "support/in_process_server.hpp"
+#include "store/run_cache.hpp"
 #include "support/study_db.hpp"
 #include "jobs/worker.hpp"
 
@@ -56,21 +57,40 @@ protected:
     }
     long long count(const std::string& sql) { return testing::db_count(db_, sql); }
 
+    // Queues a diagnosis of `study` with the quick options and drives it to its end here, as an
+    // orchestrator of engine build `engine_build` (workers: start_worker). Its final state.
+    json diagnose_with_build(int study, const std::string& engine_build) {
+        auto res = server_.writer().Post(("/api/studies/" + std::to_string(study) + "/diagnose").c_str(),
+                                         testing::quick_diagnosis_options().dump(), "application/json");
+        EXPECT_EQ(res->status, 202) << res->body;
+        const int id = body_json(res)["id"].get<int>();
+        OrchestratorOptions o{InProcessServer::default_config().queue, 0.02, [](const std::string&) {}};
+        o.engine_build = engine_build;
+        std::atomic<bool> stop{false};
+        EXPECT_TRUE(DiagnosisOrchestrator(db_, o).run_one(stop, id));
+        json d = diagnosis(id);
+        EXPECT_EQ(d["status"], "done") << d.dump(2);
+        return d;
+    }
+    long long jobs_of(const json& d) { return count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = " + d["id"].dump()); }
+
     void start_orchestrator() {
         orchestrator_ = std::make_unique<Background>([this](const std::atomic<bool>& stop) {
             OrchestratorOptions o{InProcessServer::default_config().queue, 0.02, [](const std::string&) {}};
             DiagnosisOrchestrator(db_, o).run(stop);
         });
     }
-    void start_worker() {
-        worker_ = std::make_unique<Background>([this](const std::atomic<bool>& stop) {
+    // worker_engine: the engine_version the worker reports; only runs made by this build's own
+    // (engine_version()) enter the run cache.
+    void start_worker(const std::string& worker_engine = "v") {
+        worker_ = std::make_unique<Background>([this, worker_engine](const std::atomic<bool>& stop) {
             LocalJobSource source(db_, InProcessServer::default_config().queue);
             WorkerOptions o;
             o.checkpoint_dir = dir_.file("ckpt");
             o.idle_poll_s = 0.02;
             o.heartbeat_every_s = 0.2;
             o.log = [](const std::string&) {};
-            Worker(source, testing::FakeRunner({3, 0.001, ""}), {"w", "h", "v"}, o, stop).run();
+            Worker(source, testing::FakeRunner({3, 0.001, ""}), {"w", "h", worker_engine}, o, stop).run();
         });
     }
 
@@ -174,6 +194,8 @@ TEST_F(DiagnosisApiTest, BadDiagnoseOptionsAreRefusedByName) {
         {{{"early_end", 0.5}, {"final_start", 0.4}}, "/final_start"},
         {{{"robust_k", -2}}, "/robust_k"},
         {{{"discrepancy_z", 20}}, "/discrepancy_z"},
+        {{{"fit_scale", 0}}, "/fit_scale"},
+        {{{"confirm_replicates", 1}}, "/confirm_replicates"},
     };
     for (const auto& [options, field] : bad) {
         SCOPED_TRACE(options.dump());
@@ -331,6 +353,117 @@ TEST_F(DiagnosisApiTest, TheEmbeddedModeRunsOnlyTheDiagnosisAndResumesAfterAStop
               runs);
     // The study's own jobs were not this worker's business.
     EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id IS NULL AND state = 'queued'"), 8);
+}
+
+TEST_F(DiagnosisApiTest, ASecondDiagnosisWithOtherMeasuredDataRunsNoBaselineRunAgain) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    start_worker(engine_version());
+    const json first = diagnose_with_build(1, "build A");
+    EXPECT_EQ(first["report"]["runs_reused"], 0);
+    const long long first_runs = first["report"]["runs"].get<long long>();
+    EXPECT_EQ(jobs_of(first), first_runs);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM run_cache"), first_runs);
+
+    // A new version of the measured data (one flow rate changed): the same cases and seeds.
+    json data = analysis::to_json(analysis::parse_measured_csv(testing::small_measured_csv()));
+    for (json& row : data["rows"])
+        if (row["quantity"] == "flow_rate") {
+            row["y"] = row["y"].get<double>() * 1.2;
+            break;
+        }
+    ASSERT_EQ(upload(data.dump(), "application/json")->status, 201);
+    const json second = diagnose_with_build(1, "build A");
+    EXPECT_EQ(second["measured_version"], 2);
+    const long long runs = second["report"]["runs"].get<long long>();
+    const long long reused = second["report"]["runs_reused"].get<long long>();
+    // The 8 baseline runs (4 cases x 2 replicates) are the first diagnosis's first 8 jobs: none
+    // is a job again, and every run the second made anew is one the first did not have.
+    EXPECT_GE(reused, 8);
+    EXPECT_EQ(jobs_of(second) + reused, runs);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 2 AND case_json IN"
+                    " (SELECT case_json FROM jobs WHERE diagnosis_id = 1 ORDER BY id LIMIT 8)"),
+              0);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 2 AND case_json IN"
+                    " (SELECT case_json FROM jobs WHERE diagnosis_id = 1)"),
+              0);
+    EXPECT_EQ(second["report"]["baseline"]["cases"].size(), 4u);
+    // Reused or not, the same runs give the same baseline.
+    for (int i = 0; i < 4; ++i)
+        EXPECT_EQ(second["report"]["baseline"]["cases"][i]["flow_rate"]["simulated_mean"],
+                  first["report"]["baseline"]["cases"][i]["flow_rate"]["simulated_mean"]);
+    const std::string text = server_.reader().Get("/api/diagnoses/2/report.txt")->body;
+    EXPECT_NE(text.find("(" + std::to_string(reused) + " reused from earlier diagnoses)"), std::string::npos) << text;
+}
+
+TEST_F(DiagnosisApiTest, AnotherEngineBuildOrACaseChangedInOneFieldIsNotReused) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    start_worker(engine_version());
+    const json first = diagnose_with_build(1, "build A");
+    ASSERT_GT(count("SELECT COUNT(*) FROM run_cache"), 0);
+
+    const json other_build = diagnose_with_build(1, "build B");
+    EXPECT_EQ(other_build["report"]["runs_reused"], 0);
+    EXPECT_EQ(jobs_of(other_build), other_build["report"]["runs"].get<long long>());
+
+    // Study 2: study 1 with one field changed (the fill mass); its cases keep their names.
+    json changed = testing::small_study_json("changed");
+    changed["particles"]["fill_mass_kg"] = 2.3;
+    ASSERT_EQ(server_.writer().Post("/api/studies?file=changed.json", changed.dump(), "application/json")->status, 201);
+    ASSERT_EQ(upload(testing::small_measured_csv(), "text/csv", 2)->status, 201);
+    const json changed_case = diagnose_with_build(2, "build A");
+    EXPECT_EQ(changed_case["report"]["runs_reused"], 0);
+    EXPECT_EQ(jobs_of(changed_case), changed_case["report"]["runs"].get<long long>());
+}
+
+TEST_F(DiagnosisApiTest, TheRunCacheComparesTheWholeKeyAndEntersOnlyThisBuildsRuns) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    start_worker("another commit");   // runs made by a build whose physics this server cannot vouch for
+    const json first = diagnose_with_build(1, "build A");
+    EXPECT_EQ(count("SELECT COUNT(*) FROM run_cache"), 0);
+
+    Store store(db_);
+    std::string case_json, other_json;
+    {
+        Statement s = store.prepare("SELECT case_json FROM jobs WHERE diagnosis_id = 1 ORDER BY id LIMIT 2");
+        ASSERT_TRUE(s.step());
+        case_json = s.text(0);
+        ASSERT_TRUE(s.step());
+        other_json = s.text(0);
+    }
+    RunCache cache(store, "build A");
+    EXPECT_FALSE(store.write([&] { return cache.remember(9, "another commit x"); }));   // not the attempt's build
+    EXPECT_TRUE(store.write([&] { return cache.remember(9, "another commit"); }));
+    ASSERT_TRUE(cache.find(case_json));
+    EXPECT_EQ(cache.find(case_json)->job_id, 9);
+    EXPECT_FALSE(RunCache(store, "build B").find(case_json));
+    // A row whose digest is another case's (a collision, forged here) never answers for it.
+    store.exec("UPDATE run_cache SET key_sha256 = '" + RunCache::key("build A", other_json) + "'");
+    EXPECT_FALSE(cache.find(other_json));
+    EXPECT_FALSE(cache.find(case_json));
+}
+
+TEST_F(DiagnosisApiTest, AFitScaleDiagnosisFitsOnTheShrunkCasesAndReportsTheTransfer) {
+    ASSERT_EQ(upload(testing::small_measured_csv())->status, 201);
+    json options = testing::quick_diagnosis_options();
+    options["fit_scale"] = 0.5;
+    ASSERT_EQ(diagnose(options)->status, 202);
+    start_orchestrator();
+    start_worker();
+    ASSERT_TRUE(wait_for_status(1, "done", 60)) << diagnosis(1).dump(2);
+    const json report = diagnosis(1)["report"];
+    ASSERT_TRUE(report.contains("scale_transfer")) << report.dump(2);
+    EXPECT_EQ(report["scale_transfer"]["fit_scale"], 0.5);
+    const int reduced = report["scale_transfer"]["runs_reduced"].get<int>();
+    const int at_scale = report["scale_transfer"]["runs_at_scale"].get<int>();
+    EXPECT_EQ(report["runs"], reduced + at_scale);
+    // The study runs at scale 0.02: the fit's runs at 0.01 with the silo shrunk, the confirmation's at 0.02.
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1 AND json_extract(case_json, '$.scale') = 0.01"
+                    " AND json_extract(case_json, '$.scale_geometry') = 1"),
+              reduced);
+    EXPECT_EQ(count("SELECT COUNT(*) FROM jobs WHERE diagnosis_id = 1 AND json_extract(case_json, '$.scale') = 0.02"), at_scale);
+    EXPECT_EQ(report["scale_transfer"]["confirmations"].size(), report["causes"].size());
+    const std::string text = server_.reader().Get("/api/diagnoses/1/report.txt")->body;
+    EXPECT_EQ(text.rfind("SCALE TRANSFER: ", 0), 0u) << text;
 }
 
 }  // namespace

@@ -1,0 +1,205 @@
+// The power of the diagnosis: for each candidate effect hidden at a physical value in twin
+// "measured" data, and for the baseline itself (nothing hidden), K independent twin experiments,
+// each with new seeds for the measured runs and for the model: one measured discharge per
+// mixture (as most labs have), then the diagnosis of the baseline model. Prints the confusion
+// matrix (bench/diagnosis_power_tally.hpp: right, wrong cause, cannot tell apart, unexplained,
+// missed, false alarm) with the runs and wall time per diagnosis.
+//
+// The twin scale is the twin tests' (tests/diagnosis/test_diagnosis_support.hpp: two mixtures,
+// about 700 and 1100 particles). Each experiment's result is appended as one JSON line to --out,
+// so the table is built over several sittings: an experiment already in the file under the same
+// configuration (options and measured runs) is skipped.
+//
+// usage: diagnosis_power [--experiments K] [--hidden baseline,hopper_roughness,...] [--jobs J]
+//                        [--options JSON] [--out FILE.jsonl] [--tally-only]
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "../tests/diagnosis/test_diagnosis_support.hpp"
+#include "command_line.hpp"
+#include "diagnosis/diagnosis.hpp"
+#include "diagnosis/options.hpp"
+#include "diagnosis_power_tally.hpp"
+#include "silo/local_runner.hpp"
+
+using namespace granary::silo;
+using namespace granary::diagnosis;
+using nlohmann::json;
+
+namespace {
+
+// The hidden effects, set on the case fields directly (not through the candidate code), at the
+// twin tests' values where they have one.
+const std::map<std::string, std::function<void(SiloCase&)>>& hidden_effects() {
+    static const std::map<std::string, std::function<void(SiloCase&)>> effects = {
+        {granary::bench::kNothingHidden, [](SiloCase&) {}},
+        {"hopper_roughness",   // hopper sliding friction 0.85 (baseline 0.4), rolling friction x 1.8
+         [](SiloCase& c) {
+             c.contact.coarse_hopper.sliding_friction = c.contact.fines_hopper.sliding_friction = 0.85;
+             c.contact.coarse_hopper.rolling_friction *= 1.8;
+             c.contact.fines_hopper.rolling_friction *= 1.8;
+         }},
+        {"lab_filling",   // one pour through a region of 0.2 x the bin radius on the axis
+         [](SiloCase& c) {
+             c.filling.protocol = FillingProtocol::batches;
+             c.filling.region_radius_m = 0.2 * 0.5 * c.geometry.bin_diameter_m;
+         }},
+        {"size_spread",   // diameters uniform within +-15 % of each species' nominal one
+         [](SiloCase& c) {
+             for (SpeciesSpec& s : c.species) {
+                 s.distribution = SizeDistribution::uniform_diameter;
+                 s.diameter_min_m = 0.85 * s.diameter_m;
+                 s.diameter_max_m = 1.15 * s.diameter_m;
+             }
+         }},
+        {"pair_rolling",   // fines-coarse rolling friction coefficient 1.5
+         [](SiloCase& c) { c.contact.coarse_fines.rolling_friction = 1.5; }},
+    };
+    return effects;
+}
+
+std::vector<json> read_records(const std::string& path) {
+    std::vector<json> out;
+    std::ifstream in(path);
+    int line_number = 0;
+    for (std::string line; std::getline(in, line);) {
+        ++line_number;
+        if (line.empty()) continue;
+        try {
+            out.push_back(json::parse(line));
+        } catch (const json::exception& e) {
+            std::fprintf(stderr, "%s:%d: not a JSON line, left out (%s)\n", path.c_str(), line_number, e.what());
+        }
+    }
+    return out;
+}
+
+// Experiment k: the measured runs with seed 10001 + 100 k, the model's replicates with
+// 1 + 100 k + r: no two experiments (and no measured and model run) share a seed.
+std::uint64_t measured_seed(int k) { return 10001 + 100 * static_cast<std::uint64_t>(k); }
+std::uint64_t model_seed(int k) { return 1 + 100 * static_cast<std::uint64_t>(k); }
+
+json run_experiment(const std::string& hidden, int k, const DiagnosisOptions& base_options, const std::string& config,
+                    const BatchRunner& runner) {
+    using granary::diagnosis::test::seconds_since;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<SiloCase> cases = granary::diagnosis::test::twin_cases();
+    std::vector<SiloCase> truth;
+    for (SiloCase c : cases) {
+        hidden_effects().at(hidden)(c);
+        c.run.seed = measured_seed(k);
+        truth.push_back(c);
+    }
+    const granary::analysis::MeasuredDataset measured = granary::diagnosis::test::measured_from_runs(cases, runner(truth));
+    const double measured_seconds = seconds_since(t0);
+    DiagnosisOptions options = base_options;
+    options.seed = model_seed(k);
+    const auto t1 = std::chrono::steady_clock::now();
+    const DiagnosisReport r = diagnose(cases, measured, options, runner, [&](const DiagnosisProgress& p) {
+        std::printf("  [%6.0f s] %-10s %2d/%2d runs, eta %s  %s\n", seconds_since(t1), p.stage.c_str(), p.runs_done,
+                    p.runs_planned, std::isfinite(p.eta_seconds) ? (std::to_string(static_cast<int>(p.eta_seconds)) + " s").c_str() : "?",
+                    p.message.c_str());
+        std::fflush(stdout);
+    });
+    const json report = to_json(r);
+    return {{"hidden", hidden},
+            {"experiment", k},
+            {"config", config},
+            {"measured_seed", measured_seed(k)},
+            {"model_seed", model_seed(k)},
+            {"verdict", verdict_name(r.verdict)},
+            {"causes", r.causes},
+            {"outcome", granary::bench::outcome_name(granary::bench::classify(hidden, verdict_name(r.verdict), r.causes))},
+            {"runs", r.runs},
+            {"wall_seconds", r.wall_seconds},
+            {"measured_seconds", measured_seconds},
+            {"best_vs_second_z", report["best_vs_second_z"]},
+            {"decisions", report["decisions"]},
+            {"sequential_stop", r.sequential_stop},
+            {"stages", report["stages"]},
+            {"summary", r.summary}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    int experiments = 2, jobs = 2;
+    std::string hidden_list = "baseline,hopper_roughness,lab_filling";
+    // A lean start (two baseline replicates, one per probe) that the sequential design adds to
+    // where a decision is close, within the issue's budget of 40 runs per diagnosis.
+    std::string options_text = R"({"baseline_replicates": 2, "fit_replicates": 1, "run_budget": 40})";
+    std::string out_path = "bench/results/diagnosis_power.jsonl";
+    bool tally_only = false;
+    CLI::App app("The diagnosis's power: confusion matrix over independent twin experiments per hidden effect.");
+    granary::cli::apply_conventions(app, "diagnosis_power");
+    granary::cli::add_integer(app, "--experiments", experiments, 1, 1000, "twin experiments per hidden effect (K)");
+    granary::cli::add_integer(app, "--jobs", jobs, 1, 1024, "runs at a time");
+    app.add_option("--hidden", hidden_list, "hidden effects, comma-separated; baseline: none")->type_name("baseline,NAME");
+    app.add_option("--options", options_text, "diagnosis options (JSON object, as POST .../diagnose takes)")->type_name("JSON");
+    app.add_option("--out", out_path, "results, one JSON line per experiment (appended; resumed)")->type_name("FILE.jsonl");
+    app.add_flag("--tally-only", tally_only, "print the table of --out and run nothing");
+    if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
+
+    const std::vector<std::string> hidden = granary::cli::split_list(hidden_list, ',');
+    for (const std::string& h : hidden)
+        if (!hidden_effects().count(h)) {
+            std::string known;
+            for (const auto& [name, f] : hidden_effects()) known += (known.empty() ? "" : ", ") + name;
+            return granary::cli::report_usage_error(granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + known),
+                                                    "diagnosis_power");
+        }
+    DiagnosisOptions options;
+    try {
+        options = options_from_json(json::parse(options_text));
+    } catch (const json::exception& e) {
+        return granary::cli::report_usage_error(granary::cli::UsageError(std::string("--options: not JSON: ") + e.what()),
+                                                "diagnosis_power");
+    } catch (const DiagnosisError& e) {
+        return granary::cli::report_usage_error(granary::cli::UsageError("--options" + e.field + ": " + e.reason), "diagnosis_power");
+    }
+    // The configuration an experiment's result belongs to: the options as the report writes
+    // them (seed aside: each experiment sets its own) and the measured data's make-up.
+    json config_json = options_to_json(options);
+    config_json.erase("seed");
+    const std::string config = "twin scale, 1 measured run per mixture; options " + config_json.dump();
+
+    std::vector<json> records = read_records(out_path);
+    if (!tally_only) {
+        std::set<std::pair<std::string, int>> done;
+        for (const json& r : records)
+            if (r.value("config", "") == config) done.insert({r.value("hidden", ""), r.value("experiment", -1)});
+        const BatchRunner runner = make_local_runner(jobs, 1);
+        for (int k = 0; k < experiments; ++k)
+            for (const std::string& h : hidden) {
+                if (done.count({h, k})) {
+                    std::printf("%s #%d: in %s, skipped\n", h.c_str(), k, out_path.c_str());
+                    continue;
+                }
+                std::printf("%s #%d: measured seed %llu, model seeds from %llu\n", h.c_str(), k,
+                            static_cast<unsigned long long>(measured_seed(k)), static_cast<unsigned long long>(model_seed(k)));
+                std::fflush(stdout);
+                const json record = run_experiment(h, k, options, config, runner);
+                std::ofstream out(out_path, std::ios::app);
+                out << record.dump() << "\n";
+                if (!out) {
+                    std::fprintf(stderr, "diagnosis_power: cannot append to %s\n", out_path.c_str());
+                    return 1;
+                }
+                std::printf("%s #%d: %s%s, %d runs, %.0f s\n", h.c_str(), k, record["verdict"].get<std::string>().c_str(),
+                            record["causes"].empty() ? "" : (" " + record["causes"].dump()).c_str(), record["runs"].get<int>(),
+                            record["wall_seconds"].get<double>());
+                std::fflush(stdout);
+                records.push_back(record);
+            }
+    }
+    std::printf("\n%s\n%s", config.c_str(), granary::bench::table_text(granary::bench::tally(records, config)).c_str());
+    return 0;
+}
