@@ -22,12 +22,20 @@
 // Output: {"case": ..., "result": result_to_json(...), "wall_seconds", "steps",
 //          "particle_steps", "particle_steps_per_s", "discharge": {"wall_seconds", "steps",
 //          "particle_steps", "particle_steps_per_s", "particles_at_start",
-//          "particles_simulated_at_start"}} (at start: the first progress report of the
-//          discharge; simulated: with the grains that are below the outlet but not yet removed).
+//          "particles_simulated_at_start"}, "phases": [{"phase", "wall_seconds", "cpu_seconds",
+//          "steps", "simulated_s", "particle_steps", "particles_at_end"}, ...]} (at start: the
+//          first progress report of the discharge; simulated: with the grains that are below the
+//          outlet but not yet removed).
 // Particle-steps are summed over the run: particles present x steps, between progress
-// reports (every chunk of at most 1000 steps).
+// reports (every chunk of at most 1000 steps). "phases" splits the run into fill, settle and
+// discharge, in the order run: a chunk belongs to the phase the run was in when it began (a
+// report names the phase after its chunk), the wall and CPU time before the first report to
+// the first phase; its particle-steps count the particles in the system (those below the
+// outlet included), the mean of the counts at the chunk's start and end, as
+// bench/liggghts/whole_run.py counts LIGGGHTS's.
 #include <atomic>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -55,6 +63,20 @@ namespace {
 }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// CPU seconds of the whole process (all threads): with wall seconds, shows a starved phase.
+double process_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// One phase of the run as the progress reports see it (see the header).
+struct PhaseTally {
+    std::string phase;
+    double wall_seconds = 0.0, cpu_seconds = 0.0, steps = 0.0, simulated_s = 0.0, particle_steps = 0.0;
+    long long particles_at_end = 0;
+};
 
 }  // namespace
 
@@ -127,6 +149,9 @@ int main(int argc, char** argv) {
     double discharge_sim_start = 0.0, discharge_sim_end = 0.0;
     long long discharge_particles_start = 0, discharge_simulated_start = 0;
     std::string last_phase;
+    std::vector<PhaseTally> phases;
+    double tally_wall = 0.0, tally_cpu = process_cpu_seconds(), tally_sim_t = -1.0;
+    long long tally_particles = 0;   // in the system at the previous report (0: an empty silo)
 
     RunHooks hooks;
     hooks.progress_every_s = 0.0;
@@ -135,6 +160,25 @@ int main(int argc, char** argv) {
     hooks.stop_requested = &stop;
     const auto start = Clock::now();
     hooks.on_progress = [&](const RunProgress& p) {
+        {
+            // The chunk just reported ran in the phase of the previous report.
+            const std::string& phase = last_phase.empty() ? p.phase : last_phase;
+            if (phases.empty() || phases.back().phase != phase) phases.push_back({phase});
+            PhaseTally& t = phases.back();
+            const double wall_now = seconds_since(start), cpu_now = process_cpu_seconds();
+            const double sim_start = tally_sim_t >= 0.0 ? tally_sim_t : 0.0;
+            const double steps = std::round((p.simulated_time_s - sim_start) / dt);
+            t.wall_seconds += wall_now - tally_wall;
+            t.cpu_seconds += cpu_now - tally_cpu;
+            t.steps += steps;
+            t.simulated_s += p.simulated_time_s - sim_start;
+            t.particle_steps += steps * 0.5 * static_cast<double>(tally_particles + p.particles_simulated);
+            t.particles_at_end = p.particles_simulated;
+            tally_wall = wall_now;
+            tally_cpu = cpu_now;
+            tally_sim_t = p.simulated_time_s;
+            tally_particles = p.particles_simulated;
+        }
         if (last_sim_t >= 0.0) {
             const double steps = std::round((p.simulated_time_s - last_sim_t) / dt);
             // particles present during the chunk: the count at its start (insertion happens at
@@ -208,6 +252,15 @@ int main(int argc, char** argv) {
                       {"particle_steps_per_s", discharge_wall > 0 ? discharge_particle_steps / discharge_wall : 0.0},
                       {"start_particle_steps_per_s",
                        discharge_wall > 0 ? dsteps * static_cast<double>(discharge_particles_start) / discharge_wall : 0.0}};
+    j["phases"] = nlohmann::json::array();
+    for (const PhaseTally& t : phases)
+        j["phases"].push_back({{"phase", t.phase},
+                               {"wall_seconds", t.wall_seconds},
+                               {"cpu_seconds", t.cpu_seconds},
+                               {"steps", t.steps},
+                               {"simulated_s", t.simulated_s},
+                               {"particle_steps", t.particle_steps},
+                               {"particles_at_end", t.particles_at_end}});
     out << j.dump(2) << "\n";
     return 0;
 }

@@ -25,6 +25,13 @@ constexpr const char* kExported[] = {"GRANARY_SERVER", "GRANARY_TOKEN", "GRANARY
 
 bool only(const std::string& text, const char* allowed) { return text.find_first_not_of(allowed) == std::string::npos; }
 
+// A validator: a value of 1 to max_size characters, all of them in `allowed`; else `reason`.
+CLI::Validator made_of(const char* allowed, std::size_t max_size, const std::string& reason) {
+    return CLI::Validator(
+        [=](const std::string& v) { return !v.empty() && v.size() <= max_size && only(v, allowed) ? std::string() : reason; },
+        "", "");
+}
+
 std::string default_worker_program() {
     std::error_code ec;
     const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
@@ -96,19 +103,12 @@ void add_slurm_submit_options(CLI::App& command, SlurmSubmitLine& line) {
     command
         .add_option("--partition", line.partition, "Slurm partition(s), comma-separated (default: the cluster's)")
         ->type_name("P")
-        ->check([](const std::string& p) {
-            return !p.empty() && p.size() <= 200 && only(p, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.,-")
-                       ? std::string()
-                       : std::string("must be partition names (letters, digits, _ . -), comma-separated");
-        });
+        ->check(made_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.,-", 200,
+                        "must be partition names (letters, digits, _ . -), comma-separated"));
     command
         .add_option("--time", line.time_limit, "time limit of each task, as sbatch --time (MM, HH:MM:SS, D-HH:MM)")
         ->type_name("T")
-        ->check([](const std::string& t) {
-            return !t.empty() && t.size() <= 20 && only(t, "0123456789:-")
-                       ? std::string()
-                       : std::string("must be a Slurm time: digits with ':' and '-' (MM, HH:MM:SS, D-HH:MM:SS)");
-        });
+        ->check(made_of("0123456789:-", 20, "must be a Slurm time: digits with ':' and '-' (MM, HH:MM:SS, D-HH:MM:SS)"));
     cli::add_integer(command, "--cpus-per-task", line.cpus_per_task, 1, 4096, "CPUs of each task");
     command.add_option("--server", line.server, "the server's URL as the compute nodes reach it (default $GRANARY_SERVER)")
         ->type_name("URL");

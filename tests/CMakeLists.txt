@@ -17,6 +17,7 @@ granary_test_suite(test_dem dem granary_dem)
 granary_test_suite(test_analysis analysis granary_analysis LABEL unit)
 granary_test_suite(test_silo silo granary_silo)
 granary_test_suite(test_diagnosis diagnosis granary_diagnosis LABEL unit)
+target_include_directories(test_diagnosis PRIVATE ${CMAKE_SOURCE_DIR}/bench)  # diagnosis_power_tally.hpp
 granary_test_suite(test_server server granary_server LABEL service)
 granary_test_suite(test_bench bench granary_silo granary_command_line LABEL unit)
 target_include_directories(test_bench PRIVATE ${CMAKE_SOURCE_DIR}/bench)

@@ -18,12 +18,14 @@ set(GRANARY_unit_SUITES
     StlReader ThreadGovernor VtkWriter YieldingBarrier
     # the study format and the diagnosis's decisions on a synthetic engine
     BadStudy StudyCost StudyFiles StudyMatrix StudyPayload StudyValidation TimeStepCheck CandidateEffects CompareWithMeasured
+    LocalRunCache ScaleTransfer
     DiagnosisLogic
+    DiagnosisSequential DiagnosisPower
     # test_server's tests of one piece without a database or a socket
     Authorization Eta RequestReader ServerConfig)
 set(GRANARY_physics_SUITES
     ChungOoiTest1 ChungOoiTest2 ChungOoiTest3 ChungOoiTest4 ChungOoiTest5 ChungOoiTest7 ElasticBounce
-    RollingResistance Determinism Restart RunTeam RunTeamOnThreads ManyThreads RigidClumps SettledBed SiloRun OutletCounter)
+    RollingResistance Determinism KernelWidths Restart RunTeam RunTeamOnThreads ManyThreads RigidClumps SettledBed SiloRun OutletCounter)
 set(GRANARY_twin_SUITES DiagnosisTwin ParticleShape)
 set(GRANARY_service_SUITES)
 
