@@ -126,8 +126,9 @@ struct Decision {
 
 struct StageSpend {                      // what one stage of the diagnosis cost
     std::string stage;
-    int runs = 0;
+    int runs = 0;                        // jam reruns included
     double wall_seconds = 0.0;           // time in the runner
+    int jam_reruns = 0;                  // runs made again with another seed after a jam
 };
 
 struct DiagnosisReport {

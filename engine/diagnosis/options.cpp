@@ -23,6 +23,7 @@ codec::Table<DiagnosisOptions> options_table() {
             field<O>("/probes_per_parameter", GRANARY_AT(probes_per_parameter), between(1, 8)),
             field<O>("/refine_steps", GRANARY_AT(refine_steps), between(0, 4)),
             field<O>("/max_runs_per_batch", GRANARY_AT(max_runs_per_batch), between(0, 100000)),
+            field<O>("/jam_reruns", GRANARY_AT(jam_reruns), between(0, 8)),
             field<O>("/run_budget", GRANARY_AT(run_budget), between(1, 1000)),
             field<O>("/decision_margin", GRANARY_AT(decision_margin), interval(0, 10, true, false)),
             field<O>("/fit_scale", GRANARY_AT(fit_scale), interval(0, 1, true, false)),

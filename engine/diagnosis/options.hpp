@@ -41,6 +41,10 @@ struct DiagnosisOptions {
     double distinguish_z = 2.0;                // best vs runner-up: below this they are not told apart
     double min_explained_fraction = 0.5;       // see CandidateResult::explains
     int max_runs_per_batch = 0;                // 0: a stage's runs in one batch
+    // A run whose discharge jams (no flow rate, no full curve) is run again with another seed, up
+    // to this many times: a jam of a small outlet is a rare event of one seed, and a model
+    // evaluation that rests on one run would otherwise be lost to it (scored as infinitely bad).
+    int jam_reruns = 2;
     // Sequential design (sequential.hpp): after the fixed stages, replicates are added where a
     // decision's z lies within decision_margin of its threshold, while the diagnosis's runs (the
     // fixed stages' included) stay within run_budget; the fixed stages are never cut.

@@ -243,7 +243,8 @@ json to_json(const DiagnosisReport& r) {
                              {"runs_added", d.runs_added},
                              {"runs_to_clear", d.runs_to_clear}});
     json stages = json::array();
-    for (const StageSpend& s : r.stages) stages.push_back({{"stage", s.stage}, {"runs", s.runs}, {"wall_seconds", num(s.wall_seconds)}});
+    for (const StageSpend& s : r.stages)
+        stages.push_back({{"stage", s.stage}, {"runs", s.runs}, {"wall_seconds", num(s.wall_seconds)}, {"jam_reruns", s.jam_reruns}});
     return {{"verdict", verdict_name(r.verdict)},
             {"causes", r.causes},
             {"summary", r.summary},
@@ -323,7 +324,8 @@ std::string to_text(const DiagnosisReport& r) {
     }
     out << "\nRuns: " << r.runs << " (" << r.runs_reused << " reused from earlier diagnoses), wall " << fixed(r.wall_seconds, 0) << " s";
     for (const StageSpend& s : r.stages)
-        out << (&s == &r.stages.front() ? " (" : ", ") << s.stage << " " << s.runs << " runs " << fixed(s.wall_seconds, 0) << " s";
+        out << (&s == &r.stages.front() ? " (" : ", ") << s.stage << " " << s.runs << " runs " << fixed(s.wall_seconds, 0) << " s"
+            << (s.jam_reruns > 0 ? ", " + std::to_string(s.jam_reruns) + " of them after a jam" : std::string());
     out << (r.stages.empty() ? "\n" : ")\n");
     for (const std::string& w : r.warnings) out << "warning: " << w << "\n";
     return out.str();

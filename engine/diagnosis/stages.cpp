@@ -10,32 +10,62 @@ std::vector<SiloResult> StageRunner::run(const std::vector<SiloCase>& cases, con
                                          const std::string& message) {
     std::vector<SiloResult> all;
     const int step = static_cast<int>(cases.size());
-    auto slot = std::find_if(spent.begin(), spent.end(), [&](const StageSpend& s) { return s.stage == stage; });
-    if (slot == spent.end()) {
-        spent.push_back({stage, 0, 0.0});
-        slot = spent.end() - 1;
-    }
-    const std::size_t slot_index = static_cast<std::size_t>(slot - spent.begin());
+    StageSpend& spend = stage_spend(stage);
     const std::size_t chunk = opt.max_runs_per_batch > 0 ? static_cast<std::size_t>(opt.max_runs_per_batch) : cases.size();
     for (std::size_t start = 0; start < cases.size(); start += chunk) {
-        if (opt.stop_requested && opt.stop_requested->load()) throw DiagnosisCancelled();
         const std::vector<SiloCase> batch(cases.begin() + start, cases.begin() + std::min(cases.size(), start + chunk));
         report(stage, message + " (" + std::to_string(batch.size()) + " runs)", static_cast<int>(start), step);
-        const auto t0 = std::chrono::steady_clock::now();
-        std::vector<SiloResult> got = runner(batch);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (got.size() != batch.size())
-            throw std::runtime_error("diagnosis runner returned " + std::to_string(got.size()) + " results for " +
-                                     std::to_string(batch.size()) + " cases");
-        for (std::size_t i = 0; i < got.size(); ++i) got[i].case_name = batch[i].name;
-        runs_done += static_cast<int>(batch.size());
-        runner_seconds += seconds;
-        spent[slot_index].runs += static_cast<int>(batch.size());
-        spent[slot_index].wall_seconds += seconds;
+        std::vector<SiloResult> got = run_batch(batch, spend);
+        rerun_jammed(batch, got, spend);
         for (SiloResult& r : got) all.push_back(std::move(r));
     }
     report(stage, message + ": done", step, step);
     return all;
+}
+
+StageSpend& StageRunner::stage_spend(const std::string& stage) {
+    auto slot = std::find_if(spent.begin(), spent.end(), [&](const StageSpend& s) { return s.stage == stage; });
+    if (slot != spent.end()) return *slot;
+    spent.push_back({stage, 0, 0.0});
+    return spent.back();
+}
+
+std::vector<SiloResult> StageRunner::run_batch(const std::vector<SiloCase>& batch, StageSpend& spend) {
+    if (opt.stop_requested && opt.stop_requested->load()) throw DiagnosisCancelled();
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<SiloResult> got = runner(batch);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (got.size() != batch.size())
+        throw std::runtime_error("diagnosis runner returned " + std::to_string(got.size()) + " results for " +
+                                 std::to_string(batch.size()) + " cases");
+    for (std::size_t i = 0; i < got.size(); ++i) got[i].case_name = batch[i].name;
+    runs_done += static_cast<int>(batch.size());
+    runner_seconds += seconds;
+    spend.runs += static_cast<int>(batch.size());
+    spend.wall_seconds += seconds;
+    return got;
+}
+
+void StageRunner::rerun_jammed(const std::vector<SiloCase>& batch, std::vector<SiloResult>& got, StageSpend& spend) {
+    for (int k = 1; k <= opt.jam_reruns; ++k) {
+        std::vector<std::size_t> jammed;
+        for (std::size_t i = 0; i < got.size(); ++i)
+            if (got[i].jammed) jammed.push_back(i);
+        if (jammed.empty()) return;
+        std::vector<SiloCase> again;
+        for (std::size_t i : jammed) {
+            again.push_back(batch[i]);
+            again.back().run.seed = jam_rerun_seed(batch[i].run.seed, k);
+        }
+        std::vector<SiloResult> rerun = run_batch(again, spend);
+        spend.jam_reruns += static_cast<int>(again.size());
+        for (std::size_t j = 0; j < jammed.size(); ++j) {
+            rerun[j].replicate = got[jammed[j]].replicate;
+            rerun[j].warnings.push_back("jam rerun: the run with seed " + std::to_string(batch[jammed[j]].run.seed) +
+                                        " jammed; this one has seed " + std::to_string(again[j].run.seed));
+            got[jammed[j]] = std::move(rerun[j]);
+        }
+    }
 }
 
 void StageRunner::report(const std::string& stage, const std::string& message, int step_done, int step_planned) {
