@@ -19,7 +19,7 @@ set(GRANARY_unit_SUITES
     # the study format and the diagnosis's decisions on a synthetic engine
     BadStudy StudyCost StudyFiles StudyMatrix StudyPayload StudyValidation TimeStepCheck CandidateEffects CompareWithMeasured
     LocalRunCache ScaleTransfer
-    DiagnosisLogic
+    DiagnosisLogic DiagnosisFigures
     DiagnosisSequential DiagnosisPower
     # test_server's tests of one piece without a database or a socket
     Authorization Eta RequestReader ServerConfig)

@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <stdexcept>
+#include <string>
 
 #include "analysis/data_error.hpp"
 #include "analysis/estimated_spread.hpp"
@@ -139,7 +141,16 @@ struct CaseWork {
     analysis::ReplicateStats flow, poro;
 };
 
+// Sum of the mass shares of the samples kept (share >= cut) with a finite residual.
+double weighted_sum(const CurveComparison& c, const std::vector<double>& share, double cut) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < c.x.size(); ++i)
+        if (share[i] >= cut && std::isfinite(c.residual[i])) sum += share[i];
+    return sum;
+}
+
 void finish_curve(CurveComparison& cv, int runs, double z, double robust_k, bool scored) {
+    const double f = cv.evidence_fraction;
     const std::size_t n = cv.x.size();
     cv.sigma.assign(n, kNaN);
     cv.residual.assign(n, kNaN);
@@ -153,14 +164,14 @@ void finish_curve(CurveComparison& cv, int runs, double z, double robust_k, bool
         const double c = analysis::spread_mean_inflation(cv.spread_dof[i]);
         cv.measured_noise[i] = cv.measured_err.empty() ? std::sqrt(c) * one_sample : cv.measured_err[i];
         cv.sigma[i] = std::sqrt(c * s * s / std::max(runs, 1) + cv.measured_noise[i] * cv.measured_noise[i]);
-        var += 2.0 * analysis::spread_variance_factor(cv.spread_dof[i]);
+        var += f * 2.0 * analysis::spread_variance_factor(cv.spread_dof[i]);
         cv.residual[i] = cv.simulated_mean[i] - cv.measured[i];
         if (!std::isfinite(cv.sigma[i]) || !(cv.sigma[i] > 0) || !std::isfinite(cv.residual[i])) {
             finite = false;
             continue;
         }
         sum_sigma2 += cv.sigma[i] * cv.sigma[i];
-        chi += analysis::robust_square(cv.residual[i] / cv.sigma[i], robust_k);
+        chi += f * analysis::robust_square(cv.residual[i] / cv.sigma[i], robust_k);
     }
     try {
         cv.error = analysis::curve_error(Curve{cv.x, cv.simulated_mean}, Curve{cv.x, cv.measured});
@@ -169,7 +180,7 @@ void finish_curve(CurveComparison& cv, int runs, double z, double robust_k, bool
     }
     cv.noise_rmse = finite && n ? std::sqrt(sum_sigma2 / n) : kNaN;
     cv.chi_square = finite && scored ? chi : kNaN;
-    cv.chi_square_threshold = analysis::scaled_chi_square_quantile(static_cast<double>(n), var, z);
+    cv.chi_square_threshold = analysis::scaled_chi_square_quantile(f * static_cast<double>(n), var, z);
     cv.significant = std::isfinite(cv.chi_square) && cv.chi_square > cv.chi_square_threshold;
 }
 
@@ -198,6 +209,30 @@ bool simulate_curve(CurveComparison& cv, const std::vector<const SiloResult*>& r
     return true;
 }
 
+// Mass share of the samples each measured x is read from, mean over the runs: a run's value at x
+// interpolates its samples k-1 and k around x (x_{k-1} < x <= x_k) with weight t on k, so its
+// share there is (1 - t) d_{k-1} + t d_k, d_k = x_k - x_{k-1} (x_{-1} = 0); clamped to the
+// first or last sample outside them.
+std::vector<double> mass_share_at(const std::vector<double>& x, const std::vector<Curve>& curves) {
+    std::vector<double> share(x.size(), 0.0);
+    for (const Curve& c : curves) {
+        const std::size_t m = c.x.size();
+        const auto step = [&](std::size_t k) { return c.x[k] - (k ? c.x[k - 1] : 0.0); };
+        for (std::size_t i = 0; i < x.size(); ++i) {
+            const std::size_t k = static_cast<std::size_t>(std::lower_bound(c.x.begin(), c.x.end(), x[i]) - c.x.begin());
+            double d;
+            if (k == 0) d = step(0);
+            else if (k >= m) d = step(m - 1);
+            else {
+                const double t = (x[i] - c.x[k - 1]) / (c.x[k] - c.x[k - 1]);
+                d = (1.0 - t) * step(k - 1) + t * step(k);
+            }
+            share[i] += d / static_cast<double>(curves.size());
+        }
+    }
+    return share;
+}
+
 // Region of M/M0 a point belongs to: 0 early (<= early_end), 1 middle, 2 final (> final_start).
 int region_of(double x, const CompareOptions& o) { return x <= o.early_end ? 0 : (x <= o.final_start ? 1 : 2); }
 
@@ -206,18 +241,32 @@ int region_of(double x, const CompareOptions& o) { return x <= o.early_end ? 0 :
 // s^2 / 2 and s^2: divided by 1 + 0.75 / (R - 1). A deviation counts for the measured point(s)
 // nearest in M/M0 (all of them on a tie) and for its region; a point's variance is half its own,
 // half its region's (its own alone rests on about R deviations).
-std::vector<double> sample_variance(const std::vector<double>& x, const std::vector<Curve>& curves,
-                                    const CompareOptions& o, std::vector<double>& dof) {
-    const std::size_t n = x.size(), runs = curves.size();
-    std::vector<double> sum(n, 0.0), region_sum(3, 0.0);
-    std::vector<int> count(n, 0), region_count(3, 0);
+// Each run's raw samples minus the mean of the other runs' curves at the sample's M/M0:
+// deviation[r][k] belongs to curves[r].x[k] (2 runs at least).
+std::vector<std::vector<double>> leave_one_out_deviations(const std::vector<Curve>& curves) {
+    const std::size_t runs = curves.size();
+    std::vector<std::vector<double>> out(runs);
     for (std::size_t r = 0; r < runs; ++r)
         for (std::size_t k = 0; k < curves[r].x.size(); ++k) {
             const double at = curves[r].x[k];
             double others = 0.0;
             for (std::size_t q = 0; q < runs; ++q)
                 if (q != r) others += analysis::interpolate(curves[q], at);
-            const double e = curves[r].y[k] - others / static_cast<double>(runs - 1);
+            out[r].push_back(curves[r].y[k] - others / static_cast<double>(runs - 1));
+        }
+    return out;
+}
+
+std::vector<double> sample_variance(const std::vector<double>& x, const std::vector<Curve>& curves,
+                                    const std::vector<std::vector<double>>& deviations, const CompareOptions& o,
+                                    std::vector<double>& dof) {
+    const std::size_t n = x.size(), runs = curves.size();
+    std::vector<double> sum(n, 0.0), region_sum(3, 0.0);
+    std::vector<int> count(n, 0), region_count(3, 0);
+    for (std::size_t r = 0; r < runs; ++r)
+        for (std::size_t k = 0; k < curves[r].x.size(); ++k) {
+            const double at = curves[r].x[k];
+            const double e = deviations[r][k];
             double nearest = kInf;
             for (std::size_t j = 0; j < n; ++j) nearest = std::min(nearest, std::abs(x[j] - at));
             for (std::size_t j = 0; j < n; ++j)
@@ -248,6 +297,40 @@ std::vector<double> sample_variance(const std::vector<double>& x, const std::vec
         dof[i] = count[i] ? analysis::combined_dof(per * count[i], region_dof) : region_dof;
     }
     return v;
+}
+
+// Lag-1 autocorrelation of the leave-one-out deviations along each run's samples, each deviation
+// standardised by its region's rms (the final samples scatter more): mean of e_k e_{k+1} over the
+// neighbouring pairs / mean of e_k^2, pooled over the runs. NaN with fewer than 2 pairs.
+double lag1_autocorrelation(const std::vector<Curve>& curves, const std::vector<std::vector<double>>& deviations,
+                            const CompareOptions& o) {
+    std::vector<double> region_sum(3, 0.0);
+    std::vector<int> region_count(3, 0);
+    for (std::size_t r = 0; r < curves.size(); ++r)
+        for (std::size_t k = 0; k < deviations[r].size(); ++k) {
+            region_sum[region_of(curves[r].x[k], o)] += deviations[r][k] * deviations[r][k];
+            ++region_count[region_of(curves[r].x[k], o)];
+        }
+    double lagged = 0.0, square = 0.0;
+    int pairs = 0, samples = 0;
+    for (std::size_t r = 0; r < curves.size(); ++r) {
+        std::vector<double> z;
+        for (std::size_t k = 0; k < deviations[r].size(); ++k) {
+            const int g = region_of(curves[r].x[k], o);
+            const double rms = std::sqrt(region_sum[g] / region_count[g]);
+            z.push_back(rms > 0 ? deviations[r][k] / rms : 0.0);
+        }
+        for (std::size_t k = 0; k < z.size(); ++k) {
+            square += z[k] * z[k];
+            ++samples;
+            if (k + 1 < z.size()) {
+                lagged += z[k] * z[k + 1];
+                ++pairs;
+            }
+        }
+    }
+    if (pairs < 2 || !(square > 0)) return kNaN;
+    return (lagged / pairs) / (square / samples);
 }
 
 // Variance of the runs' interpolated curves at each measured point, half-way pooled with the
@@ -290,15 +373,22 @@ void compare_fines_ratio(CaseWork& w, const CompareOptions& o) {
         cv.replicate_std = ref->fines_ratio->replicate_std;
         cv.sample_std = ref->fines_ratio->sample_std;
         cv.spread_dof = ref->fines_ratio->spread_dof;
+        cv.residual_autocorrelation = ref->fines_ratio->residual_autocorrelation;
     } else if (runs >= 2) {
         for (double v : pooled_curve_variance(cv.x, var, o)) cv.replicate_std.push_back(std::max(std::sqrt(v), o.min_fines_ratio_std));
-        for (double v : sample_variance(cv.x, curves, o, cv.spread_dof))
+        const std::vector<std::vector<double>> deviations = leave_one_out_deviations(curves);
+        for (double v : sample_variance(cv.x, curves, deviations, o, cv.spread_dof))
             cv.sample_std.push_back(std::max(std::sqrt(v), o.min_fines_ratio_std));
+        cv.residual_autocorrelation = lag1_autocorrelation(curves, deviations, o);
     } else {
         cv.replicate_std.assign(cv.x.size(), kNaN);
         w.cc.notes.push_back("fines_ratio: one run, no replicate spread; not scored");
     }
+    if (o.count_correlated_samples && std::isfinite(cv.residual_autocorrelation))
+        cv.evidence_fraction = evidence_fraction(cv.residual_autocorrelation);
     finish_curve(cv, runs, o.discrepancy_z, o.robust_k, true);
+    cv.mass_share = mass_share_at(cv.x, curves);
+    cv.weighted = mass_weighted_error(cv, cv.mass_share, o.near_empty_fraction);
     if (std::isfinite(cv.chi_square)) {
         try {
             w.cc.regions = analysis::residual_by_region(Curve{cv.x, cv.simulated_mean}, Curve{cv.x, cv.measured},
@@ -383,14 +473,17 @@ void finish_scalars(std::vector<CaseWork>& work, bool flow, const CompareOptions
 }
 
 void summarise(ModelComparison& mc, const CompareOptions& o) {
-    double sum_r2 = 0.0, sum_y = 0.0, sum_sigma2 = 0.0;
+    double sum_r2 = 0.0, sum_y = 0.0, sum_sigma2 = 0.0, sum_w = 0.0, sum_wr2 = 0.0;
     std::size_t n_fr = 0;
+    mc.fines_ratio_weighted_points = mc.fines_ratio_near_empty = 0;
     double sum_rel2 = 0.0, var = 0.0;
     mc.chi_square = 0.0;
     mc.n_points = 0;
+    mc.effective_points = 0.0;
     for (CaseComparison& cc : mc.cases) {
         cc.chi_square = 0.0;
         cc.n_points = 0;
+        cc.effective_points = 0.0;
         if (cc.fines_ratio) {
             const CurveComparison& f = *cc.fines_ratio;
             for (std::size_t i = 0; i < f.x.size(); ++i) {
@@ -399,16 +492,25 @@ void summarise(ModelComparison& mc, const CompareOptions& o) {
                 sum_sigma2 += f.sigma[i] * f.sigma[i];
                 ++n_fr;
             }
+            if (std::isfinite(f.weighted.rmse)) {
+                const double w = weighted_sum(f, f.mass_share, f.weighted.median_share * o.near_empty_fraction);
+                sum_w += w;
+                sum_wr2 += w * f.weighted.rmse * f.weighted.rmse;
+            }
+            mc.fines_ratio_weighted_points += f.weighted.n_points;
+            mc.fines_ratio_near_empty += f.weighted.near_empty.size();
             if (scored(f)) {
                 cc.chi_square += f.chi_square;
                 cc.n_points += f.x.size();
-                for (double nu : f.spread_dof) var += 2.0 * analysis::spread_variance_factor(nu);
+                cc.effective_points += f.evidence_fraction * static_cast<double>(f.x.size());
+                for (double nu : f.spread_dof) var += f.evidence_fraction * 2.0 * analysis::spread_variance_factor(nu);
             }
         }
         for (const ScalarComparison* s : {&cc.flow_rate, &cc.porosity})
             if (scored(*s)) {
                 cc.chi_square += s->z * s->z;
                 ++cc.n_points;
+                cc.effective_points += 1.0;
                 var += 2.0 * analysis::spread_variance_factor(s->spread_dof);
             }
         if (cc.flow_rate.present && std::isfinite(cc.flow_rate.relative_error)) {
@@ -417,14 +519,17 @@ void summarise(ModelComparison& mc, const CompareOptions& o) {
         }
         mc.chi_square += cc.chi_square;
         mc.n_points += cc.n_points;
+        mc.effective_points += cc.effective_points;
     }
     mc.fines_ratio_overall.n_points = n_fr;
     mc.fines_ratio_overall.rmse = n_fr ? std::sqrt(sum_r2 / n_fr) : kNaN;
     mc.fines_ratio_overall.nrmse = n_fr && sum_y != 0 ? mc.fines_ratio_overall.rmse / (sum_y / n_fr) : kNaN;
+    mc.fines_ratio_weighted_rmse = sum_w > 0 ? std::sqrt(sum_wr2 / sum_w) : kNaN;
     mc.fines_ratio_noise_rmse = n_fr ? std::sqrt(sum_sigma2 / n_fr) : kNaN;
     mc.flow_rate_rms_relative_error = mc.flow_rate_cases ? std::sqrt(sum_rel2 / mc.flow_rate_cases) : kNaN;
-    mc.chi_square_threshold = analysis::scaled_chi_square_quantile(static_cast<double>(mc.n_points), var, o.discrepancy_z);
+    mc.chi_square_threshold = analysis::scaled_chi_square_quantile(mc.effective_points, var, o.discrepancy_z);
     mc.discrepancy_significant = mc.n_points > 0 && mc.chi_square > mc.chi_square_threshold;
+    mc.misfit = mc.effective_points > 0 ? mc.chi_square / mc.effective_points : kNaN;
 }
 
 // Mean and spread of a case's values; n = 0 when no run gave one.
@@ -433,6 +538,36 @@ analysis::ReplicateStats replicate_stats_of(const std::vector<double>& values) {
 }
 
 }  // namespace
+
+double evidence_fraction(double rho) {
+    const double r = std::clamp(rho, 0.0, 0.9);
+    return (1.0 - r) / (1.0 + r);
+}
+
+MassWeightedError mass_weighted_error(const CurveComparison& c, const std::vector<double>& share, double near_empty_fraction) {
+    if (share.size() != c.x.size() || c.residual.size() != c.x.size())
+        throw std::invalid_argument("mass_weighted_error: " + std::to_string(share.size()) + " mass shares for " +
+                                    std::to_string(c.x.size()) + " points");
+    MassWeightedError e;
+    std::vector<double> sorted(share);
+    std::sort(sorted.begin(), sorted.end());
+    const std::size_t n = sorted.size();
+    e.median_share = n == 0 ? kNaN : (n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]));
+    const double cut = near_empty_fraction * e.median_share;
+    double sum_wr2 = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(c.residual[i])) continue;
+        if (share[i] < cut) {
+            e.near_empty.push_back({c.x[i], share[i], c.measured[i], c.simulated_mean[i], c.residual[i]});
+            continue;
+        }
+        sum_wr2 += share[i] * c.residual[i] * c.residual[i];
+        ++e.n_points;
+    }
+    const double sum_w = weighted_sum(c, share, cut);
+    e.rmse = sum_w > 0 ? std::sqrt(sum_wr2 / sum_w) : kNaN;
+    return e;
+}
 
 // ============================================================================ compare_with_measured
 

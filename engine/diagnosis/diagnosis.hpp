@@ -71,14 +71,28 @@ struct FitProbe {
     int runs = 0;
 };
 
+// A near-empty fines-ratio sample of a case gain: its residual before and after.
+struct NearEmptyGain {
+    double x = 0.0, mass_share = 0.0, measured = 0.0;
+    double residual_before = 0.0, residual_after = 0.0;
+};
+
 struct CaseGain {                        // before = baseline (the paired runs), after = fitted candidate
     std::string case_name;
     bool held_out = false;
     bool has_fines_ratio = false;
+    // The headline: RMSE weighted by sample mass share, both sides over the same shares (at each
+    // point the smaller of the two models'), near-empty samples apart (comparison.hpp, Figures).
+    double weighted_rmse_before = 0.0, weighted_rmse_after = 0.0;
+    std::size_t weighted_points = 0;
+    std::vector<NearEmptyGain> near_empty;
+    // Thesis eq. 7.1-7.2, every sample alike.
     double rmse_before = 0.0, nrmse_before = 0.0, rmse_after = 0.0, nrmse_after = 0.0;
     bool has_flow_rate = false;
     double flow_relative_error_before = 0.0, flow_relative_error_after = 0.0;
     double chi_square_before = 0.0, chi_square_after = 0.0;
+    std::size_t n_points = 0;            // scored points of the case (before)
+    double misfit_before = 0.0, misfit_after = 0.0;   // chi^2 / n: the noise-weighted misfit the decisions use
 };
 
 struct CandidateResult {

@@ -1,5 +1,6 @@
 #include "diagnosis/held_out.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <limits>
@@ -19,6 +20,42 @@ bool beats_baseline_on_training(const CandidateState& s, const Baseline& baselin
     return std::isfinite(best.chi) && best.stage != "baseline" && best.chi < baseline.training.chi_square();
 }
 }  // namespace
+
+CaseGain case_gain(const CaseComparison& before, const CaseComparison& after, double near_empty_fraction) {
+    CaseGain g;
+    g.case_name = before.case_name;
+    const CurveComparison* fb = before.fines_ratio ? &*before.fines_ratio : nullptr;
+    const CurveComparison* fa = after.fines_ratio ? &*after.fines_ratio : nullptr;
+    if (fb && fa && fb->x.size() == fa->x.size() && fb->mass_share.size() == fb->x.size() &&
+        fa->mass_share.size() == fa->x.size()) {
+        g.has_fines_ratio = true;
+        std::vector<double> share(fb->x.size());
+        for (std::size_t i = 0; i < share.size(); ++i) share[i] = std::min(fb->mass_share[i], fa->mass_share[i]);
+        const MassWeightedError eb = mass_weighted_error(*fb, share, near_empty_fraction);
+        const MassWeightedError ea = mass_weighted_error(*fa, share, near_empty_fraction);
+        g.weighted_rmse_before = eb.rmse;
+        g.weighted_rmse_after = ea.rmse;
+        g.weighted_points = std::min(eb.n_points, ea.n_points);
+        const double cut = near_empty_fraction * eb.median_share;
+        for (std::size_t i = 0; i < share.size(); ++i)
+            if (share[i] < cut) g.near_empty.push_back({fb->x[i], share[i], fb->measured[i], fb->residual[i], fa->residual[i]});
+        g.rmse_before = fb->error.rmse;
+        g.nrmse_before = fb->error.nrmse;
+        g.rmse_after = fa->error.rmse;
+        g.nrmse_after = fa->error.nrmse;
+    }
+    if (before.flow_rate.present && after.flow_rate.present) {
+        g.has_flow_rate = true;
+        g.flow_relative_error_before = before.flow_rate.relative_error;
+        g.flow_relative_error_after = after.flow_rate.relative_error;
+    }
+    g.chi_square_before = before.chi_square;
+    g.chi_square_after = after.chi_square;
+    g.n_points = before.n_points;
+    g.misfit_before = before.effective_points > 0 ? before.chi_square / before.effective_points : kNaN;
+    g.misfit_after = after.effective_points > 0 ? after.chi_square / after.effective_points : kNaN;
+    return g;
+}
 
 void run_held_out(std::vector<CandidateState>& states, const CaseSplit& split, const Baseline& baseline,
                   const DiagnosisOptions& opt, StageRunner& stages) {
@@ -105,23 +142,8 @@ std::map<std::string, ScoredPoints> score_held_out(std::vector<CandidateState>& 
         for (const CaseComparison& before : paired_cases.cases) {
             const CaseComparison* after = find_case(&fc, before.case_name);
             if (!after) continue;
-            CaseGain g;
-            g.case_name = before.case_name;
+            CaseGain g = case_gain(before, *after, opt.compare.near_empty_fraction);
             g.held_out = split.held_out_names.count(before.case_name) > 0;
-            if (before.fines_ratio && after->fines_ratio) {
-                g.has_fines_ratio = true;
-                g.rmse_before = before.fines_ratio->error.rmse;
-                g.nrmse_before = before.fines_ratio->error.nrmse;
-                g.rmse_after = after->fines_ratio->error.rmse;
-                g.nrmse_after = after->fines_ratio->error.nrmse;
-            }
-            if (before.flow_rate.present && after->flow_rate.present) {
-                g.has_flow_rate = true;
-                g.flow_relative_error_before = before.flow_rate.relative_error;
-                g.flow_relative_error_after = after->flow_rate.relative_error;
-            }
-            g.chi_square_before = before.chi_square;
-            g.chi_square_after = after->chi_square;
             s.res.gains.push_back(g);
         }
         s.res.fitted_comparison = std::move(fc);

@@ -24,4 +24,8 @@ std::map<std::string, ScoredPoints> score_held_out(std::vector<CandidateState>& 
                                                    const analysis::MeasuredDataset& measured, const Baseline& baseline,
                                                    const DiagnosisOptions& options);
 
+// What the fitted candidate changes in one case (`after`) against the baseline's paired runs
+// (`before`); near-empty samples by CompareOptions::near_empty_fraction.
+CaseGain case_gain(const CaseComparison& before, const CaseComparison& after, double near_empty_fraction);
+
 }  // namespace granary::diagnosis

@@ -34,7 +34,9 @@ codec::Table<DiagnosisOptions> options_table() {
             field<O>("/discrepancy_z", GRANARY_AT(compare.discrepancy_z), interval(0, 10, false, false)),
             field<O>("/early_end", GRANARY_AT(compare.early_end), interval(0, 1, true, true)),
             field<O>("/final_start", GRANARY_AT(compare.final_start), interval(0, 1, true, true)),
-            field<O>("/robust_k", GRANARY_AT(compare.robust_k), interval(0, 10, false, false))};
+            field<O>("/robust_k", GRANARY_AT(compare.robust_k), interval(0, 10, false, false)),
+            field<O>("/near_empty_fraction", GRANARY_AT(compare.near_empty_fraction), interval(0, 1, false, false)),
+            field<O>("/count_correlated_samples", GRANARY_AT(compare.count_correlated_samples))};
 }
 
 const codec::Codec<DiagnosisOptions>& options_codec() {

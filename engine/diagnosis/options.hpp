@@ -51,8 +51,9 @@ struct DiagnosisOptions {
     // and model. diagnose() itself runs at the cases' scale.
     double fit_scale = 1.0;
     int confirm_replicates = 2;
-    // discrepancy_z, early_end, final_start and robust_k are options; match_tolerance and the
-    // spread floors are the error model's constants. spread_from is set by the diagnosis.
+    // discrepancy_z, early_end, final_start, robust_k, near_empty_fraction and
+    // count_correlated_samples are options; match_tolerance and the spread floors are the error
+    // model's constants. spread_from is set by the diagnosis.
     CompareOptions compare;
     const std::atomic<bool>* stop_requested = nullptr;   // checked between batches
 };

@@ -1,5 +1,6 @@
 #include "diagnosis/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -18,17 +19,38 @@ json nums(const std::vector<double>& v) {
     return a;
 }
 
+json near_empty_json(const std::vector<NearEmptySample>& samples) {
+    json a = json::array();
+    for (const NearEmptySample& e : samples)
+        a.push_back({{"x", num(e.x)},
+                     {"mass_share", num(e.mass_share)},
+                     {"measured", num(e.measured)},
+                     {"simulated", num(e.simulated)},
+                     {"residual", num(e.residual)}});
+    return a;
+}
+
 json curve_json(const CurveComparison& c) {
+    json weighted = nullptr;
+    if (!c.mass_share.empty())
+        weighted = {{"rmse", num(c.weighted.rmse)},
+                    {"n_points", c.weighted.n_points},
+                    {"median_share", num(c.weighted.median_share)},
+                    {"near_empty", near_empty_json(c.weighted.near_empty)}};
     return {{"x", nums(c.x)},
             {"measured", nums(c.measured)},
             {"measured_err", nums(c.measured_err)},
             {"simulated_mean", nums(c.simulated_mean)},
             {"replicate_std", nums(c.replicate_std)},
             {"sample_std", nums(c.sample_std)},
+            {"residual_autocorrelation", num(c.residual_autocorrelation)},
+            {"evidence_fraction", num(c.evidence_fraction)},
             {"measured_noise", nums(c.measured_noise)},
             {"spread_dof", nums(c.spread_dof)},
             {"sigma", nums(c.sigma)},
             {"residual", nums(c.residual)},
+            {"mass_share", nums(c.mass_share)},
+            {"mass_weighted", weighted},
             {"rmse", num(c.error.rmse)},
             {"nrmse", num(c.error.nrmse)},
             {"n_points", c.error.n_points},
@@ -80,6 +102,7 @@ json case_json(const CaseComparison& c) {
               {"porosity", scalar_json(c.porosity)},
               {"chi_square", num(c.chi_square)},
               {"n_points", c.n_points},
+              {"effective_points", num(c.effective_points)},
               {"notes", c.notes}};
     if (c.regions)
         j["regions"] = {{"early_excess", region_json(c.regions->early_excess)},
@@ -91,6 +114,21 @@ json case_json(const CaseComparison& c) {
 }
 
 
+json near_empty_gain_json(const std::vector<NearEmptyGain>& samples) {
+    json a = json::array();
+    for (const NearEmptyGain& e : samples)
+        a.push_back({{"x", num(e.x)},
+                     {"mass_share", num(e.mass_share)},
+                     {"measured", num(e.measured)},
+                     {"residual_before", num(e.residual_before)},
+                     {"residual_after", num(e.residual_after)}});
+    return a;
+}
+
+json misfit(const analysis::ModelScore& s) {
+    return s.n_points ? num(s.chi_square / static_cast<double>(s.n_points)) : json(nullptr);
+}
+
 json params_json(const std::vector<ParameterSpec>& specs, const std::vector<double>& values) {
     json j = json::object();
     for (std::size_t i = 0; i < specs.size() && i < values.size(); ++i) j[specs[i].name] = num(values[i]);
@@ -99,6 +137,15 @@ json params_json(const std::vector<ParameterSpec>& specs, const std::vector<doub
 
 json score_json(const analysis::ModelScore& s) {
     return {{"chi_square", num(s.chi_square)}, {"n_points", s.n_points}, {"n_parameters", s.n_parameters}, {"aic", num(s.aic)}};
+}
+
+void near_empty_line(std::ostringstream& out, const MassWeightedError& w) {
+    if (w.near_empty.empty()) return;
+    out << "      near-empty samples, apart from the RMSE (median mass share " << fmt(w.median_share, 3) << "):";
+    for (const NearEmptySample& e : w.near_empty)
+        out << " [M/M0 " << fixed(e.x, 3) << ", mass share " << fmt(e.mass_share, 3) << ", measured " << fixed(e.measured, 2)
+            << ", simulated " << fixed(e.simulated, 2) << ", residual " << signed_fixed(e.residual, 2) << "]";
+    out << "\n";
 }
 
 void region_line(std::ostringstream& out, const char* name, const analysis::RegionResidual& r, bool maximum) {
@@ -123,7 +170,10 @@ json to_json(const ModelComparison& mc) {
             {"cases", cases},
             {"unmatched_cases", mc.unmatched_cases},
             {"overall",
-             {{"fines_ratio_rmse", num(mc.fines_ratio_overall.rmse)},
+             {{"fines_ratio_weighted_rmse", num(mc.fines_ratio_weighted_rmse)},
+              {"fines_ratio_weighted_points", mc.fines_ratio_weighted_points},
+              {"fines_ratio_near_empty", mc.fines_ratio_near_empty},
+              {"fines_ratio_rmse", num(mc.fines_ratio_overall.rmse)},
               {"fines_ratio_nrmse", num(mc.fines_ratio_overall.nrmse)},
               {"fines_ratio_points", mc.fines_ratio_overall.n_points},
               {"fines_ratio_noise_rmse", num(mc.fines_ratio_noise_rmse)},
@@ -131,8 +181,10 @@ json to_json(const ModelComparison& mc) {
               {"flow_rate_cases", mc.flow_rate_cases},
               {"chi_square", num(mc.chi_square)},
               {"n_points", mc.n_points},
+              {"effective_points", num(mc.effective_points)},
               {"chi_square_threshold", num(mc.chi_square_threshold)},
-              {"discrepancy_significant", mc.discrepancy_significant}}},
+              {"discrepancy_significant", mc.discrepancy_significant},
+              {"misfit", num(mc.misfit)}}},
             {"notes", mc.notes}};
 }
 
@@ -144,10 +196,17 @@ std::string to_text(const ModelComparison& mc) {
             << fmt(c.fines_fraction) << ", " << c.replicates << " runs)\n";
         if (c.fines_ratio) {
             const CurveComparison& f = *c.fines_ratio;
-            out << "    fines ratio: RMSE " << fixed(f.error.rmse, 3) << ", NRMSE " << fixed(f.error.nrmse, 3) << " over "
-                << f.error.n_points << " points; noise alone " << fixed(f.noise_rmse, 3) << "; chi2 " << fixed(f.chi_square, 1)
-                << " (threshold " << fixed(f.chi_square_threshold, 1) << "): " << (f.significant ? "SIGNIFICANT" : "within noise")
-                << "\n";
+            out << "    fines ratio: chi2 " << fixed(f.chi_square, 1) << " over " << f.x.size() << " points (threshold "
+                << fixed(f.chi_square_threshold, 1) << "): " << (f.significant ? "SIGNIFICANT" : "within noise")
+                << "; RMSE by sample mass " << fixed(f.weighted.rmse, 3) << " over " << f.weighted.n_points
+                << " samples; noise alone " << fixed(f.noise_rmse, 3) << "; thesis eq. 7.1-7.2 over every sample: RMSE "
+                << fixed(f.error.rmse, 3) << ", NRMSE " << fixed(f.error.nrmse, 3);
+            if (std::isfinite(f.residual_autocorrelation))
+                out << "; neighbouring samples of a run correlate " << signed_fixed(f.residual_autocorrelation, 2);
+            if (f.evidence_fraction < 1.0)
+                out << " (counted as " << fixed(f.evidence_fraction * static_cast<double>(f.x.size()), 1) << " independent points)";
+            out << "\n";
+            near_empty_line(out, f.weighted);
         }
         if (c.regions) {
             region_line(out, "early excess    ", c.regions->early_excess, true);
@@ -167,12 +226,14 @@ std::string to_text(const ModelComparison& mc) {
                 << fixed(c.discharged_mass->error.nrmse, 3) << " (not scored)\n";
         for (const std::string& n : c.notes) out << "    note: " << n << "\n";
     }
-    out << "  overall: fines ratio RMSE " << fixed(mc.fines_ratio_overall.rmse, 3) << ", NRMSE "
-        << fixed(mc.fines_ratio_overall.nrmse, 3) << " (" << mc.fines_ratio_overall.n_points << " points, noise alone "
+    out << "  overall: chi2 " << fixed(mc.chi_square, 1) << " over " << mc.n_points << " points (chi2/n "
+        << fixed(mc.misfit, 2) << ", threshold " << fixed(mc.chi_square_threshold, 1) << "): "
+        << (mc.discrepancy_significant ? "SIGNIFICANT DISCREPANCY" : "no significant discrepancy")
+        << "; fines ratio RMSE by sample mass " << fixed(mc.fines_ratio_weighted_rmse, 3) << " over "
+        << mc.fines_ratio_weighted_points << " samples (" << mc.fines_ratio_near_empty << " near-empty apart; noise alone "
         << fixed(mc.fines_ratio_noise_rmse, 3) << "); flow rate rms error " << percent(mc.flow_rate_rms_relative_error)
-        << "; chi2 " << fixed(mc.chi_square, 1) << " over " << mc.n_points << " points (threshold "
-        << fixed(mc.chi_square_threshold, 1) << "): "
-        << (mc.discrepancy_significant ? "SIGNIFICANT DISCREPANCY" : "no significant discrepancy") << "\n";
+        << "; thesis eq. 7.1-7.2 over all " << mc.fines_ratio_overall.n_points << " samples: RMSE "
+        << fixed(mc.fines_ratio_overall.rmse, 3) << ", NRMSE " << fixed(mc.fines_ratio_overall.nrmse, 3) << "\n";
     if (!mc.unmatched_cases.empty()) {
         out << "  unmatched cases:";
         for (const std::string& n : mc.unmatched_cases) out << " " << n;
@@ -199,7 +260,11 @@ json to_json(const DiagnosisReport& r) {
             gains.push_back({{"case", g.case_name},
                              {"held_out", g.held_out},
                              {"fines_ratio",
-                              g.has_fines_ratio ? json{{"rmse_before", num(g.rmse_before)},
+                              g.has_fines_ratio ? json{{"weighted_rmse_before", num(g.weighted_rmse_before)},
+                                                       {"weighted_rmse_after", num(g.weighted_rmse_after)},
+                                                       {"weighted_points", g.weighted_points},
+                                                       {"near_empty", near_empty_gain_json(g.near_empty)},
+                                                       {"rmse_before", num(g.rmse_before)},
                                                        {"nrmse_before", num(g.nrmse_before)},
                                                        {"rmse_after", num(g.rmse_after)},
                                                        {"nrmse_after", num(g.nrmse_after)}}
@@ -209,7 +274,10 @@ json to_json(const DiagnosisReport& r) {
                                                      {"after", num(g.flow_relative_error_after)}}
                                               : json(nullptr)},
                              {"chi_square_before", num(g.chi_square_before)},
-                             {"chi_square_after", num(g.chi_square_after)}});
+                             {"chi_square_after", num(g.chi_square_after)},
+                             {"n_points", g.n_points},
+                             {"misfit_before", num(g.misfit_before)},
+                             {"misfit_after", num(g.misfit_after)}});
         cands.push_back({{"name", c.name},
                          {"title", c.title},
                          {"rank", c.rank},
@@ -221,6 +289,8 @@ json to_json(const DiagnosisReport& r) {
                          {"probes", probes},
                          {"held_out_baseline", score_json(c.held_out_baseline)},
                          {"held_out", score_json(c.held_out_score)},
+                         {"held_out_misfit_before", misfit(c.held_out_baseline)},
+                         {"held_out_misfit_after", misfit(c.held_out_score)},
                          {"improvement", num(c.improvement)},
                          {"improvement_noise", num(c.improvement_noise)},
                          {"improvement_z", num(c.improvement_z)},
@@ -288,19 +358,35 @@ std::string to_text(const DiagnosisReport& r) {
             << "\n     fitted " << params_text(c.parameters, c.fitted);
         if (c.baseline_parameters) out << " (baseline " << params_text(c.parameters, *c.baseline_parameters) << ")";
         out << "\n     held-out chi2 " << fixed(c.held_out_baseline.chi_square, 1) << " -> " << fixed(c.held_out_score.chi_square, 1)
-            << " over " << c.held_out_score.n_points << " points, k = " << c.held_out_score.n_parameters << ": improvement "
+            << " over " << c.held_out_score.n_points << " points (chi2/n "
+            << fixed(c.held_out_baseline.chi_square / std::max<double>(1.0, c.held_out_baseline.n_points), 2) << " -> "
+            << fixed(c.held_out_score.chi_square / std::max<double>(1.0, c.held_out_score.n_points), 2)
+            << "), k = " << c.held_out_score.n_parameters << ": improvement "
             << fixed(c.improvement, 1) << ", noise " << fixed(c.improvement_noise, 1) << ", z " << fixed(c.improvement_z, 1)
             << ", explains " << (std::isfinite(c.explained_fraction) ? fixed(100.0 * c.explained_fraction, 0) + " %" : "n/a")
             << " of the excess; " << c.runs << " runs\n     " << c.note << "\n";
         for (const CaseGain& g : c.gains) {
-            out << "     " << (g.held_out ? "held-out " : "training ") << g.case_name << ":";
+            out << "     " << (g.held_out ? "held-out " : "training ") << g.case_name << ": chi2/n " << fixed(g.misfit_before, 2)
+                << " -> " << fixed(g.misfit_after, 2) << " (chi2 " << fixed(g.chi_square_before, 1) << " -> "
+                << fixed(g.chi_square_after, 1) << " over " << g.n_points << " points);";
             if (g.has_fines_ratio)
-                out << " fines-ratio RMSE " << fixed(g.rmse_before, 3) << " -> " << fixed(g.rmse_after, 3) << ", NRMSE "
-                    << fixed(g.nrmse_before, 3) << " -> " << fixed(g.nrmse_after, 3) << ";";
+                out << " fines-ratio RMSE by sample mass " << fixed(g.weighted_rmse_before, 3) << " -> "
+                    << fixed(g.weighted_rmse_after, 3) << " over " << g.weighted_points << " samples;";
             if (g.has_flow_rate)
                 out << " flow-rate error " << percent(g.flow_relative_error_before) << " -> " << percent(g.flow_relative_error_after)
                     << ";";
-            out << " chi2 " << fixed(g.chi_square_before, 1) << " -> " << fixed(g.chi_square_after, 1) << "\n";
+            if (g.has_fines_ratio)
+                out << " thesis eq. 7.1-7.2 over every sample: RMSE " << fixed(g.rmse_before, 3) << " -> " << fixed(g.rmse_after, 3)
+                    << ", NRMSE " << fixed(g.nrmse_before, 3) << " -> " << fixed(g.nrmse_after, 3);
+            out << "\n";
+            if (!g.near_empty.empty()) {
+                out << "       near-empty samples, apart:";
+                for (const NearEmptyGain& e : g.near_empty)
+                    out << " [M/M0 " << fixed(e.x, 3) << ", mass share " << fmt(e.mass_share, 3) << ", measured "
+                        << fixed(e.measured, 2) << ", residual " << signed_fixed(e.residual_before, 2) << " -> "
+                        << signed_fixed(e.residual_after, 2) << "]";
+                out << "\n";
+            }
         }
         out << "     probes (training chi2):";
         for (const FitProbe& p : c.probes) out << " [" << params_text(c.parameters, p.parameters) << ": " << fixed(p.training_chi_square, 1) << "]";

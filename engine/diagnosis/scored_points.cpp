@@ -26,6 +26,7 @@ ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& 
                     p.sigma.push_back(f.sigma[i]);
                     p.measured_noise.push_back(f.measured_noise[i]);
                     p.dof.push_back(f.spread_dof[i]);
+                    p.weight.push_back(ref.fines_ratio->evidence_fraction);
                     p.capped.push_back(1);
                 }
             } else {
@@ -35,6 +36,7 @@ ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& 
                     p.sigma.push_back(kNaN);
                     p.measured_noise.push_back(kNaN);
                     p.dof.push_back(kNaN);
+                    p.weight.push_back(ref.fines_ratio->evidence_fraction);
                     p.capped.push_back(1);
                 }
             }
@@ -42,6 +44,7 @@ ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& 
         const auto scalar = [&](const ScalarComparison& r, const ScalarComparison* m) {
             if (!scored(r)) return;
             p.capped.push_back(0);
+            p.weight.push_back(1.0);
             if (m && scored(*m)) {
                 p.residual.push_back(m->residual);
                 p.sigma.push_back(m->sigma);
@@ -72,7 +75,8 @@ Difference chi_square_difference(const ScoredPoints& a, const ScoredPoints& b) {
     for (std::size_t i = 0; i < a.residual.size(); ++i) {
         d.delta += a.term(i) - b.term(i);
         const double rho = a.measured_noise[i] * a.measured_noise[i] / (a.sigma[i] * b.sigma[i]);
-        var += 4.0 * (1.0 - std::min(rho * rho, 1.0)) * analysis::spread_difference_factor(std::min(a.dof[i], b.dof[i]));
+        var += a.weight[i] * 4.0 * (1.0 - std::min(rho * rho, 1.0)) *
+               analysis::spread_difference_factor(std::min(a.dof[i], b.dof[i]));
     }
     d.noise = std::sqrt(var);
     return d;

@@ -15,12 +15,21 @@ namespace granary::diagnosis {
 
 struct ScoredPoints {
     std::vector<double> residual, sigma, measured_noise, dof;
+    // A point's share of the evidence: its curve's evidence_fraction for a fines-ratio point
+    // (comparison.hpp), 1 for a scalar; it multiplies the point's chi^2 term and its variance.
+    std::vector<double> weight;
     std::vector<char> capped;      // fines-ratio points (robust), not scalars
     double robust_k = 0.0;
     bool complete = true;          // false: the model lacks a point the reference scores
     double term(std::size_t i) const {
         const double z = residual[i] / sigma[i];
-        return capped[i] ? analysis::robust_square(z, robust_k) : z * z;
+        return weight[i] * (capped[i] ? analysis::robust_square(z, robust_k) : z * z);
+    }
+    // The mean of chi_square() for a model right within noise: the sum of the weights.
+    double effective_points() const {
+        double s = 0.0;
+        for (double w : weight) s += w;
+        return s;
     }
     double chi_square() const {
         if (!complete) return std::numeric_limits<double>::infinity();
@@ -38,7 +47,7 @@ ScoredPoints scored_points(const ModelComparison& model, const ModelComparison& 
 // The chi-square difference a.chi - b.chi, and its standard deviation if both models were
 // equally good: per point, r_a^2/s_a^2 and r_b^2/s_b^2 are chi^2_1 variables whose noises share
 // the measurement's, correlation rho = m^2 / (s_a s_b), so the difference has variance
-// 4 (1 - rho^2).
+// 4 (1 - rho^2), times the point's weight.
 struct Difference {
     double delta = 0.0, noise = 0.0;
 };

@@ -123,7 +123,7 @@ std::vector<Decision> current_decisions(const DiagnosisReport& report, const std
     base.subject = "baseline";
     base.threshold = opt.compare.discrepancy_z;
     // The chi^2 excess over its mean, in units that put the threshold at discrepancy_z.
-    const double n = static_cast<double>(b.n_points);
+    const double n = b.effective_points;
     base.z = b.chi_square_threshold > n ? opt.compare.discrepancy_z * (b.chi_square - n) / (b.chi_square_threshold - n) : kNaN;
     base.replicates = static_cast<int>(baseline.runs.size());
     base.runs_per_replicate = static_cast<int>(split.matched.size());

@@ -97,11 +97,11 @@ std::string verdict_name(Verdict v) {
 void judge(CandidateResult& res, const ScoredPoints& p, const DiagnosisOptions& opt) {
     res.significant = res.improvement > analysis::kSignificantScoreDrop && std::isfinite(res.improvement_z) &&
                       res.improvement_z > opt.improvement_z;
-    const double n_held_points = static_cast<double>(p.residual.size());
+    const double n_held_points = p.effective_points();
     const double excess = res.held_out_baseline.chi_square - n_held_points;
     res.explained_fraction = excess > 0 ? (res.held_out_baseline.chi_square - res.held_out_score.chi_square) / excess : kNaN;
     double held_var = 0.0;
-    for (double nu : p.dof) held_var += 2.0 * analysis::spread_variance_factor(nu);
+    for (std::size_t i = 0; i < p.dof.size(); ++i) held_var += p.weight[i] * 2.0 * analysis::spread_variance_factor(p.dof[i]);
     const bool within_noise =
         res.held_out_score.chi_square <= analysis::scaled_chi_square_quantile(n_held_points, held_var, opt.compare.discrepancy_z);
     res.explains = res.significant && (within_noise || (std::isfinite(res.explained_fraction) &&

@@ -33,7 +33,9 @@ json non_default_options() {
             {"discrepancy_z", 1.645},
             {"early_end", 0.25},
             {"final_start", 0.7},
-            {"robust_k", 2.5}};
+            {"robust_k", 2.5},
+            {"near_empty_fraction", 0.3},
+            {"count_correlated_samples", true}};
 }
 
 std::string refused_field(const json& options) {
@@ -102,6 +104,8 @@ TEST(DiagnosisOptions, EachBadOptionIsRefusedNamingItsField) {
         {{{"final_start", 1}}, "/final_start"},
         {{{"early_end", 0.6}, {"final_start", 0.5}}, "/final_start"},
         {{{"robust_k", -1}}, "/robust_k"},
+        {{{"near_empty_fraction", 1.5}}, "/near_empty_fraction"},
+        {{{"count_correlated_samples", 1}}, "/count_correlated_samples"},
     };
     for (const auto& [options, field] : bad) EXPECT_EQ(refused_field(options), field) << options.dump();
     EXPECT_EQ(refused_field(json::array()), "/");
