@@ -236,11 +236,6 @@ std::vector<double> mass_share_at(const std::vector<double>& x, const std::vecto
 // Region of M/M0 a point belongs to: 0 early (<= early_end), 1 middle, 2 final (> final_start).
 int region_of(double x, const CompareOptions& o) { return x <= o.early_end ? 0 : (x <= o.final_start ? 1 : 2); }
 
-// Leave-one-out scatter of the runs' raw samples. A sample's deviation from the mean of the other
-// R - 1 runs' curves has variance s^2 + s_c^2 / (R - 1), with s_c^2 (interpolated curves) between
-// s^2 / 2 and s^2: divided by 1 + 0.75 / (R - 1). A deviation counts for the measured point(s)
-// nearest in M/M0 (all of them on a tie) and for its region; a point's variance is half its own,
-// half its region's (its own alone rests on about R deviations).
 // Each run's raw samples minus the mean of the other runs' curves at the sample's M/M0:
 // deviation[r][k] belongs to curves[r].x[k] (2 runs at least).
 std::vector<std::vector<double>> leave_one_out_deviations(const std::vector<Curve>& curves) {
@@ -257,6 +252,11 @@ std::vector<std::vector<double>> leave_one_out_deviations(const std::vector<Curv
     return out;
 }
 
+// Leave-one-out scatter of the runs' raw samples. A sample's deviation from the mean of the other
+// R - 1 runs' curves has variance s^2 + s_c^2 / (R - 1), with s_c^2 (interpolated curves) between
+// s^2 / 2 and s^2: divided by 1 + 0.75 / (R - 1). A deviation counts for the measured point(s)
+// nearest in M/M0 (all of them on a tie) and for its region; a point's variance is half its own,
+// half its region's (its own alone rests on about R deviations).
 std::vector<double> sample_variance(const std::vector<double>& x, const std::vector<Curve>& curves,
                                     const std::vector<std::vector<double>>& deviations, const CompareOptions& o,
                                     std::vector<double>& dof) {

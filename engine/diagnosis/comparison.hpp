@@ -28,7 +28,12 @@
 // evidence of n_eff = n (1 - rho) / (1 + rho) independent ones. CompareOptions::
 // count_correlated_samples scales a fines-ratio point's chi^2 term and its share of the threshold's
 // mean and variance by n_eff / n (evidence_fraction), in the comparison and in every score built
-// on it (scored_points.hpp). It is off by default.
+// on it (scored_points.hpp). It is off by default: on the twin fixture (tests/diagnosis: two
+// mixtures, 4 runs each, 10 samples per run, three seed sets) rho is -0.11 to +0.16, mean -0.02,
+// so a run's neighbouring samples are as good as independent there. What does correlate there is
+// the residual of neighbouring measured points when the measured series merges several discharges
+// (lag-1 0.09-0.53): points at nearly the same M/M0 share the simulated mean's own noise
+// (s^2 / R of sigma^2); that covariance is not modelled.
 //
 // Scored quantities: fines_ratio points, the flow rate (measured flow_rate rows averaged, else
 // fitted to the measured discharged_mass curve as the lab does, thesis Figure 3.3) and the

@@ -1,6 +1,7 @@
 // The figures a diagnosis report leads with move the way its decision does: the fines-ratio RMSE
 // is weighted by sample mass, near-empty samples are listed apart, chi^2 / n is shown.
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -158,4 +159,72 @@ TEST(DiagnosisFigures, MassSharesFollowTheInterpolationAndSizesMustAgree) {
     EXPECT_NEAR(f.mass_share[0], 0.6, 1e-12);   // before the first sample: the first sample's share
     EXPECT_NEAR(f.mass_share[1], 0.5, 1e-12);   // half 0.6, half 0.4
     EXPECT_NEAR(f.mass_share[2], 0.4, 1e-12);
+}
+
+namespace {
+
+// Runs whose samples carry AR(1) noise along M/M0 with lag-1 correlation `rho`.
+std::vector<SiloResult> correlated_runs(const SiloCase& c, int runs, double rho, std::mt19937_64& rng) {
+    std::normal_distribution<double> n01(0.0, 1.0);
+    std::vector<SiloResult> out;
+    for (int r = 0; r < runs; ++r) {
+        SiloResult res;
+        res.case_name = c.name;
+        res.replicate = r;
+        res.flow.valid = true;
+        res.flow.rate_kg_s = 0.017 * (1.0 + 0.02 * n01(rng));
+        res.porosity = std::nan("");
+        double e = n01(rng);
+        for (int k = 1; k <= 20; ++k) {
+            e = rho * e + std::sqrt(1.0 - rho * rho) * n01(rng);
+            res.segregation.push_back({0.0, 0.0, lab_curve(0.05 * k) + 0.05 * e, 0.05 * k});
+        }
+        out.push_back(res);
+    }
+    return out;
+}
+
+}  // namespace
+
+// The lag-1 autocorrelation of a run's samples about the others' mean follows the truth over
+// draws, and with count_correlated_samples the fines-ratio chi^2 and its threshold count n_eff.
+TEST(DiagnosisFigures, CorrelatedNeighbouringSamplesCountAsFewerIndependentOnes) {
+    const SiloCase c = tiny_case("f0.20", 0.2);
+    analysis::MeasuredCase m;
+    m.mixture = "A";
+    m.dr = c.diameter_ratio;
+    m.fines_fraction = c.fines_fraction;
+    analysis::MeasuredSeries fr;
+    for (int k = 1; k <= 20; ++k) {
+        fr.x.push_back(0.05 * k);
+        fr.y.push_back(lab_curve(0.05 * k) + 0.1);   // off by 2 sample sigmas: a discrepancy
+    }
+    m.series[analysis::Quantity::FinesRatio] = fr;
+    const analysis::MeasuredDataset lab{{m}};
+    double independent = 0.0, correlated = 0.0;
+    const int draws = 8;
+    for (int seed = 1; seed <= draws; ++seed) {
+        std::mt19937_64 rng(seed);
+        const ModelComparison plain = compare_with_measured({c}, correlated_runs(c, 4, 0.0, rng), lab);
+        independent += plain.cases[0].fines_ratio->residual_autocorrelation / draws;
+        const std::vector<SiloResult> runs = correlated_runs(c, 4, 0.7, rng);
+        const ModelComparison off = compare_with_measured({c}, runs, lab);
+        correlated += off.cases[0].fines_ratio->residual_autocorrelation / draws;
+        CompareOptions o;
+        o.count_correlated_samples = true;
+        const ModelComparison on = compare_with_measured({c}, runs, lab, o);
+        const CurveComparison& f_off = *off.cases[0].fines_ratio;
+        const CurveComparison& f_on = *on.cases[0].fines_ratio;
+        EXPECT_EQ(f_off.evidence_fraction, 1.0);
+        EXPECT_DOUBLE_EQ(f_on.evidence_fraction, evidence_fraction(f_off.residual_autocorrelation));
+        EXPECT_NEAR(f_on.chi_square, f_on.evidence_fraction * f_off.chi_square, 1e-9 * f_off.chi_square);
+        EXPECT_LT(f_on.chi_square_threshold, f_off.chi_square_threshold);
+        EXPECT_NEAR(on.effective_points, f_on.evidence_fraction * 20.0, 1e-9);   // no flow rate measured
+        EXPECT_EQ(on.n_points, off.n_points);
+    }
+    EXPECT_LT(std::abs(independent), 0.2) << "independent samples";
+    EXPECT_GT(correlated, 0.4) << "samples with lag-1 correlation 0.7";
+    std::printf("mean estimated rho: %.3f (independent), %.3f (0.7)\n", independent, correlated);
+    EXPECT_DOUBLE_EQ(evidence_fraction(-0.3), 1.0);
+    EXPECT_DOUBLE_EQ(evidence_fraction(0.95), 0.1 / 1.9);
 }

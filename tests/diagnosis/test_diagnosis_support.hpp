@@ -184,10 +184,11 @@ struct TwinOutcome {
 // "Measured" data: three runs per mixture of the engine with `hidden` switched on (set on the
 // case fields directly, not through the candidate code), seeds 101-103 (the diagnosis uses 1-3):
 // the seed-to-seed scatter of a run is the sampling noise, as in a lab experiment repeated three
-// times. Then the diagnosis of the baseline model with the default options, two runs at a time,
+// times. Then the diagnosis of the baseline model with `options`, two runs at a time,
 // one thread each. Progress and the text report go to stdout.
 inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hidden, int measured_runs = 3,
-                                       const std::vector<SiloCase>& base = twin_cases()) {
+                                       const std::vector<SiloCase>& base = twin_cases(),
+                                       const DiagnosisOptions& options = {}) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<SiloCase> truth;
     for (const SiloCase& b : base)
@@ -203,7 +204,7 @@ inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hid
     out.measured_seconds = seconds_since(t0);
     std::printf("measured data: %d runs in %.0f s\n", static_cast<int>(truth.size()), out.measured_seconds);
     const auto t1 = std::chrono::steady_clock::now();
-    out.report = diagnose(base, measured, DiagnosisOptions{}, runner, [&](const DiagnosisProgress& p) {
+    out.report = diagnose(base, measured, options, runner, [&](const DiagnosisProgress& p) {
         std::printf("[%6.1f s] %-8s %2d/%2d runs  %s\n", seconds_since(t1), p.stage.c_str(), p.runs_done, p.runs_planned,
                     p.message.c_str());
         std::fflush(stdout);
