@@ -141,14 +141,6 @@ struct CaseWork {
     analysis::ReplicateStats flow, poro;
 };
 
-// Sum of the mass shares of the samples kept (share >= cut) with a finite residual.
-double weighted_sum(const CurveComparison& c, const std::vector<double>& share, double cut) {
-    double sum = 0.0;
-    for (std::size_t i = 0; i < c.x.size(); ++i)
-        if (share[i] >= cut && std::isfinite(c.residual[i])) sum += share[i];
-    return sum;
-}
-
 void finish_curve(CurveComparison& cv, int runs, double z, double robust_k, bool scored) {
     const double f = cv.evidence_fraction;
     const std::size_t n = cv.x.size();
@@ -493,9 +485,8 @@ void summarise(ModelComparison& mc, const CompareOptions& o) {
                 ++n_fr;
             }
             if (std::isfinite(f.weighted.rmse)) {
-                const double w = weighted_sum(f, f.mass_share, f.weighted.median_share * o.near_empty_fraction);
-                sum_w += w;
-                sum_wr2 += w * f.weighted.rmse * f.weighted.rmse;
+                sum_w += f.weighted.kept_share;
+                sum_wr2 += f.weighted.kept_share * f.weighted.rmse * f.weighted.rmse;
             }
             mc.fines_ratio_weighted_points += f.weighted.n_points;
             mc.fines_ratio_near_empty += f.weighted.near_empty.size();
@@ -562,10 +553,10 @@ MassWeightedError mass_weighted_error(const CurveComparison& c, const std::vecto
             continue;
         }
         sum_wr2 += share[i] * c.residual[i] * c.residual[i];
+        e.kept_share += share[i];
         ++e.n_points;
     }
-    const double sum_w = weighted_sum(c, share, cut);
-    e.rmse = sum_w > 0 ? std::sqrt(sum_wr2 / sum_w) : kNaN;
+    e.rmse = e.kept_share > 0 ? std::sqrt(sum_wr2 / e.kept_share) : kNaN;
     return e;
 }
 

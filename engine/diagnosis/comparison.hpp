@@ -66,6 +66,7 @@ struct NearEmptySample {
 struct MassWeightedError {
     double rmse = 0.0;                   // sqrt(sum w_i r_i^2 / sum w_i) over the samples kept; NaN when none
     std::size_t n_points = 0;            // samples kept
+    double kept_share = 0.0;             // sum of their mass shares
     double median_share = 0.0;           // median mass share over the curve's points
     std::vector<NearEmptySample> near_empty;   // the samples left out, in order of x
 };
