@@ -19,36 +19,43 @@ namespace analysis = granary::analysis;
 
 namespace {
 
-// A lab curve of one discharge, ten trolley samples of equal mass (M/M0 0.1 ... 1.0).
 double lab_curve(double x) { return 1.0 + 0.5 * std::exp(-x / 0.1) - 0.3 * std::sin(M_PI * x) + 0.8 * std::pow(x, 6); }
 
-analysis::MeasuredDataset lab_data(const SiloCase& c) {
+// The lab's data of one discharge of c's mixture: `samples` trolley samples of equal mass on
+// lab_curve + offset, and a flow rate when `flow`.
+analysis::MeasuredDataset lab_data(const SiloCase& c, int samples, double offset = 0.0, bool flow = true) {
     analysis::MeasuredCase m;
     m.mixture = "A";
     m.dr = c.diameter_ratio;
     m.fines_fraction = c.fines_fraction;
     analysis::MeasuredSeries fr;
-    for (int k = 1; k <= 10; ++k) {
-        fr.x.push_back(0.1 * k);
-        fr.y.push_back(lab_curve(0.1 * k));
+    for (int k = 1; k <= samples; ++k) {
+        fr.x.push_back(static_cast<double>(k) / samples);
+        fr.y.push_back(lab_curve(fr.x.back()) + offset);
     }
     m.series[analysis::Quantity::FinesRatio] = fr;
-    m.series[analysis::Quantity::FlowRate] = {{0.0}, {0.017}, {}};
+    if (flow) m.series[analysis::Quantity::FlowRate] = {{0.0}, {0.017}, {}};
     return {{m}};
+}
+
+// A simulated run of c without segregation samples: a flow rate 0.017 kg/s x (1 + flow_noise).
+SiloResult bare_run(const SiloCase& c, int replicate, double flow_noise) {
+    SiloResult r;
+    r.case_name = c.name;
+    r.replicate = replicate;
+    r.flow.valid = true;
+    r.flow.rate_kg_s = 0.017 * (1.0 + flow_noise);
+    r.porosity = std::nan("");
+    return r;
 }
 
 // A simulated run: samples at M/M0 0.1 ... 0.9, 0.997 and a last one of a handful of grains at
 // 1.0 (share 0.003), `offset` off the lab curve, the last sample at `last` when given.
 SiloResult run(const SiloCase& c, int replicate, double offset, std::mt19937_64& rng, double last = std::nan("")) {
     std::normal_distribution<double> noise(0.0, 0.03);
-    SiloResult r;
-    r.case_name = c.name;
-    r.replicate = replicate;
-    r.flow.valid = true;
-    r.flow.rate_kg_s = 0.017 * (1.0 + 0.01 * noise(rng));
-    r.porosity = std::nan("");
+    SiloResult r = bare_run(c, replicate, 0.01 * noise(rng));
     std::vector<double> xs;
-    for (int k = 1; k <= 9; ++k) xs.push_back(0.1 * k);
+    for (int k = 1; k <= 9; ++k) xs.push_back(k / 10.0);
     xs.push_back(0.997);
     xs.push_back(1.0);
     for (double x : xs) {
@@ -69,7 +76,7 @@ SiloResult run(const SiloCase& c, int replicate, double offset, std::mt19937_64&
 // sample is listed apart with its residuals.
 TEST(DiagnosisFigures, ANearEmptyLastSampleNeitherDominatesTheHeadlineNorVanishes) {
     const SiloCase c = tiny_case("f0.20", 0.2);
-    const analysis::MeasuredDataset lab = lab_data(c);
+    const analysis::MeasuredDataset lab = lab_data(c, 10);   // M/M0 0.1 ... 1.0
     for (std::uint64_t seed = 1; seed <= 5; ++seed) {
         std::mt19937_64 rng(seed);
         std::vector<SiloResult> baseline_runs, fitted_runs;
@@ -168,16 +175,11 @@ std::vector<SiloResult> correlated_runs(const SiloCase& c, int runs, double rho,
     std::normal_distribution<double> n01(0.0, 1.0);
     std::vector<SiloResult> out;
     for (int r = 0; r < runs; ++r) {
-        SiloResult res;
-        res.case_name = c.name;
-        res.replicate = r;
-        res.flow.valid = true;
-        res.flow.rate_kg_s = 0.017 * (1.0 + 0.02 * n01(rng));
-        res.porosity = std::nan("");
+        SiloResult res = bare_run(c, r, 0.02 * n01(rng));
         double e = n01(rng);
         for (int k = 1; k <= 20; ++k) {
             e = rho * e + std::sqrt(1.0 - rho * rho) * n01(rng);
-            res.segregation.push_back({0.0, 0.0, lab_curve(0.05 * k) + 0.05 * e, 0.05 * k});
+            res.segregation.push_back({0.0, 0.0, lab_curve(k / 20.0) + 0.05 * e, k / 20.0});
         }
         out.push_back(res);
     }
@@ -190,17 +192,7 @@ std::vector<SiloResult> correlated_runs(const SiloCase& c, int runs, double rho,
 // draws, and with count_correlated_samples the fines-ratio chi^2 and its threshold count n_eff.
 TEST(DiagnosisFigures, CorrelatedNeighbouringSamplesCountAsFewerIndependentOnes) {
     const SiloCase c = tiny_case("f0.20", 0.2);
-    analysis::MeasuredCase m;
-    m.mixture = "A";
-    m.dr = c.diameter_ratio;
-    m.fines_fraction = c.fines_fraction;
-    analysis::MeasuredSeries fr;
-    for (int k = 1; k <= 20; ++k) {
-        fr.x.push_back(0.05 * k);
-        fr.y.push_back(lab_curve(0.05 * k) + 0.1);   // off by 2 sample sigmas: a discrepancy
-    }
-    m.series[analysis::Quantity::FinesRatio] = fr;
-    const analysis::MeasuredDataset lab{{m}};
+    const analysis::MeasuredDataset lab = lab_data(c, 20, 0.1, false);   // off by 2 sample sigmas
     double independent = 0.0, correlated = 0.0;
     const int draws = 8;
     for (int seed = 1; seed <= draws; ++seed) {
