@@ -29,11 +29,15 @@ struct DiagnosisOptions {
     std::vector<std::string> candidates;       // names to evaluate; empty: every available one
     std::vector<std::string> held_out_cases;   // case names; empty: every second matched case
                                                // (2nd, 4th, ...) is held out, the rest train
-    int baseline_replicates = 4;               // >= 2: the error model comes from their spread
+    // A lean start (2 baseline replicates, 1 per probe) and replicates added where a decision is
+    // close (decision_margin 1.5): on the twin experiments this names the hidden cause more often,
+    // in half the runs, than 4 and 2 replicates with every decision left as the fixed stages leave
+    // it (README, "Diagnosis").
+    int baseline_replicates = 2;               // >= 2: the error model comes from their spread
     // Per probe and per held-out evaluation; <= baseline_replicates. A candidate's replicate r
     // runs with the seed of the baseline's replicate r and is scored against the baseline's
     // first fit_replicates runs (common random numbers: a paired comparison).
-    int fit_replicates = 2;
+    int fit_replicates = 1;
     int probes_per_parameter = 2;
     int refine_steps = 1;                      // parabolic refinements per parameter (0: grid only)
     std::uint64_t seed = 1;                    // replicate r runs with seed + r, for every model
@@ -49,7 +53,7 @@ struct DiagnosisOptions {
     // decision's z lies within decision_margin of its threshold, while the diagnosis's runs (the
     // fixed stages' included) stay within run_budget; the fixed stages are never cut.
     int run_budget = 40;
-    double decision_margin = 1.0;
+    double decision_margin = 1.5;
     // Below 1: diagnose_across_scales (scale_transfer.hpp) fits on the cases shrunk to this
     // share of their fill and confirms at their own scale with confirm_replicates runs per case
     // and model. diagnose() itself runs at the cases' scale.

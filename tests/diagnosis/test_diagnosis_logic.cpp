@@ -344,7 +344,7 @@ TEST(DiagnosisLogic, ReportJsonTextPlotsAndProgress) {
 
     const nlohmann::json j = to_json(r);
     EXPECT_EQ(j["verdict"], "cause_named");
-    EXPECT_EQ(j["causes"][0], "hopper_roughness");
+    EXPECT_EQ(j.at("causes").at(0), "hopper_roughness");
     EXPECT_EQ(j["candidates"].size(), 5u);
     for (const auto& c : j["candidates"]) EXPECT_TRUE(c["evaluated"].get<bool>()) << c["name"];
     EXPECT_TRUE(j["candidates"][0]["fitted"].contains("hopper_sliding_friction"));
@@ -424,6 +424,7 @@ DiagnosisOptions lean_options(int run_budget) {
     o.fit_replicates = 1;
     o.candidates = {"hopper_roughness", "lab_filling", "size_spread"};
     o.run_budget = run_budget;
+    o.decision_margin = 1.0;   // the synthetic draws below put about half their decisions within it
     return o;
 }
 

@@ -5,12 +5,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "analysis/measured_data.hpp"
+#include "diagnosis/options.hpp"
 #include "diagnosis/report.hpp"
 #include "silo/silo_case.hpp"
 #include "silo/silo_result.hpp"
@@ -59,11 +61,6 @@ inline SiloCase tiny_case(const std::string& name, double fines_fraction) {
     c.run.segregation_samples = 10;
     c.run.threads = 1;
     c.run.force_lanes = 1;
-    // Pinned at a speed-skin cap of 2: at the default cap, the same physics with trajectories
-    // apart by round-off, two of the twin tests fall short on these ~1000-particle silos (rough
-    // hopper: "cannot tell apart" from particle_shape; batch filling: unexplained). Their
-    // statistical power at this scale is marginal, a known limitation, not a property of the cap.
-    c.run.speed_skin_cap = 2.0;
     return c;
 }
 
@@ -176,26 +173,34 @@ inline double seconds_since(std::chrono::steady_clock::time_point t) {
 // segregate most; about 700 and 1100 particles).
 inline std::vector<SiloCase> twin_cases() { return {tiny_case("f0.10", 0.1), tiny_case("f0.20", 0.2)}; }
 
+// GRANARY_TWIN_SEED_BASE (default 0) shifts every seed of a twin experiment, the "measured"
+// runs' and the diagnosis's, so that the twin tests can be run on another draw.
+inline std::uint64_t twin_seed_base() {
+    const char* b = std::getenv("GRANARY_TWIN_SEED_BASE");
+    return b ? std::strtoull(b, nullptr, 10) : 0;
+}
+
 struct TwinOutcome {
     DiagnosisReport report;
     double measured_seconds = 0.0, diagnosis_seconds = 0.0;
 };
 
 // "Measured" data: three runs per mixture of the engine with `hidden` switched on (set on the
-// case fields directly, not through the candidate code), seeds 101-103 (the diagnosis uses 1-3):
+// case fields directly, not through the candidate code), seeds 101-103 (the diagnosis uses 1-4;
+// both shifted by twin_seed_base()):
 // the seed-to-seed scatter of a run is the sampling noise, as in a lab experiment repeated three
 // times. Then the diagnosis of the baseline model with `options`, two runs at a time,
 // one thread each. Progress and the text report go to stdout.
 inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hidden, int measured_runs = 3,
                                        const std::vector<SiloCase>& base = twin_cases(),
-                                       const DiagnosisOptions& options = {}) {
+                                       const DiagnosisOptions& options_given = {}) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<SiloCase> truth;
     for (const SiloCase& b : base)
         for (int k = 0; k < measured_runs; ++k) {
             SiloCase c = b;
             hidden(c);
-            c.run.seed = 101 + static_cast<std::uint64_t>(k);
+            c.run.seed = 101 + static_cast<std::uint64_t>(k) + twin_seed_base();
             truth.push_back(c);
         }
     const DiagnosisRunner runner = make_local_runner(2, 1);
@@ -204,6 +209,8 @@ inline TwinOutcome run_twin_experiment(const std::function<void(SiloCase&)>& hid
     out.measured_seconds = seconds_since(t0);
     std::printf("measured data: %d runs in %.0f s\n", static_cast<int>(truth.size()), out.measured_seconds);
     const auto t1 = std::chrono::steady_clock::now();
+    DiagnosisOptions options = options_given;
+    options.seed += twin_seed_base();
     out.report = diagnose(base, measured, options, runner, [&](const DiagnosisProgress& p) {
         std::printf("[%6.1f s] %-8s %2d/%2d runs  %s\n", seconds_since(t1), p.stage.c_str(), p.runs_done, p.runs_planned,
                     p.message.c_str());

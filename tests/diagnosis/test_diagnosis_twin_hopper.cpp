@@ -34,6 +34,7 @@ TEST(DiagnosisTwin, NamesAHiddenRoughHopper) {
     EXPECT_EQ(h.rank, 1);
     EXPECT_TRUE(h.explains);
     EXPECT_GT(h.improvement, 0.0);
+    ASSERT_FALSE(h.fitted.empty());
     EXPECT_GT(h.fitted[0], 0.55) << "the fit raises the hopper sliding friction";
 
     // The gain, held out: the flow-rate error and the misfit shrink on the case not fitted.
@@ -46,5 +47,5 @@ TEST(DiagnosisTwin, NamesAHiddenRoughHopper) {
     }
     EXPECT_TRUE(saw_held_out);
     const nlohmann::json j = to_json(r);
-    EXPECT_EQ(j["causes"][0], "hopper_roughness");
+    EXPECT_EQ(j.at("causes"), nlohmann::json::array({"hopper_roughness"}));
 }
