@@ -13,7 +13,11 @@
 #   --quick   smoke invocation: case `tiny` (full rig, 0.02 kg, about 2 100 particles), 0.05 s, 1 repeat
 #   --out     work directory (default bench/liggghts/runs/vs); the settled and the flowing beds
 #             are kept there and reused by later invocations (delete the directory to fill again)
-#   --report-only  print the report of the runs already in --out
+#   --report-only  print the report of the runs already in --out (nothing is built or run)
+#
+# The report (bench/liggghts/vs_report.py) ends with each ratio beside its target, met or not:
+# >= 4.0x LIGGGHTS on 1 core, >= 3.6x on 2, >= 1.9x from the second thread, <= 1.0 KB per
+# particle, flow rates within 5 % (TARGETS in vs_report.py, the one place that sets them).
 #
 # Method (symmetrical): each code fills and settles the case once from the same insertion
 # settings (thesis section 5.2) and keeps the settled bed (Granary: run_case --stop-at-discharge
@@ -66,7 +70,7 @@ while [ $# -gt 0 ]; do
         --configs) CONFIGS=$2; shift 2 ;;
         --out) OUT=$2; shift 2 ;;
         --report-only) REPORT_ONLY=1; shift ;;
-        -h|--help) sed -n '2,50p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,57p' "$0"; exit 0 ;;
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -82,9 +86,11 @@ STRICT=1 number_at_least --stretch "$STRETCH" 0
 OUT=${OUT:-$BENCH_LIGGGHTS_DIR/runs/vs}
 mkdir -p "$OUT"; OUT=$(cd "$OUT" && pwd)
 
-ensure_tools
-ensure_mpirun
-ensure_build
+if [ "$REPORT_ONLY" = 0 ]; then
+    ensure_tools
+    ensure_mpirun
+    ensure_build
+fi
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # Idle waiting, the same in both codes: MPI ranks yield, OpenMP threads sleep (a shared machine
 # otherwise starves the spinning ones). On a quiet machine POLITE=0 lets both spin.
@@ -155,10 +161,10 @@ run_liggghts_chain() {
 for CASE in $CASES; do
     W=$OUT/$CASE
     mkdir -p "$W"
-    setup_case "$CASE" 1 "$W"
-    GSETS=("${SETS[@]}")
-    K=$(case_index "$CASE")
     if [ "$REPORT_ONLY" = 0 ]; then
+        setup_case "$CASE" 1 "$W"
+        GSETS=("${SETS[@]}")
+        K=$(case_index "$CASE")
         # --- settle once per code (side by side, one core each) ---
         if [ ! -s "$W/granary_settled.ckpt" ]; then
             log "Granary: fill and settle $CASE"
@@ -228,125 +234,5 @@ for CASE in $CASES; do
     fi
 
     # --- report ---
-    python3 - "$W" "$STRETCH" "$CONFIGS" "$REPEATS" "$PREFLOW" <<'PY' | tee "$W/report.txt"
-import json, os, re, statistics, sys
-W, stretch, configs, repeats = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), int(sys.argv[4])
-preflow = float(sys.argv[5])
-start_of = lambda r: preflow + (r - 1) * stretch   # repeat r's stretch, in s after the stopper went
-case = json.load(open(os.path.join(W, "case.json")))
-dt = case["run"]["time_step_s"]
-nsteps = int(round(stretch / dt))
-
-def fit(t, m, start):
-    # slope of the discharged mass over the stretch (t from its start); from the settled bed,
-    # over its second half only (past the start-up)
-    skip = 0.0 if start > 0 else 0.5 * stretch
-    pts = [(a, b) for a, b in zip(t, m) if skip - 1e-9 <= a <= stretch + 1e-9]
-    if len(pts) < 3: return float("nan")
-    n = len(pts); mx = sum(p[0] for p in pts) / n; my = sum(p[1] for p in pts) / n
-    sxx = sum((p[0] - mx) ** 2 for p in pts)
-    return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx if sxx else float("nan")
-
-def liggghts(np_, r):
-    d = os.path.join(W, "liggghts_np%s_r%d" % (np_, r))
-    log = open(os.path.join(d, "log.liggghts")).read()
-    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
-    wall, procs, steps, atoms_end = loops[-1]
-    m = re.search(r"^\s*(\d+) atoms\s*$", log, re.M)
-    atoms = int(m.group(1)) if m else int(atoms_end)
-    t, mm = [], []
-    for line in open(os.path.join(d, "discharge.dat")):
-        s = line.split()
-        if s and not s[0].startswith(("#", "t_s")):
-            t.append(float(s[0])); mm.append(float(s[1]) + float(s[2]))
-    peak = json.load(open(os.path.join(d, "peak.json")))
-    return dict(wall=float(wall), steps=int(steps), atoms=atoms, flow=fit(t, mm, start_of(r)),
-                rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
-                cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
-
-def granary(np_, r):
-    d = os.path.join(W, "granary_t%s_r%d" % (np_, r))
-    j = json.load(open(os.path.join(d, "run.json")))
-    dis = j["discharge"]
-    t = [s["time_s"] - start_of(r) for s in j["result"]["series"]]   # (the series starts at the stopper)
-    mm = [sum(s["discharged_kg"]) for s in j["result"]["series"]]
-    peak = json.load(open(os.path.join(d, "peak.json")))
-    if dis["steps"] > nsteps:
-        raise ValueError("Granary ran %d discharge steps, more than the stretch" % dis["steps"])
-    wall = dis["wall_seconds"] * nsteps / dis["steps"]     # per full stretch
-    return dict(wall=wall, steps=nsteps, atoms=dis.get("particles_simulated_at_start", dis["particles_at_start"]), flow=fit(t, mm, start_of(r)),
-                rss=peak["peak_rss_sum_kb"], load=float(open(os.path.join(d, "loadavg")).read()),
-                timed_steps=dis["steps"], cpu=peak.get("cpu_s", float("nan")), pwall=peak["wall_s"])
-
-print("== %s: %d steps (%.3g s) of discharge, %d repeat(s) from %s s after the stopper went (one bed each); "
-      "p-steps/s: median; W_kg_s: mean of the repeats, the flow over %.3g s" % (
-    case["name"], nsteps, stretch, repeats, ", ".join("%.3g" % start_of(r) for r in range(1, repeats + 1)), repeats * stretch))
-print("%-4s %-9s %9s %10s %12s %9s %10s %9s %8s %8s %8s %12s %s" % ("P", "code", "particles", "wall_s", "p-steps/s", "G/L", "W_kg_s", "KB/part", "peak_MB", "cpu_s", "proc_s", "p-steps/cpu", "repeats: wall_s(load)W_kg_s"))
-summary = {}
-for np_ in configs:
-    res = summary[np_] = {}
-    for code, fn in (("LIGGGHTS", liggghts), ("Granary", granary)):
-        runs = []
-        for r in range(1, repeats + 1):
-            try: runs.append(dict(fn(np_, r), repeat=r))
-            except (OSError, KeyError, IndexError, ValueError, ZeroDivisionError) as e:
-                print("  %s P=%s repeat %d: no result (%s)" % (code, np_, r, e))
-        if runs: res[code] = runs
-    for code in ("LIGGGHTS", "Granary"):
-        if code not in res: continue
-        runs = res[code]
-        for x in runs: x["rate"] = x["atoms"] * nsteps / x["wall"]
-        rate = statistics.median(x["rate"] for x in runs)
-        wall = statistics.median(x["wall"] for x in runs)
-        atoms = int(statistics.median(x["atoms"] for x in runs))
-        res[code + "_rate"] = rate
-        rss = statistics.median(x["rss"] / x["atoms"] for x in runs) * atoms
-        res[code + "_flow"] = statistics.mean(x["flow"] for x in runs)
-        res[code + "_kb"] = rss / atoms
-        ratio = ""
-        if code == "Granary" and "LIGGGHTS_rate" in res:
-            ratio = "%.2f" % (rate / res["LIGGGHTS_rate"])
-        cpus = [x["cpu"] for x in runs if x["cpu"] == x["cpu"]]
-        cpu = statistics.median(cpus) if cpus else float("nan")
-        print("%-4s %-9s %9d %10.2f %12.3g %9s %10.4f %9.2f %8.1f %8.1f %8.1f %12.3g %s" % (
-            np_, code, atoms, wall, rate, ratio, res[code + "_flow"],
-            rss / atoms, rss / 1024.0, cpu,
-            statistics.median(x["pwall"] for x in runs), atoms * nsteps / cpu,
-            " ".join("%.2f(%.1f)%.4f" % (x["wall"], x["load"], x["flow"]) for x in runs)))
-
-# The targets Granary is held to, from the table above (one invocation).
-def have(np_, key): return np_ in summary and key in summary[np_]
-print("-- against the targets")
-for np_ in configs:
-    if have(np_, "Granary_rate") and have(np_, "LIGGGHTS_rate"):
-        ratio = summary[np_]["Granary_rate"] / summary[np_]["LIGGGHTS_rate"]
-        print("P=%s  Granary / LIGGGHTS p-steps/s %.2f (>= 2.5: %s)" % (np_, ratio, "yes" if ratio >= 2.5 else "no"))
-    if have(np_, "Granary_flow") and have(np_, "LIGGGHTS_flow"):
-        g, l = summary[np_]["Granary_flow"], summary[np_]["LIGGGHTS_flow"]
-        print("P=%s  flow rates %.4f vs %.4f kg/s, %+.1f %% (within 5 %%: %s)" % (np_, g, l, 100 * (g / l - 1), "yes" if abs(g / l - 1) <= 0.05 else "no"))
-    if have(np_, "Granary_kb"):
-        kb = summary[np_]["Granary_kb"]
-        print("P=%s  Granary peak memory %.2f KB per particle (<= 1: %s)" % (np_, kb, "yes" if kb <= 1.0 else "no"))
-if "1" in configs and "2" in configs:
-    for code, target in (("Granary", 1.7), ("LIGGGHTS", None)):
-        if have("1", code + "_rate") and have("2", code + "_rate"):
-            up = summary["2"][code + "_rate"] / summary["1"][code + "_rate"]
-            print("%s 1 -> 2 speed-up %.2f%s" % (code, up, " (>= %.1f: %s)" % (target, "yes" if up >= target else "no") if target else ""))
-# The same ratios repeat by repeat: the runs of one repeat follow each other within minutes,
-# while the machine's speed drifts by tens of per cent between repeats (a median of each
-# configuration's runs may pair a fast spell with a slow one).
-def rate_of(np_, code, r):
-    runs = summary.get(np_, {}).get(code, [])
-    return next((x["rate"] for x in runs if x["repeat"] == r), None)
-def paired(label, num, den):
-    ratios = [n / d for n, d in ((num(r), den(r)) for r in range(1, repeats + 1)) if n and d]
-    if ratios:
-        print("%-34s %s (median %.2f)" % (label, " ".join("%.2f" % x for x in ratios), statistics.median(ratios)))
-print("-- paired within each repeat (repeats 1..%d)" % repeats)
-for np_ in configs:
-    paired("P=%s  Granary / LIGGGHTS" % np_, lambda r: rate_of(np_, "Granary", r), lambda r: rate_of(np_, "LIGGGHTS", r))
-if "1" in configs and "2" in configs:
-    for code in ("Granary", "LIGGGHTS"):
-        paired("%s 1 -> 2 speed-up" % code, lambda r: rate_of("2", code, r), lambda r: rate_of("1", code, r))
-PY
+    python3 "$BENCH_LIGGGHTS_DIR/vs_report.py" "$W" "$STRETCH" "$CONFIGS" "$REPEATS" "$PREFLOW" | tee "$W/report.txt"
 done

@@ -1,12 +1,14 @@
 // The parsers of the bench scripts, on small made-up inputs whose figures are known:
 // bench/liggghts/whole_run.py (LIGGGHTS's log and CPU trace, run_case's phases) and
-// bench/scaling_model.py (perf profiles -> per-phase serial fractions -> predicted speed-ups).
+// bench/scaling_model.py (perf profiles -> per-phase serial fractions -> predicted speed-ups),
+// bench/liggghts/vs_report.py (vs_liggghts.sh's report of its timed runs, against the targets).
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -216,6 +218,71 @@ TEST(ScalingModelScript, BadArgumentsAreRefusedNamingTheOption) {
     const std::string no_period = s.write("q.tsv", "1\t/b\tmain\t1\n");
     EXPECT_NE(run_script("bench/scaling_model.py", "model --one " + no_period + " --two " + p, s, &err), 0);
     EXPECT_NE(err.find("period_s"), std::string::npos) << err;
+}
+
+// vs_liggghts.sh's run directories in miniature: 1000 steps (0.01 s) from 0.1 s after the stopper
+// went, 1000 particles, one repeat on 1 and on 2 cores; both codes discharge 0.1 kg/s.
+struct VsRuns {
+    double liggghts_wall_s, granary_wall_s, granary_peak_kb;
+};
+void write_vs_runs(const Scratch& s, const std::map<std::string, VsRuns>& by_cores) {
+    s.write("case.json", R"({"name": "mini", "run": {"time_step_s": 1e-5}})");
+    for (const auto& [p, runs] : by_cores) {
+        const std::string l = "liggghts_np" + p + "_r1/", g = "granary_t" + p + "_r1/";
+        fs::create_directories(s.dir / l);
+        fs::create_directories(s.dir / g);
+        s.write(l + "log.liggghts", "  1000 atoms\nLoop time of " + std::to_string(runs.liggghts_wall_s) + " on " + p +
+                                        " procs for 1000 steps with 990 atoms\n");
+        std::string dat = "t_s out_coarse_kg out_fines_kg\n";
+        nlohmann::json run;
+        run["discharge"] = {{"wall_seconds", runs.granary_wall_s}, {"steps", 1000}, {"particles_at_start", 1000}};
+        for (int i = 0; i <= 10; ++i) {
+            dat += std::to_string(0.001 * i) + " " + std::to_string(0.00008 * i) + " " + std::to_string(0.00002 * i) + "\n";
+            run["result"]["series"].push_back({{"time_s", 0.1 + 0.001 * i}, {"discharged_kg", {0.00008 * i, 0.00002 * i}}});
+        }
+        s.write(l + "discharge.dat", dat);
+        s.write(g + "run.json", run.dump());
+        s.write(l + "peak.json", R"({"peak_rss_sum_kb": 50000, "wall_s": 1, "cpu_s": 1})");
+        s.write(g + "peak.json", nlohmann::json({{"peak_rss_sum_kb", runs.granary_peak_kb}, {"wall_s", 1}, {"cpu_s", 1}}).dump());
+        s.write(l + "loadavg", "1.0\n");
+        s.write(g + "loadavg", "1.0\n");
+    }
+}
+
+std::string read_text(const fs::path& path) {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+TEST(VsReportScript, EachFigureIsPrintedWithItsTargetAndWhetherItIsMet) {
+    if (!have_python()) GTEST_SKIP() << "python3 is not installed: the bench scripts cannot run";
+    const Scratch s("granary_vs_report");
+    // 1 core: 5x LIGGGHTS, 0.9 KB per particle; 2 cores: 4x, 1.1 KB; 1 -> 2: 2 / 1.25 = 1.6.
+    write_vs_runs(s, {{"1", {10.0, 2.0, 900}}, {"2", {5.0, 1.25, 1100}}});
+    std::string err;
+    ASSERT_EQ(run_script("bench/liggghts/vs_report.py", s.dir.string() + " 0.01 '1 2' 1 0.1", s, &err), 0) << err;
+    const std::string out = read_text(s.dir / "stdout.txt");
+    EXPECT_NE(out.find("P=1  Granary / LIGGGHTS p-steps/s 5.00 (target >= 4: met)"), std::string::npos) << out;
+    EXPECT_NE(out.find("P=2  Granary / LIGGGHTS p-steps/s 4.00 (target >= 3.6: met)"), std::string::npos) << out;
+    EXPECT_NE(out.find("P=1  Granary peak memory 0.90 KB per particle (target <= 1: met)"), std::string::npos) << out;
+    EXPECT_NE(out.find("P=2  Granary peak memory 1.10 KB per particle (target <= 1: not met)"), std::string::npos) << out;
+    EXPECT_NE(out.find("Granary 1 -> 2 speed-up 1.60 (target >= 1.9: not met)"), std::string::npos) << out;
+    EXPECT_NE(out.find("P=1  flow rates 0.1000 vs 0.1000 kg/s"), std::string::npos) << out;
+    EXPECT_NE(out.find("0.0 % (target |difference| <= 5 %: met)"), std::string::npos) << out;
+    EXPECT_NE(out.find("(median 5.00) (target >= 4: met)"), std::string::npos) << out;   // paired, repeat by repeat
+    EXPECT_NE(out.find("(median 1.60) (target >= 1.9: not met)"), std::string::npos) << out;
+}
+
+TEST(VsReportScript, ACoreCountWithoutATargetGetsItsRatioAlone) {
+    if (!have_python()) GTEST_SKIP() << "python3 is not installed: the bench scripts cannot run";
+    const Scratch s("granary_vs_report_4");
+    write_vs_runs(s, {{"4", {4.0, 1.0, 900}}});
+    std::string err;
+    ASSERT_EQ(run_script("bench/liggghts/vs_report.py", s.dir.string() + " 0.01 4 1 0.1", s, &err), 0) << err;
+    const std::string out = read_text(s.dir / "stdout.txt");
+    EXPECT_NE(out.find("P=4  Granary / LIGGGHTS p-steps/s 4.00\n"), std::string::npos) << out;
 }
 
 }  // namespace
