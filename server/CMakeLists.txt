@@ -25,7 +25,7 @@ else()
     set(GRANARY_HTTPLIB granary_httplib)
   endif()
 endif()
-find_package(OpenSSL REQUIRED)   # SHA-256 of study files, random lease tokens
+find_package(OpenSSL REQUIRED)   # random lease tokens (SHA-256: common/sha256.cpp)
 
 # Migrations are compiled in (see embed_migrations.cmake).
 file(GLOB MIGRATION_FILES CONFIGURE_DEPENDS ${GRANARY_ROOT}/schema/migrations/*.sql)
@@ -53,10 +53,18 @@ add_custom_command(
 # Every folder of server/ (server/README.md says what lives where), the programs' mains aside.
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
 list(FILTER SERVER_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
+# Mesh files read and checked (SHA-256 included) without SQLite or libcrypto: for the bench
+# programs, which read the meshes a study names as granary run does, without the service.
+set(MESH_FILES_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/catalog/mesh_content.cpp
+                       ${CMAKE_CURRENT_SOURCE_DIR}/catalog/mesh_files.cpp ${CMAKE_CURRENT_SOURCE_DIR}/common/sha256.cpp)
+list(REMOVE_ITEM SERVER_SOURCES ${MESH_FILES_SOURCES})
+add_library(granary_mesh_files STATIC ${MESH_FILES_SOURCES})
+target_include_directories(granary_mesh_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granary_mesh_files PUBLIC granary_silo nlohmann_json::nlohmann_json)
 add_library(granary_server STATIC ${SERVER_SOURCES} ${MIGRATIONS_HEADER} ${WEB_HEADER})
 target_include_directories(granary_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(granary_server PUBLIC granary_diagnosis SQLite::SQLite3 nlohmann_json::nlohmann_json
+target_link_libraries(granary_server PUBLIC granary_mesh_files granary_diagnosis SQLite::SQLite3 nlohmann_json::nlohmann_json
                                             Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto
                                             granary_command_line)
 

@@ -22,7 +22,7 @@ set(GRANARY_unit_SUITES
     DiagnosisLogic
     DiagnosisSequential DiagnosisPower
     # test_server's tests of one piece without a database or a socket
-    Authorization Eta RequestReader ServerConfig)
+    Authorization Eta RequestReader ServerConfig Sha256)
 set(GRANARY_physics_SUITES
     ChungOoiTest1 ChungOoiTest2 ChungOoiTest3 ChungOoiTest4 ChungOoiTest5 ChungOoiTest7 ElasticBounce
     RollingResistance Determinism KernelWidths Restart RunTeam RunTeamOnThreads ManyThreads RigidClumps SettledBed SiloRun OutletCounter)

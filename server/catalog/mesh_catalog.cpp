@@ -3,7 +3,6 @@
 #include <stdexcept>
 
 #include "store/clock.hpp"
-#include "common/digest.hpp"
 #include "common/errors.hpp"
 #include "silo/study_meshes.hpp"
 
@@ -12,11 +11,6 @@ namespace granary::server {
 using nlohmann::json;
 
 namespace {
-
-ServiceError too_large(const std::string& field, const MeshLimits& limits) {
-    return {ErrorKind::payload_too_large, field,
-            "a mesh may have at most " + std::to_string(limits.max_mesh_bytes) + " bytes (max_mesh_bytes)"};
-}
 
 int base64_value(char c) {
     if (c >= 'A' && c <= 'Z') return c - 'A';
@@ -30,7 +24,7 @@ int base64_value(char c) {
 // Standard base64 with padding (RFC 4648 section 4), nothing else: no line breaks, no spaces.
 std::string decode_base64(const std::string& text, const std::string& field, const MeshLimits& limits) {
     if (text.size() % 4 != 0) throw bad_request(field, "base64 length must be a multiple of 4");
-    if (text.size() / 4 * 3 > limits.max_mesh_bytes + 2) throw too_large(field, limits);   // before allocating
+    if (text.size() / 4 * 3 > limits.max_mesh_bytes + 2) throw mesh_too_large(field, limits);   // before allocating
     std::string out;
     out.reserve(text.size() / 4 * 3);
     for (std::size_t i = 0; i < text.size(); i += 4) {
@@ -50,20 +44,6 @@ std::string decode_base64(const std::string& text, const std::string& field, con
 }
 
 }  // namespace
-
-MeshContent check_mesh(std::string bytes, const std::string& field, const MeshLimits& limits) {
-    if (bytes.size() > limits.max_mesh_bytes) throw too_large(field, limits);
-    if (bytes.empty()) throw bad_request(field, "an STL file is required (the body is empty)");
-    MeshContent mesh;
-    try {
-        mesh.triangles = silo::parse_mesh(bytes, silo::MeshUnit::m, "file", {.max_triangles = limits.max_triangles})->size();
-    } catch (const std::runtime_error& e) {   // general terms only (dem::parse_stl)
-        throw bad_request(field, std::string("not a valid STL file: ") + e.what());
-    }
-    mesh.sha256 = sha256_hex(bytes);
-    mesh.bytes = std::move(bytes);
-    return mesh;
-}
 
 bool MeshCatalog::insert(const MeshContent& mesh) {
     store_

@@ -11,25 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "catalog/mesh_content.hpp"
 #include "store/store.hpp"
 
 namespace granary::server {
-
-struct MeshLimits {
-    std::size_t max_mesh_bytes = 16 << 20;   // one STL file (binary: about 335 000 triangles)
-    std::size_t max_triangles = 1'000'000;
-};
-
-// An STL file that passed the checks, ready to be stored.
-struct MeshContent {
-    std::string sha256;
-    std::string bytes;
-    std::size_t triangles = 0;
-};
-
-// Checks bytes as an STL file: within the limits, parsable, with triangles. Throws ServiceError
-// naming `field` (payload_too_large or bad_request), with a reason that never quotes the bytes.
-MeshContent check_mesh(std::string bytes, const std::string& field, const MeshLimits& limits);
 
 class MeshCatalog {
 public:

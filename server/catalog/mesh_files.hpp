@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "catalog/mesh_catalog.hpp"
+#include "catalog/mesh_content.hpp"
 #include "silo/study.hpp"
 
 namespace granary::server {
