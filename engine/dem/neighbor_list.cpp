@@ -18,15 +18,15 @@ namespace granary::dem {
 namespace {
 // The pair histories (several MB) are reallocated when the pair count outgrows them. glibc then
 // raises its mmap threshold to their size (its dynamic threshold), so every later allocation
-// below that size (the particle arrays, which permute() reallocates at each rebuild) comes from
-// the heap, which fragments and is not given back. A fixed threshold (which turns the dynamic
-// one off) keeps blocks of 2 MB and more in their own mappings, returned when freed.
+// below that size comes from the heap, which fragments and is not given back. A fixed threshold
+// (which turns the dynamic one off) keeps blocks of 2 MB and more in their own mappings, returned
+// when freed.
 const bool kFixedMmapThreshold = mallopt(M_MMAP_THRESHOLD, 2 << 20) == 1;
-// Below that, permute() swaps every particle array for a new one at each rebuild. By default
-// glibc gives the top of the heap back to the kernel when 128 KB of it are free, so the next
-// rebuild faults the same pages in again (page by page, microseconds each). Kept up to 32 MB,
-// the heap's freed blocks are reused; the peak resident memory is the same (it is reached during
-// the permutation either way).
+// Below that, a rebuild's temporaries come and go from the heap. By default glibc gives the top
+// of the heap back to the kernel when 128 KB of it are free, so the next rebuild faults the same
+// pages in again (page by page, microseconds each). Kept up to 32 MB, the heap's freed blocks are
+// reused. (The largest temporaries, the grid and the particles' reordered copies, are mapped
+// apart and given back: huge_page_array.hpp.)
 const bool kTrimThreshold = mallopt(M_TRIM_THRESHOLD, 32 << 20) == 1;
 }  // namespace
 #endif
@@ -63,7 +63,9 @@ struct CellGrid {
     Vec3 origin;
     double cell = 0.0;
     std::int64_t nx = 1, ny = 1, nz = 1;
-    std::vector<std::int32_t> cell_start;  // CSR over particles sorted by cell
+    // CSR over particles sorted by cell (up to 8 entries a particle): mapped for the build and
+    // unmapped after it, so that it is not left as a free hole in the heap while the run steps.
+    HugePageArray<std::int32_t> cell_start;
 
     std::int64_t coord(double v, double o, std::int64_t n) const {
         return std::clamp<std::int64_t>(static_cast<std::int64_t>((v - o) / cell), 0, n - 1);
@@ -148,14 +150,16 @@ std::vector<std::int32_t> NeighborList::sort_by_cell(ParticleStore& p, CellGrid&
     cell_of.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) cell_of[i] = grid.index(p.position[i]);
-    grid.cell_start.assign(cells + 1, 0);
+    grid.cell_start = HugePageArray<std::int32_t>(cells + 1);
+    std::int32_t* const cell_start = grid.cell_start.get();
+    std::fill(cell_start, cell_start + cells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) ++grid.cell_start[cell_of[i] + 1];
     for (std::int64_t c = 0; c < cells; ++c) grid.cell_start[c + 1] += grid.cell_start[c];
     std::vector<std::int32_t> order(n);
     // Scattered through cell_start itself (no copy of the grid, up to 8 entries a particle): each
     // cell's start advances to the next one's, and is shifted back after.
     for (std::size_t i = 0; i < n; ++i) order[grid.cell_start[cell_of[i]]++] = static_cast<std::int32_t>(i);
-    std::copy_backward(grid.cell_start.begin(), grid.cell_start.end() - 1, grid.cell_start.end());
+    std::copy_backward(cell_start, cell_start + cells, cell_start + cells + 1);
     grid.cell_start[0] = 0;
     p.permute(order);
     return order;

@@ -2,6 +2,7 @@
 
 #include <numbers>
 
+#include "dem/huge_page_array.hpp"
 #include "dem/soa_arrays.hpp"
 
 namespace granary::dem {
@@ -37,6 +38,12 @@ std::int64_t ParticleStore::add_member(const Vec3& x, const Vec3& v, double radi
 }
 
 namespace {
+// Storage for one element of any of the arrays (Vec3 the widest).
+struct Vec3Storage {
+    alignas(Vec3) unsigned char bytes[sizeof(Vec3)];
+};
+static_assert(sizeof(Vec3) >= sizeof(double) && sizeof(Vec3) >= sizeof(std::int64_t));
+
 template <class F>
 void for_each_array(ParticleStore& p, F&& f) {
     f(p.position); f(p.velocity); f(p.angular_velocity); f(p.force); f(p.torque);
@@ -46,7 +53,10 @@ void for_each_array(ParticleStore& p, F&& f) {
 }  // namespace
 
 void ParticleStore::permute(const std::vector<std::int32_t>& order) {
-    for_each_array(*this, [&](auto& a) { apply_order(a, order); });
+    // One scratch for every array, sized for the widest element (a Vec3); mapped from 128 KB
+    // (huge_page_array.hpp) and given back after.
+    HugePageArray<Vec3Storage> scratch(order.size());
+    for_each_array(*this, [&](auto& a) { apply_order(a, order, scratch.get()); });
 }
 
 void ParticleStore::remove_flagged(const std::vector<char>& flag) {
