@@ -117,4 +117,12 @@ inline void add_box_particles(System& sys, const BoxSpec& b) {
     }
 }
 
+// A System with `settings`, the box's materials, walls and particles.
+inline std::unique_ptr<System> make_box(const SystemSettings& settings, const BoxSpec& b) {
+    auto sys = std::make_unique<System>(settings);
+    add_box_materials_and_walls(*sys, b);
+    add_box_particles(*sys, b);
+    return sys;
+}
+
 }  // namespace granary::dem::test

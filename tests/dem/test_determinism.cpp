@@ -28,9 +28,7 @@ std::unique_ptr<System> box_pour(int threads, int lanes, bool adapt_threads = fa
     s.threads = threads;
     s.force_lanes = lanes;
     s.adapt_threads = adapt_threads;
-    auto sys = std::make_unique<System>(s);
-    test::add_box_materials_and_walls(*sys, box);
-    test::add_box_particles(*sys, box);
+    auto sys = test::make_box(s, box);
     return sys;
 }
 

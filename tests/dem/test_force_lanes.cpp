@@ -62,9 +62,7 @@ std::unique_ptr<System> pour(int kernel_width, int threads, int force_lanes) {
     s.threads = threads;
     s.force_lanes = force_lanes;
     s.adapt_threads = false;
-    auto sys = std::make_unique<System>(s);
-    test::add_box_materials_and_walls(*sys, box);
-    test::add_box_particles(*sys, box);
+    auto sys = test::make_box(s, box);
     sys->run(3000);
     return sys;
 }

@@ -22,9 +22,7 @@ std::unique_ptr<System> box_pour_on(int threads) {
     s.threads = threads;
     s.force_lanes = 2;
     s.adapt_threads = false;
-    auto sys = std::make_unique<System>(s);
-    test::add_box_materials_and_walls(*sys, box);
-    test::add_box_particles(*sys, box);
+    auto sys = test::make_box(s, box);
     return sys;
 }
 

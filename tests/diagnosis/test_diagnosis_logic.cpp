@@ -27,12 +27,7 @@ namespace {
 // "Measured" data: one synthetic run per case, seeds the diagnosis does not use.
 analysis::MeasuredDataset synthetic_measured(const std::vector<SiloCase>& truth, const SyntheticEngine& engine,
                                              std::uint64_t seed = 900) {
-    std::vector<SiloResult> runs;
-    for (SiloCase c : truth) {
-        c.run.seed = seed;
-        runs.push_back(engine(c));
-    }
-    return measured_from_runs(truth, runs);
+    return granary::diagnosis::test::measured_one_run_each(truth, engine.runner(), seed);
 }
 
 DiagnosisReport diagnose_synthetic(const std::vector<SiloCase>& truth, DiagnosisOptions options = {},

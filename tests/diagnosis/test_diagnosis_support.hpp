@@ -167,6 +167,15 @@ inline double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+// "Measured" data: one run of each case of `truth` by `runner`, with a seed the diagnosis does
+// not use.
+inline analysis::MeasuredDataset measured_one_run_each(const std::vector<SiloCase>& truth, const DiagnosisRunner& runner,
+                                                       std::uint64_t seed = 900) {
+    std::vector<SiloCase> cases = truth;
+    for (SiloCase& c : cases) c.run.seed = seed;
+    return measured_from_runs(truth, runner(cases));
+}
+
 // ---- twin experiments on the real engine ----
 
 // The two mixtures the twin tests use: f0.10 trains, f0.20 is held out (low fines fractions

@@ -11,19 +11,13 @@
 
 using namespace granary::silo;
 using namespace granary::diagnosis;
-using granary::diagnosis::test::measured_from_runs;
+using granary::diagnosis::test::measured_one_run_each;
 using granary::diagnosis::test::SyntheticEngine;
 using granary::diagnosis::test::tiny_case;
 using granary::diagnosis::test::two_cases;
 namespace analysis = granary::analysis;
 
 namespace {
-
-analysis::MeasuredDataset measured_with(const std::vector<SiloCase>& truth, const DiagnosisRunner& runner) {
-    std::vector<SiloCase> cases = truth;
-    for (SiloCase& c : cases) c.run.seed = 900;   // seeds the diagnosis does not use
-    return measured_from_runs(truth, runner(cases));
-}
 
 std::vector<SiloCase> rough_hopper_truth() {
     std::vector<SiloCase> truth;
@@ -55,7 +49,7 @@ TEST(ScaleTransfer, AFitAtAQuarterOfTheFillThatHoldsAtEveryScaleCarriesOver) {
     const SyntheticEngine engine;   // scale-invariant: what is fitted small holds large
     RecordingRunner rec{engine.runner()};
     const ScaleTransferReport r =
-        diagnose_across_scales(two_cases(), measured_with(rough_hopper_truth(), engine.runner()), at_a_quarter(), rec.runner());
+        diagnose_across_scales(two_cases(), measured_one_run_each(rough_hopper_truth(), engine.runner()), at_a_quarter(), rec.runner());
     ASSERT_EQ(r.reduced.causes, std::vector<std::string>{"hopper_roughness"}) << to_text(r);
     ASSERT_EQ(r.confirmations.size(), 1u);
     EXPECT_TRUE(r.carries_over) << to_text(r);
@@ -100,7 +94,7 @@ TEST(ScaleTransfer, AFitThatDependsOnTheScaleDoesNotCarryOver) {
         }
         return out;
     };
-    const ScaleTransferReport r = diagnose_across_scales(two_cases(), measured_with(rough_hopper_truth(), scale_dependent),
+    const ScaleTransferReport r = diagnose_across_scales(two_cases(), measured_one_run_each(rough_hopper_truth(), scale_dependent),
                                                          at_a_quarter(), scale_dependent);
     ASSERT_FALSE(r.reduced.causes.empty()) << to_text(r);
     ASSERT_FALSE(r.confirmations.empty());
@@ -111,7 +105,7 @@ TEST(ScaleTransfer, AFitThatDependsOnTheScaleDoesNotCarryOver) {
 TEST(ScaleTransfer, NothingNamedAtTheReducedScaleMakesNoRunAtTheMeasuredOne) {
     const SyntheticEngine engine;
     const ScaleTransferReport r =
-        diagnose_across_scales(two_cases(), measured_with(two_cases(), engine.runner()), at_a_quarter(), engine.runner());
+        diagnose_across_scales(two_cases(), measured_one_run_each(two_cases(), engine.runner()), at_a_quarter(), engine.runner());
     EXPECT_EQ(r.reduced.verdict, Verdict::no_significant_discrepancy) << to_text(r);
     EXPECT_EQ(r.runs_at_scale, 0);
     EXPECT_TRUE(r.confirmations.empty());
@@ -126,7 +120,7 @@ TEST(ScaleTransfer, AFitScaleOfOneOrAMeshThatCannotShrinkIsRefusedBeforeAnyRun) 
         runs += static_cast<int>(cases.size());
         return engine.runner()(cases);
     };
-    const analysis::MeasuredDataset measured = measured_with(two_cases(), engine.runner());
+    const analysis::MeasuredDataset measured = measured_one_run_each(two_cases(), engine.runner());
     try {
         diagnose_across_scales(two_cases(), measured, DiagnosisOptions{}, counting);
         ADD_FAILURE() << "fit_scale 1 accepted";
