@@ -10,13 +10,14 @@
 // so the table is built over several sittings: an experiment already in the file under the same
 // configuration (options and measured runs) is skipped.
 //
-// usage: diagnosis_power [--experiments K] [--hidden baseline,hopper_roughness,...] [--jobs J]
+// usage: diagnosis_power [--experiments K] [--hidden baseline,hopper_roughness,a+b,...] [--jobs J]
 //                        [--options JSON] [--out FILE.jsonl] [--tally-only]
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -66,6 +67,20 @@ const std::map<std::string, std::function<void(SiloCase&)>>& hidden_effects() {
     return effects;
 }
 
+// A hidden name: one of hidden_effects(), or "a+b" of two of them, both switched on; nullopt
+// when a name is unknown.
+std::optional<std::function<void(SiloCase&)>> hidden_effect(const std::string& name) {
+    std::vector<std::function<void(SiloCase&)>> parts;
+    for (const std::string& e : granary::bench::hidden_effects_of(name)) {
+        const auto it = hidden_effects().find(e);
+        if (it == hidden_effects().end() || (e == granary::bench::kNothingHidden && name != e)) return std::nullopt;
+        parts.push_back(it->second);
+    }
+    return [parts](SiloCase& c) {
+        for (const auto& f : parts) f(c);
+    };
+}
+
 std::vector<json> read_records(const std::string& path) {
     std::vector<json> out;
     std::ifstream in(path);
@@ -94,7 +109,7 @@ json run_experiment(const std::string& hidden, int k, const DiagnosisOptions& ba
     const std::vector<SiloCase> cases = granary::diagnosis::test::twin_cases();
     std::vector<SiloCase> truth;
     for (SiloCase c : cases) {
-        hidden_effects().at(hidden)(c);
+        (*hidden_effect(hidden))(c);
         c.run.seed = measured_seed(k);
         truth.push_back(c);
     }
@@ -150,10 +165,11 @@ int main(int argc, char** argv) {
 
     const std::vector<std::string> hidden = granary::cli::split_list(hidden_list, ',');
     for (const std::string& h : hidden)
-        if (!hidden_effects().count(h)) {
+        if (!hidden_effect(h)) {
             std::string known;
             for (const auto& [name, f] : hidden_effects()) known += (known.empty() ? "" : ", ") + name;
-            return granary::cli::report_usage_error(granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + known),
+            return granary::cli::report_usage_error(granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + known +
+                                                                             ", or two of them as a+b"),
                                                     "diagnosis_power");
         }
     DiagnosisOptions options;

@@ -13,26 +13,31 @@
 
 namespace granary::bench {
 
-// "baseline": nothing hidden.
+// "baseline": nothing hidden; "a+b": two effects hidden together.
 inline const std::string kNothingHidden = "baseline";
 
 enum class PowerOutcome {
-    right,              // the hidden cause named alone; nothing hidden: no significant discrepancy
-    wrong_cause,        // another cause named, or two that leave out the hidden one
-    cannot_tell_apart,  // the hidden cause and another, not told apart
+    right,              // the hidden cause named alone (two hidden: both named together);
+                        // nothing hidden: no significant discrepancy
+    wrong_cause,        // another cause named, or two that leave out the hidden one, or the
+                        // hidden one together with one that is not hidden
+    cannot_tell_apart,  // the hidden cause and another, not told apart (two hidden: the two)
+    one_of_two,         // two hidden, one of them named (alone, or with one not hidden)
     unexplained,        // a discrepancy no candidate explains
     missed,             // an effect hidden, yet no significant discrepancy
     false_alarm,        // nothing hidden, yet a discrepancy (explained or not)
 };
-constexpr std::array<PowerOutcome, 6> kPowerOutcomes = {PowerOutcome::right,       PowerOutcome::wrong_cause,
-                                                        PowerOutcome::cannot_tell_apart, PowerOutcome::unexplained,
-                                                        PowerOutcome::missed,      PowerOutcome::false_alarm};
+constexpr std::array<PowerOutcome, 7> kPowerOutcomes = {PowerOutcome::right,       PowerOutcome::wrong_cause,
+                                                        PowerOutcome::cannot_tell_apart, PowerOutcome::one_of_two,
+                                                        PowerOutcome::unexplained, PowerOutcome::missed,
+                                                        PowerOutcome::false_alarm};
 
 inline std::string outcome_name(PowerOutcome o) {
     switch (o) {
         case PowerOutcome::right: return "right";
         case PowerOutcome::wrong_cause: return "wrong_cause";
         case PowerOutcome::cannot_tell_apart: return "cannot_tell_apart";
+        case PowerOutcome::one_of_two: return "one_of_two";
         case PowerOutcome::unexplained: return "unexplained";
         case PowerOutcome::missed: return "missed";
         case PowerOutcome::false_alarm: return "false_alarm";
@@ -40,17 +45,33 @@ inline std::string outcome_name(PowerOutcome o) {
     return "?";
 }
 
+// The effects of a hidden name: "a" or "a+b".
+inline std::vector<std::string> hidden_effects_of(const std::string& hidden) {
+    const std::size_t plus = hidden.find('+');
+    if (plus == std::string::npos) return {hidden};
+    return {hidden.substr(0, plus), hidden.substr(plus + 1)};
+}
+
 // `verdict` as diagnosis::verdict_name writes it; `causes` the report's.
 inline PowerOutcome classify(const std::string& hidden, const std::string& verdict, const std::vector<std::string>& causes) {
     if (verdict != "no_significant_discrepancy" && verdict != "unexplained" && verdict != "cause_named" &&
-        verdict != "cannot_tell_apart")
+        verdict != "cannot_tell_apart" && verdict != "causes_together")
         throw std::invalid_argument("unknown verdict '" + verdict + "'");
-    const bool named_hidden = std::find(causes.begin(), causes.end(), hidden) != causes.end();
     if (hidden == kNothingHidden) return verdict == "no_significant_discrepancy" ? PowerOutcome::right : PowerOutcome::false_alarm;
     if (verdict == "no_significant_discrepancy") return PowerOutcome::missed;
     if (verdict == "unexplained") return PowerOutcome::unexplained;
-    if (verdict == "cause_named") return named_hidden && causes.size() == 1 ? PowerOutcome::right : PowerOutcome::wrong_cause;
-    return named_hidden ? PowerOutcome::cannot_tell_apart : PowerOutcome::wrong_cause;   // cannot_tell_apart
+    const std::vector<std::string> effects = hidden_effects_of(hidden);
+    std::size_t named_hidden = 0;
+    for (const std::string& e : effects) named_hidden += std::count(causes.begin(), causes.end(), e) > 0;
+    const bool only_hidden = named_hidden == causes.size();
+    if (effects.size() == 1) {
+        if (named_hidden == 0) return PowerOutcome::wrong_cause;
+        if (verdict == "cause_named") return only_hidden ? PowerOutcome::right : PowerOutcome::wrong_cause;
+        return verdict == "cannot_tell_apart" ? PowerOutcome::cannot_tell_apart : PowerOutcome::wrong_cause;
+    }
+    if (named_hidden == 0) return PowerOutcome::wrong_cause;
+    if (named_hidden == 1) return PowerOutcome::one_of_two;
+    return verdict == "causes_together" ? PowerOutcome::right : PowerOutcome::cannot_tell_apart;
 }
 
 struct PowerRow {

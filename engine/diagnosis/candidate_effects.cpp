@@ -217,6 +217,42 @@ const CandidateEffect* find_candidate(std::string_view name, const std::vector<C
     return nullptr;
 }
 
+CandidateEffect combined_effect(const CandidateEffect& a, const CandidateEffect& b) {
+    if (a.name == b.name) throw std::invalid_argument("combined_effect: " + a.name + " with itself");
+    CandidateEffect c;
+    c.name = a.name + "+" + b.name;
+    c.title = a.title + " and " + b.title;
+    c.description = a.description + " Together with: " + b.description;
+    c.parameters = a.parameters;
+    c.parameters.insert(c.parameters.end(), b.parameters.begin(), b.parameters.end());
+    c.available = a.available && b.available;
+    c.unavailable_reason = !a.available ? a.unavailable_reason : b.unavailable_reason;
+    const std::size_t na = a.parameters.size();
+    c.baseline_values_fn = [a, b](const SiloCase& base) -> std::optional<std::vector<double>> {
+        std::optional<std::vector<double>> va = a.baseline_values(base), vb = b.baseline_values(base);
+        if (!va || !vb) return std::nullopt;
+        va->insert(va->end(), vb->begin(), vb->end());
+        return va;
+    };
+    c.apply_fn = [a, b, na](const SiloCase& base, const std::vector<double>& p) {
+        const std::vector<double> pa(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(na)), pb(p.begin() + static_cast<std::ptrdiff_t>(na), p.end());
+        return b.apply(a.apply(base, pa), pb);
+    };
+    return c;
+}
+
+std::optional<CandidateEffect> resolve_candidate(std::string_view name, const std::vector<CandidateEffect>& candidates) {
+    const std::size_t plus = name.find('+');
+    if (plus == std::string_view::npos) {
+        const CandidateEffect* e = find_candidate(name, candidates);
+        return e ? std::optional<CandidateEffect>(*e) : std::nullopt;
+    }
+    const CandidateEffect* a = find_candidate(name.substr(0, plus), candidates);
+    const CandidateEffect* b = find_candidate(name.substr(plus + 1), candidates);
+    if (!a || !b || a == b) return std::nullopt;
+    return combined_effect(*a, *b);
+}
+
 std::vector<double> probe_values(const ParameterSpec& p, double current, bool has_current, int count) {
     if (count < 1) throw std::invalid_argument("probe count must be >= 1");
     const double lo = p.min, hi = p.max, span = hi - lo;

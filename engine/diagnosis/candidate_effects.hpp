@@ -62,6 +62,13 @@ const std::vector<CandidateEffect>& default_candidates();
 // nullptr when no candidate has this name.
 const CandidateEffect* find_candidate(std::string_view name, const std::vector<CandidateEffect>& candidates = default_candidates());
 
+// Two candidates switched on together, named "a+b": a's parameters then b's, b applied to a's
+// case (the registry's effects set disjoint fields, so the order does not matter), nested where
+// both are. Throws std::invalid_argument for a candidate with itself.
+CandidateEffect combined_effect(const CandidateEffect& a, const CandidateEffect& b);
+// A registry name, or "a+b" of two registry names (combined_effect); nullopt when a name is unknown.
+std::optional<CandidateEffect> resolve_candidate(std::string_view name, const std::vector<CandidateEffect>& candidates = default_candidates());
+
 // Where a coarse fit probes one parameter with `count` (>= 1) runs. With the current value
 // `current` inside [min, max] (nested families): if current lies in the lowest (highest)
 // quarter of the range, the probes spread evenly over the side above (below) it, ending at the

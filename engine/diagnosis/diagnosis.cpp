@@ -6,6 +6,7 @@
 #include "diagnosis/fit.hpp"
 #include "diagnosis/held_out.hpp"
 #include "diagnosis/sequential.hpp"
+#include "diagnosis/two_causes.hpp"
 #include "diagnosis/verdict.hpp"
 
 namespace granary::diagnosis {
@@ -123,6 +124,7 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases, const Meas
     conclude_from(states, unavailable, score_held_out(states, split, measured, baseline, opt), opt, report);
     const SequentialContext context{split, measured, opt, stages, baseline, states, unavailable};
     add_replicates_where_close(context, report);
+    try_two_causes(context, report);
 
     report.stages = stages.spent;
     report.runs = stages.runs_done;

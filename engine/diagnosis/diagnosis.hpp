@@ -6,8 +6,9 @@
 // held-out cases. Candidates are ranked by held-out improvement over the baseline, penalised
 // for parameters (chi-square with the replicate spread as the error model, comparison.hpp, + 2
 // per parameter). Where a decision of the verdict is close to its threshold, replicates are
-// added within a run budget (sequential.hpp). The report (verdict.hpp) names the cause, or two
-// causes that cannot be told apart, or says there is no significant discrepancy, and which
+// added within a run budget (sequential.hpp); then the best candidate is tried together with a
+// second (two_causes.hpp). The report (verdict.hpp) names the cause, or two causes that cannot be
+// told apart, or two causes together, or says there is no significant discrepancy, and which
 // decisions stayed marginal. JSON, text and plots: report.hpp.
 #include <functional>
 #include <limits>
@@ -58,6 +59,7 @@ enum class Verdict {
     no_significant_discrepancy,   // the baseline agrees with the data within noise, or nothing beats noise
     cause_named,                  // one candidate explains the discrepancy beyond noise
     cannot_tell_apart,            // two candidates explain it, and the data cannot separate them
+    causes_together,              // two candidates switched on together explain it, and beat each alone
     unexplained,                  // the baseline is significantly off and no candidate explains it
                                   // (none beats noise, or the best only removes a small part)
 };
@@ -126,7 +128,8 @@ struct CandidateResult {
 // its threshold: the baseline's chi^2 excess scaled so that its threshold maps to discrepancy_z,
 // the best candidate's improvement_z, best_vs_second_z.
 struct Decision {
-    std::string name;                    // "baseline_discrepancy", "held_out_improvement", "best_vs_second"
+    std::string name;                    // "baseline_discrepancy", "held_out_improvement", "best_vs_second",
+                                         // "pair_vs_best" (two_causes.hpp)
     std::string subject;                 // "baseline", the candidate, or "first vs second"
     double z = 0.0, threshold = 0.0;
     bool marginal = false;               // |z - threshold| < decision_margin (at the end)
@@ -147,7 +150,7 @@ struct StageSpend {                      // what one stage of the diagnosis cost
 
 struct DiagnosisReport {
     Verdict verdict = Verdict::no_significant_discrepancy;
-    std::vector<std::string> causes;     // 0, 1 or 2 candidate names
+    std::vector<std::string> causes;     // 0, 1 or 2 candidate names (2: cannot_tell_apart, causes_together)
     std::string summary;                 // one paragraph
     std::vector<std::string> training_cases, held_out_cases;
     ModelComparison baseline;            // what the model gets wrong (all cases)
@@ -156,6 +159,11 @@ struct DiagnosisReport {
     // held-out, both fitted on the same training cases) / its noise; below options.distinguish_z
     // the verdict is cannot_tell_apart.
     double best_vs_second_z = 0.0;
+    // The two best candidates that beat noise, switched on together (two_causes.hpp), when tried:
+    // named "a+b", scored like a candidate; pair_vs_best_z is its AIC gain over the best single
+    // candidate over every case / its noise (NaN when not tried).
+    std::optional<CandidateResult> pair;
+    double pair_vs_best_z = std::numeric_limits<double>::quiet_NaN();
     // The decisions, after the sequential design (sequential.hpp) and why it stopped:
     // "every decision is clear", "the run budget is spent", "the fixed stages spent the run budget".
     std::vector<Decision> decisions;

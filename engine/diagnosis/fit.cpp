@@ -165,6 +165,22 @@ void score_baseline(Baseline& b, const CaseSplit& split, const analysis::Measure
     b.held_out = scored_points(b.paired, report.baseline, split.held_out_names, opt.compare.robust_k);
 }
 
+void evaluate_points(CandidateState& s, const std::vector<std::vector<double>>& points, const std::string& stage,
+                     const CaseSplit& split, const analysis::MeasuredDataset& measured, const Baseline& baseline,
+                     const DiagnosisOptions& opt, StageRunner& stages) {
+    const Fit fit{split, measured, baseline, opt, stages};
+    if (s.nested && s.evals.empty()) fit.start_at_baseline(s);
+    Batch batch;
+    for (const std::vector<double>& p : points) {
+        Evaluation ev;
+        ev.params = p;
+        ev.stage = stage;
+        batch.push_back({&s, std::move(ev)});
+    }
+    fit.evaluate(batch, stage, s.res.name + " at " + std::to_string(points.size()) + " points");
+    Fit::adopt(batch);
+}
+
 void fit_candidates(std::vector<CandidateState>& states, const CaseSplit& split, const analysis::MeasuredDataset& measured,
                     const Baseline& baseline, const DiagnosisOptions& opt, StageRunner& stages) {
     const Fit fit{split, measured, baseline, opt, stages};
@@ -172,14 +188,24 @@ void fit_candidates(std::vector<CandidateState>& states, const CaseSplit& split,
         if (s.nested) fit.start_at_baseline(s);
     std::size_t max_params = 0;
     for (const CandidateState& s : states) max_params = std::max(max_params, s.effect->parameters.size());
-    for (std::size_t j = 0; j < max_params; ++j) {
+    std::vector<std::size_t> all(max_params);
+    for (std::size_t j = 0; j < max_params; ++j) all[j] = j;
+    fit_parameters(states, all, "fit", "refine", split, measured, baseline, opt, stages);
+}
+
+void fit_parameters(std::vector<CandidateState>& states, const std::vector<std::size_t>& parameters,
+                    const std::string& probe_stage, const std::string& refine_stage, const CaseSplit& split,
+                    const analysis::MeasuredDataset& measured, const Baseline& baseline, const DiagnosisOptions& opt,
+                    StageRunner& stages) {
+    const Fit fit{split, measured, baseline, opt, stages};
+    for (std::size_t j : parameters) {
         Batch batch = fit.probes(states, j);
-        fit.evaluate(batch, "fit", "probing parameter " + std::to_string(j + 1) + " of the candidates");
+        fit.evaluate(batch, probe_stage, "probing parameter " + std::to_string(j + 1) + " of the candidates");
         Fit::adopt(batch);
         for (int step = 0; step < opt.refine_steps; ++step) {
             Batch refine = Fit::refinements(states, j);
             if (refine.empty()) break;
-            fit.evaluate(refine, "refine", "refining parameter " + std::to_string(j + 1));
+            fit.evaluate(refine, refine_stage, "refining parameter " + std::to_string(j + 1));
             Fit::adopt(refine);
         }
     }

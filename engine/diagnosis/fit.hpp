@@ -53,7 +53,21 @@ ModelComparison paired_baseline(const Baseline& baseline, const CaseSplit& split
 void score_baseline(Baseline& b, const CaseSplit& split, const analysis::MeasuredDataset& measured,
                     const DiagnosisOptions& options, DiagnosisReport& report);
 
-// Fits every state's candidate; its evaluations and best point are left in the state.
+// Runs the state's candidate at each of `points` on the training cases (fit_replicates each, as
+// one step of `stage`) and keeps the best point; a nested candidate starts at its baseline values.
+void evaluate_points(CandidateState& state, const std::vector<std::vector<double>>& points, const std::string& stage,
+                     const CaseSplit& split, const analysis::MeasuredDataset& measured, const Baseline& baseline,
+                     const DiagnosisOptions& options, StageRunner& stages);
+
+// One pass over the given parameters (indices) of every state, each probed around the state's
+// best point so far and refined (as above); a state without such a parameter skips it.
+void fit_parameters(std::vector<CandidateState>& states, const std::vector<std::size_t>& parameters,
+                    const std::string& probe_stage, const std::string& refine_stage, const CaseSplit& split,
+                    const analysis::MeasuredDataset& measured, const Baseline& baseline, const DiagnosisOptions& options,
+                    StageRunner& stages);
+
+// Fits every state's candidate (every parameter, from its baseline values where it nests them);
+// its evaluations and best point are left in the state.
 void fit_candidates(std::vector<CandidateState>& states, const CaseSplit& split,
                     const analysis::MeasuredDataset& measured, const Baseline& baseline,
                     const DiagnosisOptions& options, StageRunner& stages);

@@ -58,7 +58,7 @@ CaseGain case_gain(const CaseComparison& before, const CaseComparison& after, do
 }
 
 void run_held_out(std::vector<CandidateState>& states, const CaseSplit& split, const Baseline& baseline,
-                  const DiagnosisOptions& opt, StageRunner& stages) {
+                  const DiagnosisOptions& opt, StageRunner& stages, const std::string& stage) {
     std::vector<CandidateState*> to_hold;
     std::vector<SiloCase> held_cases;
     for (CandidateState& s : states) {
@@ -74,7 +74,7 @@ void run_held_out(std::vector<CandidateState>& states, const CaseSplit& split, c
     }
     stages.runs_planned = stages.runs_done + static_cast<int>(held_cases.size());
     const std::vector<SiloResult> held_results =
-        stages.run(held_cases, "held_out", "fitted candidates on " + std::to_string(split.held_out.size()) + " held-out cases");
+        stages.run(held_cases, stage, "fitted candidates on " + std::to_string(split.held_out.size()) + " held-out cases");
     std::size_t at = 0;
     for (CandidateState* s : to_hold) {
         const std::size_t n = split.held_out.size() * static_cast<std::size_t>(opt.fit_replicates);

@@ -12,9 +12,9 @@ namespace granary::diagnosis {
 
 // Records each state's probes and fitted point, and runs every candidate that fitted the
 // training cases better than the baseline on the held-out cases, fit_replicates times
-// (CandidateState::fitted_training and fitted_held_out).
+// (CandidateState::fitted_training and fitted_held_out), as a step of `stage`.
 void run_held_out(std::vector<CandidateState>& states, const CaseSplit& split, const Baseline& baseline,
-                  const DiagnosisOptions& options, StageRunner& stages);
+                  const DiagnosisOptions& options, StageRunner& stages, const std::string& stage = "held_out");
 
 // Fills each state's result from its runs at the fitted point (any number of replicates: a
 // candidate with R held-out replicates is paired with the baseline's first R); returns per

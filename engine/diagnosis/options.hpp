@@ -54,6 +54,8 @@ struct DiagnosisOptions {
     // fixed stages' included) stay within run_budget; the fixed stages are never cut.
     int run_budget = 40;
     double decision_margin = 1.5;
+    // Two causes at once (two_causes.hpp): the two best candidates that beat noise tried together.
+    bool two_causes = true;
     // Below 1: diagnose_across_scales (scale_transfer.hpp) fits on the cases shrunk to this
     // share of their fill and confirms at their own scale with confirm_replicates runs per case
     // and model. diagnose() itself runs at the cases' scale.

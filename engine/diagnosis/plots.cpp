@@ -90,7 +90,8 @@ std::string svg_flow_rate(const ModelComparison& before, const ModelComparison* 
 std::map<std::string, std::string> diagnosis_plots(const DiagnosisReport& r) {
     std::map<std::string, std::string> plots;
     const CandidateResult* cause = nullptr;
-    if (!r.causes.empty())
+    if (r.verdict == Verdict::causes_together && r.pair && r.pair->fitted_comparison) cause = &*r.pair;
+    if (!cause && !r.causes.empty())
         for (const CandidateResult& c : r.candidates)
             if (c.name == r.causes.front() && c.fitted_comparison) cause = &c;
     const ModelComparison* after = cause ? &*cause->fitted_comparison : nullptr;

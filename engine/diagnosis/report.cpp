@@ -242,65 +242,116 @@ std::string to_text(const ModelComparison& mc) {
     for (const std::string& n : mc.notes) out << "  note: " << n << "\n";
     return out.str();
 }
+namespace {
+
+json candidate_json(const CandidateResult& c) {
+    json params = json::array();
+    for (const ParameterSpec& p : c.parameters)
+        params.push_back({{"name", p.name}, {"unit", p.unit}, {"description", p.description}, {"min", p.min}, {"max", p.max}});
+    json probes = json::array();
+    for (const FitProbe& p : c.probes)
+        probes.push_back({{"parameters", params_json(c.parameters, p.parameters)},
+                          {"stage", p.stage},
+                          {"training_chi_square", num(p.training_chi_square)},
+                          {"n_points", p.n_points},
+                          {"runs", p.runs}});
+    json gains = json::array();
+    for (const CaseGain& g : c.gains)
+        gains.push_back({{"case", g.case_name},
+                         {"held_out", g.held_out},
+                         {"fines_ratio",
+                          g.has_fines_ratio ? json{{"weighted_rmse_before", num(g.weighted_rmse_before)},
+                                                   {"weighted_rmse_after", num(g.weighted_rmse_after)},
+                                                   {"weighted_points", g.weighted_points},
+                                                   {"near_empty", near_empty_gain_json(g.near_empty)},
+                                                   {"rmse_before", num(g.rmse_before)},
+                                                   {"nrmse_before", num(g.nrmse_before)},
+                                                   {"rmse_after", num(g.rmse_after)},
+                                                   {"nrmse_after", num(g.nrmse_after)}}
+                                            : json(nullptr)},
+                         {"flow_rate_relative_error",
+                          g.has_flow_rate ? json{{"before", num(g.flow_relative_error_before)},
+                                                 {"after", num(g.flow_relative_error_after)}}
+                                          : json(nullptr)},
+                         {"chi_square_before", num(g.chi_square_before)},
+                         {"chi_square_after", num(g.chi_square_after)},
+                         {"n_points", g.n_points},
+                         {"misfit_before", num(g.misfit_before)},
+                         {"misfit_after", num(g.misfit_after)}});
+    return {{"name", c.name},
+            {"title", c.title},
+            {"rank", c.rank},
+            {"evaluated", c.evaluated},
+            {"note", c.note},
+            {"parameters", params},
+            {"baseline_parameters", c.baseline_parameters ? params_json(c.parameters, *c.baseline_parameters) : json(nullptr)},
+            {"fitted", c.evaluated ? params_json(c.parameters, c.fitted) : json(nullptr)},
+            {"probes", probes},
+            {"held_out_baseline", score_json(c.held_out_baseline)},
+            {"held_out", score_json(c.held_out_score)},
+            {"held_out_misfit_before", misfit(c.held_out_baseline)},
+            {"held_out_misfit_after", misfit(c.held_out_score)},
+            {"improvement", num(c.improvement)},
+            {"improvement_noise", num(c.improvement_noise)},
+            {"improvement_z", num(c.improvement_z)},
+            {"significant", c.significant},
+            {"explained_fraction", num(c.explained_fraction)},
+            {"explains", c.explains},
+            {"runs", c.runs},
+            {"gains", gains},
+            {"fitted_comparison", c.fitted_comparison ? to_json(*c.fitted_comparison) : json(nullptr)}};
+}
+
+void candidate_text(std::ostream& out, const CandidateResult& c) {
+    if (!c.evaluated) {
+        out << "  -  " << c.name << " (" << c.title << "): not evaluated: " << c.note << "\n";
+        return;
+    }
+    out << "  " << c.rank << ". " << c.name << " (" << c.title << "): "
+        << (c.explains ? "EXPLAINS THE DISCREPANCY" : c.significant ? "significant, partial" : "not significant")
+        << "\n     fitted " << params_text(c.parameters, c.fitted);
+    if (c.baseline_parameters) out << " (baseline " << params_text(c.parameters, *c.baseline_parameters) << ")";
+    out << "\n     held-out chi2 " << fixed(c.held_out_baseline.chi_square, 1) << " -> " << fixed(c.held_out_score.chi_square, 1)
+        << " over " << c.held_out_score.n_points << " points (chi2/n "
+        << fixed(c.held_out_baseline.chi_square / std::max<double>(1.0, c.held_out_baseline.n_points), 2) << " -> "
+        << fixed(c.held_out_score.chi_square / std::max<double>(1.0, c.held_out_score.n_points), 2)
+        << "), k = " << c.held_out_score.n_parameters << ": improvement "
+        << fixed(c.improvement, 1) << ", noise " << fixed(c.improvement_noise, 1) << ", z " << fixed(c.improvement_z, 1)
+        << ", explains " << (std::isfinite(c.explained_fraction) ? fixed(100.0 * c.explained_fraction, 0) + " %" : "n/a")
+        << " of the excess; " << c.runs << " runs\n     " << c.note << "\n";
+    for (const CaseGain& g : c.gains) {
+        out << "     " << (g.held_out ? "held-out " : "training ") << g.case_name << ": chi2/n " << fixed(g.misfit_before, 2)
+            << " -> " << fixed(g.misfit_after, 2) << " (chi2 " << fixed(g.chi_square_before, 1) << " -> "
+            << fixed(g.chi_square_after, 1) << " over " << g.n_points << " points);";
+        if (g.has_fines_ratio)
+            out << " fines-ratio RMSE by sample mass " << fixed(g.weighted_rmse_before, 3) << " -> "
+                << fixed(g.weighted_rmse_after, 3) << " over " << g.weighted_points << " samples;";
+        if (g.has_flow_rate)
+            out << " flow-rate error " << percent(g.flow_relative_error_before) << " -> " << percent(g.flow_relative_error_after)
+                << ";";
+        if (g.has_fines_ratio)
+            out << " thesis eq. 7.1-7.2 over every sample: RMSE " << fixed(g.rmse_before, 3) << " -> " << fixed(g.rmse_after, 3)
+                << ", NRMSE " << fixed(g.nrmse_before, 3) << " -> " << fixed(g.nrmse_after, 3);
+        out << "\n";
+        if (!g.near_empty.empty()) {
+            out << "       near-empty samples, apart:";
+            for (const NearEmptyGain& e : g.near_empty)
+                out << " [M/M0 " << fixed(e.x, 3) << ", mass share " << fmt(e.mass_share, 3) << ", measured "
+                    << fixed(e.measured, 2) << ", residual " << signed_fixed(e.residual_before, 2) << " -> "
+                    << signed_fixed(e.residual_after, 2) << "]";
+            out << "\n";
+        }
+    }
+    out << "     probes (training chi2):";
+    for (const FitProbe& p : c.probes) out << " [" << params_text(c.parameters, p.parameters) << ": " << fixed(p.training_chi_square, 1) << "]";
+    out << "\n";
+}
+
+}  // namespace
+
 json to_json(const DiagnosisReport& r) {
     json cands = json::array();
-    for (const CandidateResult& c : r.candidates) {
-        json params = json::array();
-        for (const ParameterSpec& p : c.parameters)
-            params.push_back({{"name", p.name}, {"unit", p.unit}, {"description", p.description}, {"min", p.min}, {"max", p.max}});
-        json probes = json::array();
-        for (const FitProbe& p : c.probes)
-            probes.push_back({{"parameters", params_json(c.parameters, p.parameters)},
-                              {"stage", p.stage},
-                              {"training_chi_square", num(p.training_chi_square)},
-                              {"n_points", p.n_points},
-                              {"runs", p.runs}});
-        json gains = json::array();
-        for (const CaseGain& g : c.gains)
-            gains.push_back({{"case", g.case_name},
-                             {"held_out", g.held_out},
-                             {"fines_ratio",
-                              g.has_fines_ratio ? json{{"weighted_rmse_before", num(g.weighted_rmse_before)},
-                                                       {"weighted_rmse_after", num(g.weighted_rmse_after)},
-                                                       {"weighted_points", g.weighted_points},
-                                                       {"near_empty", near_empty_gain_json(g.near_empty)},
-                                                       {"rmse_before", num(g.rmse_before)},
-                                                       {"nrmse_before", num(g.nrmse_before)},
-                                                       {"rmse_after", num(g.rmse_after)},
-                                                       {"nrmse_after", num(g.nrmse_after)}}
-                                                : json(nullptr)},
-                             {"flow_rate_relative_error",
-                              g.has_flow_rate ? json{{"before", num(g.flow_relative_error_before)},
-                                                     {"after", num(g.flow_relative_error_after)}}
-                                              : json(nullptr)},
-                             {"chi_square_before", num(g.chi_square_before)},
-                             {"chi_square_after", num(g.chi_square_after)},
-                             {"n_points", g.n_points},
-                             {"misfit_before", num(g.misfit_before)},
-                             {"misfit_after", num(g.misfit_after)}});
-        cands.push_back({{"name", c.name},
-                         {"title", c.title},
-                         {"rank", c.rank},
-                         {"evaluated", c.evaluated},
-                         {"note", c.note},
-                         {"parameters", params},
-                         {"baseline_parameters", c.baseline_parameters ? params_json(c.parameters, *c.baseline_parameters) : json(nullptr)},
-                         {"fitted", c.evaluated ? params_json(c.parameters, c.fitted) : json(nullptr)},
-                         {"probes", probes},
-                         {"held_out_baseline", score_json(c.held_out_baseline)},
-                         {"held_out", score_json(c.held_out_score)},
-                         {"held_out_misfit_before", misfit(c.held_out_baseline)},
-                         {"held_out_misfit_after", misfit(c.held_out_score)},
-                         {"improvement", num(c.improvement)},
-                         {"improvement_noise", num(c.improvement_noise)},
-                         {"improvement_z", num(c.improvement_z)},
-                         {"significant", c.significant},
-                         {"explained_fraction", num(c.explained_fraction)},
-                         {"explains", c.explains},
-                         {"runs", c.runs},
-                         {"gains", gains},
-                         {"fitted_comparison", c.fitted_comparison ? to_json(*c.fitted_comparison) : json(nullptr)}});
-    }
+    for (const CandidateResult& c : r.candidates) cands.push_back(candidate_json(c));
     json decisions = json::array();
     for (const Decision& d : r.decisions)
         decisions.push_back({{"name", d.name},
@@ -323,6 +374,8 @@ json to_json(const DiagnosisReport& r) {
             {"baseline", to_json(r.baseline)},
             {"candidates", cands},
             {"best_vs_second_z", num(r.best_vs_second_z)},
+            {"pair", r.pair ? candidate_json(*r.pair) : json(nullptr)},
+            {"pair_vs_best_z", num(r.pair_vs_best_z)},
             {"decisions", decisions},
             {"sequential_stop", r.sequential_stop},
             {"stages", stages},
@@ -341,6 +394,7 @@ std::string to_text(const DiagnosisReport& r) {
         case Verdict::unexplained: out << "significant discrepancy, not explained by any candidate"; break;
         case Verdict::cause_named: out << "cause: " << r.causes.front(); break;
         case Verdict::cannot_tell_apart: out << "cannot tell apart: " << r.causes[0] << " or " << r.causes[1]; break;
+        case Verdict::causes_together: out << "causes together: " << r.causes[0] << " and " << r.causes[1]; break;
     }
     out << "\n" << r.summary << "\n\n";
     out << "Training cases:";
@@ -349,49 +403,11 @@ std::string to_text(const DiagnosisReport& r) {
     for (const std::string& n : r.held_out_cases) out << " " << n;
     out << "\n\nWHAT THE BASELINE GETS WRONG\n" << to_text(r.baseline) << "\n";
     out << "CANDIDATES (ranked by held-out improvement = baseline AIC - candidate AIC, AIC = chi2 + 2 k)\n";
-    for (const CandidateResult& c : r.candidates) {
-        if (!c.evaluated) {
-            out << "  -  " << c.name << " (" << c.title << "): not evaluated: " << c.note << "\n";
-            continue;
-        }
-        out << "  " << c.rank << ". " << c.name << " (" << c.title << "): "
-            << (c.explains ? "EXPLAINS THE DISCREPANCY" : c.significant ? "significant, partial" : "not significant")
-            << "\n     fitted " << params_text(c.parameters, c.fitted);
-        if (c.baseline_parameters) out << " (baseline " << params_text(c.parameters, *c.baseline_parameters) << ")";
-        out << "\n     held-out chi2 " << fixed(c.held_out_baseline.chi_square, 1) << " -> " << fixed(c.held_out_score.chi_square, 1)
-            << " over " << c.held_out_score.n_points << " points (chi2/n "
-            << fixed(c.held_out_baseline.chi_square / std::max<double>(1.0, c.held_out_baseline.n_points), 2) << " -> "
-            << fixed(c.held_out_score.chi_square / std::max<double>(1.0, c.held_out_score.n_points), 2)
-            << "), k = " << c.held_out_score.n_parameters << ": improvement "
-            << fixed(c.improvement, 1) << ", noise " << fixed(c.improvement_noise, 1) << ", z " << fixed(c.improvement_z, 1)
-            << ", explains " << (std::isfinite(c.explained_fraction) ? fixed(100.0 * c.explained_fraction, 0) + " %" : "n/a")
-            << " of the excess; " << c.runs << " runs\n     " << c.note << "\n";
-        for (const CaseGain& g : c.gains) {
-            out << "     " << (g.held_out ? "held-out " : "training ") << g.case_name << ": chi2/n " << fixed(g.misfit_before, 2)
-                << " -> " << fixed(g.misfit_after, 2) << " (chi2 " << fixed(g.chi_square_before, 1) << " -> "
-                << fixed(g.chi_square_after, 1) << " over " << g.n_points << " points);";
-            if (g.has_fines_ratio)
-                out << " fines-ratio RMSE by sample mass " << fixed(g.weighted_rmse_before, 3) << " -> "
-                    << fixed(g.weighted_rmse_after, 3) << " over " << g.weighted_points << " samples;";
-            if (g.has_flow_rate)
-                out << " flow-rate error " << percent(g.flow_relative_error_before) << " -> " << percent(g.flow_relative_error_after)
-                    << ";";
-            if (g.has_fines_ratio)
-                out << " thesis eq. 7.1-7.2 over every sample: RMSE " << fixed(g.rmse_before, 3) << " -> " << fixed(g.rmse_after, 3)
-                    << ", NRMSE " << fixed(g.nrmse_before, 3) << " -> " << fixed(g.nrmse_after, 3);
-            out << "\n";
-            if (!g.near_empty.empty()) {
-                out << "       near-empty samples, apart:";
-                for (const NearEmptyGain& e : g.near_empty)
-                    out << " [M/M0 " << fixed(e.x, 3) << ", mass share " << fmt(e.mass_share, 3) << ", measured "
-                        << fixed(e.measured, 2) << ", residual " << signed_fixed(e.residual_before, 2) << " -> "
-                        << signed_fixed(e.residual_after, 2) << "]";
-                out << "\n";
-            }
-        }
-        out << "     probes (training chi2):";
-        for (const FitProbe& p : c.probes) out << " [" << params_text(c.parameters, p.parameters) << ": " << fixed(p.training_chi_square, 1) << "]";
-        out << "\n";
+    for (const CandidateResult& c : r.candidates) candidate_text(out, c);
+    if (r.pair) {
+        out << "\nTWO CAUSES TOGETHER (the two best that beat noise, fitted together; over every case z "
+            << fixed(r.pair_vs_best_z, 2) << " against the best alone)\n";
+        candidate_text(out, *r.pair);
     }
     out << "\nDECISIONS (z against threshold; marginal within " << fmt(r.options.value("decision_margin", 0.0))
         << "; sequential design: " << r.sequential_stop << ")\n";

@@ -25,7 +25,7 @@ std::string svg_flow_rate(const ModelComparison& before, const ModelComparison* 
                           const std::string& after_label = "fitted");
 
 // File name -> SVG: per case "<case>_fines_ratio.svg" and "<case>_residuals.svg" (baseline, and
-// the first named cause overlaid when there is one) and "flow_rate.svg".
+// the first named cause, or two causes together, overlaid when there is one) and "flow_rate.svg".
 std::map<std::string, std::string> diagnosis_plots(const DiagnosisReport& report);
 
 }  // namespace granary::diagnosis

@@ -62,10 +62,12 @@ ScaleTransferReport diagnose_across_scales(const std::vector<SiloCase>& baseline
     out.reduced_seconds = seconds_since(t0);
 
     const auto t1 = Clock::now();
+    // What to confirm: each named cause, or the two causes together as one model.
     std::vector<const CandidateResult*> causes;
+    if (out.reduced.verdict == Verdict::causes_together && out.reduced.pair) causes.push_back(&*out.reduced.pair);
     for (const std::string& name : out.reduced.causes)
         for (const CandidateResult& c : out.reduced.candidates)
-            if (c.name == name) causes.push_back(&c);
+            if (c.name == name && out.reduced.verdict != Verdict::causes_together) causes.push_back(&c);
     if (causes.empty()) {
         if (progress) progress({"done", verdict_name(out.reduced.verdict), out.runs_reduced, out.runs_reduced, 1.0});
         out.summary = "At " + fixed(opt.fit_scale, 3) + " of the measured scale: " + verdict_name(out.reduced.verdict) +
@@ -76,7 +78,7 @@ ScaleTransferReport diagnose_across_scales(const std::vector<SiloCase>& baseline
     const int R = opt.confirm_replicates;
     std::vector<SiloCase> cases = replicate(split.matched, R, opt.seed);
     for (const CandidateResult* c : causes) {
-        const std::vector<SiloCase> cs = replicate(applied(*find_candidate(c->name, registry), split.matched, c->fitted), R, opt.seed);
+        const std::vector<SiloCase> cs = replicate(applied(*resolve_candidate(c->name, registry), split.matched, c->fitted), R, opt.seed);
         cases.insert(cases.end(), cs.begin(), cs.end());
     }
     StageRunner stages{opt, runner, progress, 0, 0, 0.0, {}};

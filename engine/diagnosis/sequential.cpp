@@ -15,10 +15,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool is_marginal(const Decision& d, double margin) {
-    return std::isfinite(d.z) && std::abs(d.z - d.threshold) < margin;
-}
-
 CandidateState* state_named(std::vector<CandidateState>& states, const std::string& name) {
     for (CandidateState& s : states)
         if (s.res.name == name) return &s;
@@ -103,6 +99,10 @@ struct Replicator {
 };
 
 }  // namespace
+
+bool is_marginal(const Decision& d, double margin) {
+    return std::isfinite(d.z) && std::abs(d.z - d.threshold) < margin;
+}
 
 void conclude_from(const std::vector<CandidateState>& states, const std::vector<CandidateResult>& unavailable,
                    const std::map<std::string, ScoredPoints>& all_points, const DiagnosisOptions& opt, DiagnosisReport& report) {

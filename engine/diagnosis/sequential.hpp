@@ -40,6 +40,9 @@ void conclude_from(const std::vector<CandidateState>& states, const std::vector<
 std::vector<Decision> current_decisions(const DiagnosisReport& report, const std::vector<CandidateState>& states,
                                         const CaseSplit& split, const Baseline& baseline, const DiagnosisOptions& options);
 
+// |z - threshold| < margin, z finite.
+bool is_marginal(const Decision& d, double margin);
+
 // Runs to add for z to reach threshold + margin under 1/sqrt(replicates) noise; -1 when z <= 0.
 int runs_to_clear(const Decision& d, double margin);
 

@@ -66,7 +66,8 @@ std::string summary(const DiagnosisReport& report, const Ranked& ranked, const D
                     << " % of their excess misfit: the discrepancy is unexplained by the candidates evaluated.";
             break;
         case Verdict::cause_named:
-        case Verdict::cannot_tell_apart: {
+        case Verdict::cannot_tell_apart:
+        case Verdict::causes_together: {   // (drawn by two_causes.hpp, from a cause_named or cannot_tell_apart one)
             const CandidateResult& first = *ranked.explaining.front();
             why << "Cause: " << first.title << " (" << first.name << "), fitted " << params_text(first.parameters, first.fitted)
                 << "; held-out AIC improvement " << fixed(first.improvement, 1) << " (z " << fixed(first.improvement_z, 1) << ").";
@@ -89,6 +90,7 @@ std::string verdict_name(Verdict v) {
         case Verdict::no_significant_discrepancy: return "no_significant_discrepancy";
         case Verdict::cause_named: return "cause_named";
         case Verdict::cannot_tell_apart: return "cannot_tell_apart";
+        case Verdict::causes_together: return "causes_together";
         case Verdict::unexplained: return "unexplained";
     }
     return "?";

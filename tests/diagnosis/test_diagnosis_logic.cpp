@@ -321,6 +321,98 @@ TEST(DiagnosisLogic, TwoIndistinguishableCandidatesAreBothNamed) {
     EXPECT_EQ(causes, (std::vector<std::string>{"hopper_roughness", "hopper_twin"}));
 }
 
+// Two effects hidden at once and one alone, 50 draws of the measured data each: how often the
+// pair is named together, the first alone, or otherwise (the table in README, "Diagnosis").
+// Each effect has its own signature in the synthetic engine (the hopper: flow rate and late rise;
+// the size spread: the middle dip; the pour: both ends); pair rolling is weak (4 % of the flow).
+TEST(DiagnosisLogic, TwoCausesAreNamedTogetherAndOneIsNotJoinedByASecond) {
+    struct Truth {
+        std::vector<std::string> hidden;
+        std::vector<double> values;
+        int min_together, max_together;   // of 50 draws
+    };
+    const std::vector<Truth> truths = {
+        {{"hopper_roughness", "size_spread"}, {0.8, 1.6, 0.12}, 42, 50},
+        {{"hopper_roughness", "lab_filling"}, {0.8, 1.6, 0.25}, 30, 50},
+        {{"lab_filling", "pair_rolling"}, {0.25, 1.5}, 0, 50},
+        {{"hopper_roughness"}, {0.8, 1.6}, 0, 0},
+        {{"lab_filling"}, {0.25}, 0, 0},
+        {{"size_spread"}, {0.12}, 0, 0},
+        {{"particle_shape"}, {2.4, 1.8}, 0, 0},
+    };
+    const SyntheticEngine engine;
+    std::printf("hidden                          together  first alone  other  pair tried  runs/diagnosis\n");
+    for (const Truth& t : truths) {
+        const CandidateEffect effect = t.hidden.size() == 2
+                                           ? combined_effect(*find_candidate(t.hidden[0]), *find_candidate(t.hidden[1]))
+                                           : *find_candidate(t.hidden[0]);
+        std::vector<SiloCase> truth;
+        for (const SiloCase& c : two_cases()) truth.push_back(effect.apply(c, t.values));
+        std::vector<std::string> hidden_sorted = t.hidden;
+        std::sort(hidden_sorted.begin(), hidden_sorted.end());
+        int together = 0, first_alone = 0, other = 0, tried = 0, runs = 0;
+        for (std::uint64_t seed = 900; seed < 950; ++seed) {
+            const DiagnosisReport r = diagnose_synthetic(truth, {}, seed);
+            std::vector<std::string> causes = r.causes;
+            std::sort(causes.begin(), causes.end());
+            tried += r.pair.has_value();
+            runs += r.runs;
+            EXPECT_LE(r.runs, DiagnosisOptions{}.run_budget);
+            if (r.verdict == Verdict::causes_together && causes == hidden_sorted) {
+                ++together;
+                EXPECT_TRUE(r.pair && r.pair->explains);
+                EXPECT_GE(r.pair_vs_best_z, DiagnosisOptions{}.distinguish_z);
+                EXPECT_NE(to_text(r).find("causes together: "), std::string::npos);
+                EXPECT_EQ(to_json(r)["pair"]["name"], r.pair->name);
+            } else if (r.verdict == Verdict::cause_named && r.causes.front() == t.hidden[0]) {
+                ++first_alone;
+            } else {
+                ++other;
+                EXPECT_NE(r.verdict, Verdict::causes_together) << "seed " << seed << ": two causes, not the hidden ones\n" << to_text(r);
+            }
+        }
+        std::printf("%-31s %8d  %11d  %5d  %10d  %14.1f\n", effect.name.c_str(), together, first_alone, other, tried, runs / 50.0);
+        EXPECT_GE(together, t.min_together) << effect.name;
+        EXPECT_LE(together, t.max_together) << effect.name;
+        if (t.hidden.size() == 1) {
+            EXPECT_GE(first_alone, 45) << effect.name << " named alone";
+            EXPECT_GE(tried, 35) << effect.name << ": a second candidate beat noise in most draws, so the pair was tried and refused";
+        }
+    }
+}
+
+TEST(DiagnosisLogic, TwoCausesCanBeSwitchedOff) {
+    const CandidateEffect both = combined_effect(*find_candidate("hopper_roughness"), *find_candidate("size_spread"));
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(both.apply(c, {0.8, 1.6, 0.12}));
+    DiagnosisOptions o;
+    o.two_causes = false;
+    const DiagnosisReport r = diagnose_synthetic(truth, o);
+    EXPECT_NE(r.verdict, Verdict::causes_together);
+    EXPECT_FALSE(r.pair);
+}
+
+TEST(CandidateEffects, CombinedEffectSetsBothAndNestsWhereBothDo) {
+    const SiloCase base = tiny_case("a", 0.3);
+    const CandidateEffect both = combined_effect(*find_candidate("hopper_roughness"), *find_candidate("pair_rolling"));
+    EXPECT_EQ(both.name, "hopper_roughness+pair_rolling");
+    ASSERT_EQ(both.parameters.size(), 3u);
+    const SiloCase c = both.apply(base, {0.8, 2.0, 1.2});
+    EXPECT_DOUBLE_EQ(c.contact.coarse_hopper.sliding_friction, 0.8);
+    EXPECT_DOUBLE_EQ(c.contact.coarse_fines.rolling_friction, 1.2);
+    const auto values = both.baseline_values(base);
+    ASSERT_TRUE(values);
+    EXPECT_EQ(case_to_json(both.apply(base, *values)), case_to_json(base));
+    const CandidateEffect with_pour = combined_effect(*find_candidate("lab_filling"), *find_candidate("pair_rolling"));
+    EXPECT_FALSE(with_pour.baseline_values(base)) << "a stream fill is no member of the pour family";
+    EXPECT_THROW(both.apply(base, {0.8, 2.0}), std::invalid_argument) << "three parameters";
+    EXPECT_THROW(combined_effect(*find_candidate("pair_rolling"), *find_candidate("pair_rolling")), std::invalid_argument);
+    ASSERT_TRUE(resolve_candidate("lab_filling+pair_rolling"));
+    EXPECT_EQ(resolve_candidate("lab_filling+pair_rolling")->parameters.size(), 2u);
+    EXPECT_FALSE(resolve_candidate("lab_filling+nothing"));
+    EXPECT_FALSE(resolve_candidate("pair_rolling+pair_rolling"));
+}
+
 TEST(DiagnosisLogic, ReportJsonTextPlotsAndProgress) {
     std::vector<SiloCase> truth;
     for (const SiloCase& c : two_cases()) truth.push_back(find_candidate("hopper_roughness")->apply(c, {0.8, 1.6}));
@@ -622,6 +714,16 @@ TEST(DiagnosisPower, EachVerdictFallsInItsCellOfTheConfusionMatrix) {
     EXPECT_EQ(classify("baseline", "no_significant_discrepancy", {}), PowerOutcome::right);
     EXPECT_EQ(classify("baseline", "cause_named", {"size_spread"}), PowerOutcome::false_alarm);
     EXPECT_EQ(classify("baseline", "unexplained", {}), PowerOutcome::false_alarm);
+    EXPECT_EQ(classify("baseline", "causes_together", {"size_spread", "pair_rolling"}), PowerOutcome::false_alarm);
+    EXPECT_EQ(classify("hopper_roughness", "causes_together", {"hopper_roughness", "pair_rolling"}), PowerOutcome::wrong_cause)
+        << "a second cause that is not there";
+    const std::string two = "hopper_roughness+lab_filling";
+    EXPECT_EQ(classify(two, "causes_together", {"lab_filling", "hopper_roughness"}), PowerOutcome::right);
+    EXPECT_EQ(classify(two, "cannot_tell_apart", {"hopper_roughness", "lab_filling"}), PowerOutcome::cannot_tell_apart);
+    EXPECT_EQ(classify(two, "cause_named", {"hopper_roughness"}), PowerOutcome::one_of_two);
+    EXPECT_EQ(classify(two, "causes_together", {"hopper_roughness", "size_spread"}), PowerOutcome::one_of_two);
+    EXPECT_EQ(classify(two, "cause_named", {"size_spread"}), PowerOutcome::wrong_cause);
+    EXPECT_EQ(classify(two, "unexplained", {}), PowerOutcome::unexplained);
     EXPECT_THROW(classify("baseline", "maybe", {}), std::invalid_argument);
 }
 
