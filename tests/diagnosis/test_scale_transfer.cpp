@@ -140,3 +140,22 @@ TEST(ScaleTransfer, AFitScaleOfOneOrAMeshThatCannotShrinkIsRefusedBeforeAnyRun) 
     }
     EXPECT_EQ(runs, 0);
 }
+
+TEST(ScaleTransfer, TwoCausesNamedTogetherAreConfirmedAsOneModel) {
+    const SyntheticEngine engine;
+    const CandidateEffect both = combined_effect(*find_candidate("hopper_roughness"), *find_candidate("size_spread"));
+    std::vector<SiloCase> truth;
+    for (const SiloCase& c : two_cases()) truth.push_back(both.apply(c, {0.8, 1.6, 0.12}));
+    RecordingRunner rec{engine.runner()};
+    const ScaleTransferReport r =
+        diagnose_across_scales(two_cases(), measured_one_run_each(truth, engine.runner()), at_a_quarter(), rec.runner());
+    ASSERT_EQ(r.reduced.verdict, Verdict::causes_together) << to_text(r);
+    ASSERT_EQ(r.confirmations.size(), 1u) << "the pair, not each cause alone";
+    EXPECT_EQ(r.confirmations[0].candidate.name, "hopper_roughness+size_spread");
+    EXPECT_EQ(r.runs_at_scale, 8) << "baseline and the pair, 2 replicates on each of the 2 cases";
+    const SiloCase& confirmed = rec.seen->back();
+    EXPECT_EQ(confirmed.scale, 1.0);
+    EXPECT_DOUBLE_EQ(confirmed.contact.coarse_hopper.sliding_friction, r.reduced.pair->fitted[0]) << "both effects switched on";
+    EXPECT_EQ(confirmed.species[0].distribution, SizeDistribution::uniform_diameter);
+    EXPECT_TRUE(r.carries_over) << to_text(r);
+}
