@@ -159,8 +159,8 @@ struct DiagnosisReport {
     // held-out, both fitted on the same training cases) / its noise; below options.distinguish_z
     // the verdict is cannot_tell_apart.
     double best_vs_second_z = 0.0;
-    // The two best candidates that beat noise, switched on together (two_causes.hpp), when tried:
-    // named "a+b", scored like a candidate; pair_vs_best_z is its AIC gain over the best single
+    // The best candidate and a partner switched on together (two_causes.hpp), when tried: named
+    // "a+b", scored like a candidate (rank 0); pair_vs_best_z is its AIC gain over the best single
     // candidate over every case / its noise (NaN when not tried).
     std::optional<CandidateResult> pair;
     double pair_vs_best_z = std::numeric_limits<double>::quiet_NaN();

@@ -307,7 +307,7 @@ void candidate_text(std::ostream& out, const CandidateResult& c) {
         out << "  -  " << c.name << " (" << c.title << "): not evaluated: " << c.note << "\n";
         return;
     }
-    out << "  " << c.rank << ". " << c.name << " (" << c.title << "): "
+    out << "  " << (c.rank > 0 ? std::to_string(c.rank) + "." : std::string("+")) << " " << c.name << " (" << c.title << "): "
         << (c.explains ? "EXPLAINS THE DISCREPANCY" : c.significant ? "significant, partial" : "not significant")
         << "\n     fitted " << params_text(c.parameters, c.fitted);
     if (c.baseline_parameters) out << " (baseline " << params_text(c.parameters, *c.baseline_parameters) << ")";
@@ -405,7 +405,8 @@ std::string to_text(const DiagnosisReport& r) {
     out << "CANDIDATES (ranked by held-out improvement = baseline AIC - candidate AIC, AIC = chi2 + 2 k)\n";
     for (const CandidateResult& c : r.candidates) candidate_text(out, c);
     if (r.pair) {
-        out << "\nTWO CAUSES TOGETHER (the two best that beat noise, fitted together; over every case z "
+        out << "\nTWO CAUSES TOGETHER (the best with the one whose own fit gained most on the training cases, fitted "
+               "together; over every case z "
             << fixed(r.pair_vs_best_z, 2) << " against the best alone)\n";
         candidate_text(out, *r.pair);
     }

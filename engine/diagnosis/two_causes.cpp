@@ -11,8 +11,8 @@ namespace granary::diagnosis {
 
 namespace {
 
-const CandidateState& state_named(const std::vector<CandidateState>& states, const std::string& name) {
-    for (const CandidateState& s : states)
+CandidateState& state_named(std::vector<CandidateState>& states, const std::string& name) {
+    for (CandidateState& s : states)
         if (s.res.name == name) return s;
     throw std::logic_error("no candidate state " + name);
 }
@@ -48,6 +48,17 @@ std::string marginal_notes(const std::string& summary) {
     return at == std::string::npos ? std::string() : summary.substr(at);
 }
 
+// The pair's AIC gain over the best candidate alone, over every case, / its noise (NaN without both).
+double pair_vs_best(const SequentialContext& ctx, std::vector<CandidateState>& pair, const std::string& best) {
+    const std::map<std::string, ScoredPoints> p = score_held_out(pair, ctx.split, ctx.measured, ctx.baseline, ctx.opt);
+    const std::map<std::string, ScoredPoints> singles = score_held_out(ctx.states, ctx.split, ctx.measured, ctx.baseline, ctx.opt);
+    const CandidateResult& r = pair.front().res;
+    if (!p.count(r.name) || !singles.count(best)) return std::numeric_limits<double>::quiet_NaN();
+    const Difference d = chi_square_difference(singles.at(best), p.at(r.name));
+    const double extra = static_cast<double>(r.parameters.size()) - static_cast<double>(state_named(ctx.states, best).res.parameters.size());
+    return d.noise > 0 ? (d.delta - 2.0 * extra) / d.noise : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 void try_two_causes(const SequentialContext& ctx, DiagnosisReport& report) {
@@ -68,9 +79,7 @@ void try_two_causes(const SequentialContext& ctx, DiagnosisReport& report) {
     if (!partner) return;
     const CandidateResult best = *first;
     const CandidateResult other = partner->res;
-    const CandidateState& sa = state_named(ctx.states, best.name);
-    const CandidateState& sb = *partner;
-    const CandidateEffect effect = combined_effect(*sa.effect, *sb.effect);
+    const CandidateEffect effect = combined_effect(*state_named(ctx.states, best.name).effect, *partner->effect);
 
     const std::vector<std::vector<double>> points = start_points(best, other);
     std::vector<std::size_t> partner_parameters;
@@ -97,44 +106,36 @@ void try_two_causes(const SequentialContext& ctx, DiagnosisReport& report) {
     evaluate_points(s, points, "two_causes", ctx.split, ctx.measured, ctx.baseline, opt, ctx.stages);
     fit_parameters(pair, partner_parameters, "two_causes", "two_causes", ctx.split, ctx.measured, ctx.baseline, opt, ctx.stages);
     run_held_out(pair, ctx.split, ctx.baseline, opt, ctx.stages, "two_causes");
-    const std::map<std::string, ScoredPoints> pair_points_all = score_held_out(pair, ctx.split, ctx.measured, ctx.baseline, opt);
-    const std::map<std::string, ScoredPoints> singles = score_held_out(ctx.states, ctx.split, ctx.measured, ctx.baseline, opt);
 
-    const CandidateResult& p = s.res;
-    double z = std::numeric_limits<double>::quiet_NaN();
-    if (pair_points_all.count(p.name) && singles.count(best.name)) {
-        const Difference d = chi_square_difference(singles.at(best.name), pair_points_all.at(p.name));
-        const double extra = static_cast<double>(p.parameters.size()) - static_cast<double>(best.parameters.size());
-        if (d.noise > 0) z = (d.delta - 2.0 * extra) / d.noise;
-    }
-    report.pair = p;
-    report.pair_vs_best_z = z;
     Decision dec;
     dec.name = "pair_vs_best";
-    dec.subject = p.name + " vs " + best.name;
-    dec.z = z;
-    dec.threshold = opt.distinguish_z;
+    dec.subject = s.res.name + " vs " + best.name;
+    dec.threshold = opt.improvement_z;   // a second cause over the first, as a first over the baseline
+    dec.runs_per_replicate = 2 * static_cast<int>(ctx.split.matched.size());
+    dec.z = pair_vs_best(ctx, pair, best.name);
+    const CandidateResult& p = s.res;
     dec.replicates = static_cast<int>(s.fitted_held_out.size());
-    dec.runs_per_replicate = static_cast<int>(ctx.split.matched.size()) * 2;
     dec.marginal = is_marginal(dec, opt.decision_margin);
     dec.runs_added = ctx.stages.runs_done - runs_before;
     dec.runs_to_clear = dec.marginal ? runs_to_clear(dec, opt.decision_margin) : 0;
     report.decisions.push_back(dec);
+    report.pair = p;
+    report.pair_vs_best_z = dec.z;
 
-    const bool together = p.explains && z >= opt.distinguish_z;
+    const bool together = p.explains && dec.z >= dec.threshold;
     if (together) {
         report.verdict = Verdict::causes_together;
         report.causes = {best.name, other.name};
         report.summary = baseline_sentence(report.summary) + "Causes together: " + best.title + " (" + best.name + ") and " +
                          other.title + " (" + other.name + "), fitted " + params_text(p.parameters, p.fitted) +
                          "; held-out AIC improvement " + fixed(p.improvement, 1) + " (z " + fixed(p.improvement_z, 1) +
-                         "); over every case they beat " + best.name + " alone by z " + fixed(z, 1) + " >= " +
-                         fixed(opt.distinguish_z, 1) + "." + marginal_notes(report.summary);
+                         "); over every case they beat " + best.name + " alone by z " + fixed(dec.z, 1) + " >= " +
+                         fixed(dec.threshold, 2) + "." + marginal_notes(report.summary);
     } else {
         report.summary += " Together (" + p.name + "): " +
                           (p.explains ? "they explain it too" : p.significant ? "significant, partial" : "not significant") +
-                          ", over every case z " + fixed(z, 1) + " against " + best.name + " alone (named together from " +
-                          fixed(opt.distinguish_z, 1) + " on, and only if they explain it): not named together.";
+                          ", over every case z " + fixed(dec.z, 1) + " against " + best.name + " alone (named together from " +
+                          fixed(dec.threshold, 2) + " on, and only if they explain it): not named together.";
     }
 }
 

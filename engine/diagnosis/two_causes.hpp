@@ -8,8 +8,10 @@
 // overshoots for the other), on the training cases, the best of these held out like any
 // candidate. Both are named together
 // (Verdict::causes_together) when the pair explains the discrepancy and beats the best single
-// candidate over every case by distinguish_z, with 2 per extra parameter: a second cause must
-// earn its parameters. Two look-alike candidates gain nothing together and stay as they were.
+// candidate over every case by improvement_z (as a first cause must beat the baseline), with 2
+// per extra parameter: a second cause must earn its parameters. Two look-alike candidates gain
+// nothing together and stay as they were. The pair decision gets no replicates: more looks at a
+// pair whose partner also makes up for the best one's coarse fit let false pairs through.
 #include "diagnosis/sequential.hpp"
 
 namespace granary::diagnosis {

@@ -2,6 +2,7 @@
 // the decision logic, with a synthetic engine in place of the DEM (no simulation).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -341,7 +342,7 @@ TEST(DiagnosisLogic, TwoCausesAreNamedTogetherAndOneIsNotJoinedByASecond) {
         {{"particle_shape"}, {2.4, 1.8}, 0, 0},
     };
     const SyntheticEngine engine;
-    std::printf("hidden                          together  first alone  other  pair tried  runs/diagnosis\n");
+    std::printf("hidden                          together  first alone  other  pair tried  largest z  runs/diagnosis\n");
     for (const Truth& t : truths) {
         const CandidateEffect effect = t.hidden.size() == 2
                                            ? combined_effect(*find_candidate(t.hidden[0]), *find_candidate(t.hidden[1]))
@@ -351,17 +352,19 @@ TEST(DiagnosisLogic, TwoCausesAreNamedTogetherAndOneIsNotJoinedByASecond) {
         std::vector<std::string> hidden_sorted = t.hidden;
         std::sort(hidden_sorted.begin(), hidden_sorted.end());
         int together = 0, first_alone = 0, other = 0, tried = 0, runs = 0;
+        double largest_z = -std::numeric_limits<double>::infinity();   // pair vs best, over the draws
         for (std::uint64_t seed = 900; seed < 950; ++seed) {
             const DiagnosisReport r = diagnose_synthetic(truth, {}, seed);
             std::vector<std::string> causes = r.causes;
             std::sort(causes.begin(), causes.end());
             tried += r.pair.has_value();
+            if (r.pair && std::isfinite(r.pair_vs_best_z)) largest_z = std::max(largest_z, r.pair_vs_best_z);
             runs += r.runs;
             EXPECT_LE(r.runs, DiagnosisOptions{}.run_budget);
             if (r.verdict == Verdict::causes_together && causes == hidden_sorted) {
                 ++together;
                 EXPECT_TRUE(r.pair && r.pair->explains);
-                EXPECT_GE(r.pair_vs_best_z, DiagnosisOptions{}.distinguish_z);
+                EXPECT_GE(r.pair_vs_best_z, DiagnosisOptions{}.improvement_z);
                 EXPECT_NE(to_text(r).find("causes together: "), std::string::npos);
                 EXPECT_EQ(to_json(r)["pair"]["name"], r.pair->name);
             } else if (r.verdict == Verdict::cause_named && r.causes.front() == t.hidden[0]) {
@@ -371,7 +374,8 @@ TEST(DiagnosisLogic, TwoCausesAreNamedTogetherAndOneIsNotJoinedByASecond) {
                 EXPECT_NE(r.verdict, Verdict::causes_together) << "seed " << seed << ": two causes, not the hidden ones\n" << to_text(r);
             }
         }
-        std::printf("%-31s %8d  %11d  %5d  %10d  %14.1f\n", effect.name.c_str(), together, first_alone, other, tried, runs / 50.0);
+        std::printf("%-31s %8d  %11d  %5d  %10d  %9.2f  %14.1f\n", effect.name.c_str(), together, first_alone, other, tried,
+                    largest_z, runs / 50.0);
         EXPECT_GE(together, t.min_together) << effect.name;
         EXPECT_LE(together, t.max_together) << effect.name;
         if (t.hidden.size() == 1) {
