@@ -10,9 +10,14 @@
 // so the table is built over several sittings: an experiment already in the file under the same
 // configuration (options and measured runs) is skipped.
 //
+// --fill-factor F runs the experiments in the twin silo grown to F times its fill (bin and fill
+// region x F^(1/3), the outlet kept, the time limits x F): F = 6 is about 4 000-6 600 particles.
+//
 // usage: diagnosis_power [--experiments K] [--hidden baseline,hopper_roughness,a+b,...] [--jobs J]
+//                        [--fill-factor F]
 //                        [--options JSON] [--out FILE.jsonl] [--tally-only]
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -97,16 +102,33 @@ std::vector<json> read_records(const std::string& path) {
     return out;
 }
 
+// The twin mixtures grown to `factor` times their fill (see the header comment).
+std::vector<SiloCase> experiment_cases(double factor) {
+    std::vector<SiloCase> cases = granary::diagnosis::test::twin_cases();
+    const double f = std::cbrt(factor);
+    for (SiloCase& c : cases) {
+        c.fill_mass_kg *= factor;
+        c.geometry.bin_diameter_m *= f;
+        c.geometry.bin_height_m *= f;
+        c.filling.region_radius_m *= f;
+        c.filling.region_z_min_m *= f;
+        c.filling.region_z_max_m *= f;
+        c.run.max_fill_time_s *= factor;
+        c.run.max_discharge_time_s *= factor;
+    }
+    return cases;
+}
+
 // Experiment k: the measured runs with seed 10001 + 100 k, the model's replicates with
 // 1 + 100 k + r: no two experiments (and no measured and model run) share a seed.
 std::uint64_t measured_seed(int k) { return 10001 + 100 * static_cast<std::uint64_t>(k); }
 std::uint64_t model_seed(int k) { return 1 + 100 * static_cast<std::uint64_t>(k); }
 
-json run_experiment(const std::string& hidden, int k, const DiagnosisOptions& base_options, const std::string& config,
-                    const BatchRunner& runner) {
+json run_experiment(const std::string& hidden, int k, double fill_factor, const DiagnosisOptions& base_options,
+                    const std::string& config, const BatchRunner& runner) {
     using granary::diagnosis::test::seconds_since;
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<SiloCase> cases = granary::diagnosis::test::twin_cases();
+    const std::vector<SiloCase> cases = experiment_cases(fill_factor);
     std::vector<SiloCase> truth;
     for (SiloCase c : cases) {
         (*hidden_effect(hidden))(c);
@@ -147,6 +169,7 @@ json run_experiment(const std::string& hidden, int k, const DiagnosisOptions& ba
 
 int main(int argc, char** argv) {
     int experiments = 2, jobs = 2;
+    double fill_factor = 1.0;
     std::string hidden_list = "baseline,hopper_roughness,lab_filling";
     // A lean start (two baseline replicates, one per probe) that the sequential design adds to
     // where a decision is close, within the budget of 40 runs per diagnosis.
@@ -156,6 +179,7 @@ int main(int argc, char** argv) {
     CLI::App app("The diagnosis's power: confusion matrix over independent twin experiments per hidden effect.");
     granary::cli::apply_conventions(app, "diagnosis_power");
     granary::cli::add_integer(app, "--experiments", experiments, 1, 1000, "twin experiments per hidden effect (K)");
+    granary::cli::add_number(app, "--fill-factor", fill_factor, 1.0, 64.0, "the twin silo grown to this many times its fill");
     granary::cli::add_integer(app, "--jobs", jobs, 1, 1024, "runs at a time");
     app.add_option("--hidden", hidden_list, "hidden effects, comma-separated; baseline: none")->type_name("baseline,NAME");
     app.add_option("--options", options_text, "diagnosis options (JSON object, as POST .../diagnose takes)")->type_name("JSON");
@@ -185,7 +209,8 @@ int main(int argc, char** argv) {
     // them (seed aside: each experiment sets its own) and the measured data's make-up.
     json config_json = options_to_json(options);
     config_json.erase("seed");
-    const std::string config = "twin scale, 1 measured run per mixture; options " + config_json.dump();
+    const std::string scale = fill_factor == 1.0 ? "twin scale" : "twin silo x " + json(fill_factor).dump() + " fill";
+    const std::string config = scale + ", 1 measured run per mixture; options " + config_json.dump();
 
     std::vector<json> records = read_records(out_path);
     if (!tally_only) {
@@ -202,7 +227,7 @@ int main(int argc, char** argv) {
                 std::printf("%s #%d: measured seed %llu, model seeds from %llu\n", h.c_str(), k,
                             static_cast<unsigned long long>(measured_seed(k)), static_cast<unsigned long long>(model_seed(k)));
                 std::fflush(stdout);
-                const json record = run_experiment(h, k, options, config, runner);
+                const json record = run_experiment(h, k, fill_factor, options, config, runner);
                 std::ofstream out(out_path, std::ios::app);
                 out << record.dump() << "\n";
                 if (!out) {
