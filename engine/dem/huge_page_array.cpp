@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #if defined(__linux__)
+#include <malloc.h>
 #include <sys/mman.h>
 #endif
 
@@ -17,6 +18,16 @@ constexpr std::size_t kHugePage = std::size_t{2} << 20;
 // particle arrays' old copies, and the heap grows by the difference.
 constexpr std::size_t kThreshold = std::size_t{128} << 10;
 constexpr std::size_t kPage = 4096;
+
+#if defined(__GLIBC__)
+// The same rule for every other array (std::vector's): glibc raises its mmap threshold to the size
+// of each mapped block that is freed (up to 32 MB), after which blocks up to that size come from
+// the heap, and a freed one (a particle array outgrown during the fill, a rebuild's temporary)
+// leaves a hole there that stays resident. Set once, the threshold stays at 128 KB. On thesis
+// case A's fill and settle this keeps the whole process at 0.97 KB per particle, where the moving
+// threshold gave 0.98-1.13 from one run to the next.
+[[maybe_unused]] const bool mmap_threshold_pinned = mallopt(M_MMAP_THRESHOLD, static_cast<int>(kThreshold)) == 1;
+#endif
 
 // Only whole 2 MB extents become huge pages. The last, partial one is rounded up to a whole one
 // only when that adds at most 1/16 to the array: rounded up, it would be resident as a whole

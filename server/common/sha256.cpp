@@ -1,8 +1,12 @@
 #include "common/sha256.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <vector>
 
 namespace granary::server {
 
@@ -42,24 +46,64 @@ void compress(std::array<std::uint32_t, 8>& h, const unsigned char* block) {
 
 }  // namespace
 
-std::string sha256_hex(std::string_view data) {
-    std::array<std::uint32_t, 8> h = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-                                      0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
+Sha256::Sha256() : state_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+
+Sha256& Sha256::update(std::string_view data) {
     const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
-    const std::size_t whole = data.size() / 64 * 64;
-    for (std::size_t i = 0; i < whole; i += 64) compress(h, bytes + i);
+    std::size_t n = data.size();
+    length_ += n;
+    if (buffered_ > 0) {  // complete the block a previous update left open
+        const std::size_t take = std::min(n, sizeof buffer_ - buffered_);
+        std::memcpy(buffer_ + buffered_, bytes, take);
+        buffered_ += take, bytes += take, n -= take;
+        if (buffered_ < sizeof buffer_) return *this;
+        compress(state_, buffer_);
+        buffered_ = 0;
+    }
+    for (; n >= 64; bytes += 64, n -= 64) compress(state_, bytes);
+    std::memcpy(buffer_, bytes, n);
+    buffered_ = n;
+    return *this;
+}
+
+std::string Sha256::hex() const {
+    std::array<std::uint32_t, 8> h = state_;
     // The padding: 0x80, zeros, and the length in bits (big-endian), in one block or two.
     unsigned char tail[128] = {};
-    const std::size_t rest = data.size() - whole;
-    if (rest) std::memcpy(tail, bytes + whole, rest);
-    tail[rest] = 0x80;
-    const std::size_t tail_size = rest < 56 ? 64 : 128;
-    const std::uint64_t bits = static_cast<std::uint64_t>(data.size()) * 8;
+    std::memcpy(tail, buffer_, buffered_);
+    tail[buffered_] = 0x80;
+    const std::size_t tail_size = buffered_ < 56 ? 64 : 128;
+    const std::uint64_t bits = length_ * 8;
     for (int i = 0; i < 8; ++i) tail[tail_size - 1 - i] = static_cast<unsigned char>(bits >> (8 * i));
     for (std::size_t i = 0; i < tail_size; i += 64) compress(h, tail + i);
     unsigned char digest[32];
     for (int i = 0; i < 32; ++i) digest[i] = static_cast<unsigned char>(h[i / 4] >> (24 - 8 * (i % 4)));
     return hex_of_bytes(digest, sizeof digest);
+}
+
+std::string sha256_hex(std::string_view data) { return Sha256().update(data).hex(); }
+
+FileDigest sha256_of_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot read " + path);
+    FileDigest d = sha256_of_stream(in);
+    if (in.bad()) throw std::runtime_error("cannot read " + path);
+    return d;
+}
+
+FileDigest sha256_of_stream(std::istream& in) {
+    FileDigest d;
+    Sha256 hash;
+    std::vector<char> chunk(std::size_t{1} << 20);
+    while (in) {
+        in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+        const auto got = static_cast<std::size_t>(in.gcount());
+        hash.update({chunk.data(), got});
+        d.size_bytes += got;
+    }
+    if (in.bad()) throw std::runtime_error("a read failed while hashing");
+    d.sha256 = hash.hex();
+    return d;
 }
 
 std::string hex_of_bytes(const unsigned char* data, std::size_t size) {

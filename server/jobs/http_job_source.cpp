@@ -2,6 +2,12 @@
 
 #include <httplib.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <vector>
+
 #include "silo/result_json.hpp"
 #include "silo/study.hpp"
 #include "jobs/wire.hpp"
@@ -110,14 +116,26 @@ LeaseOutcome HttpJobSource::store_vtk(const std::string& token, const VtkArchive
     return out;
 }
 
-// Like the VTK series: the checkpoint is the body, its hash and size travel in headers.
-LeaseOutcome HttpJobSource::store_checkpoint(const std::string& token, const CheckpointBlob& checkpoint) {
+// Like the VTK series: the checkpoint is the body, its hash and size travel in headers. The body
+// is streamed from the open file in chunks of 1 MiB.
+LeaseOutcome HttpJobSource::store_checkpoint(const std::string& token, const CheckpointUpload& checkpoint) {
     const std::string path = "/api/worker/checkpoint";
     httplib::Headers headers{{"X-Granary-Lease-Token", token},
-                             {"X-Granary-Sha256", checkpoint.sha256},
-                             {"X-Granary-Size-Bytes", std::to_string(checkpoint.size_bytes)}};
+                             {"X-Granary-Sha256", checkpoint.digest.sha256},
+                             {"X-Granary-Size-Bytes", std::to_string(checkpoint.digest.size_bytes)}};
+    auto chunk = std::make_shared<std::vector<char>>(std::size_t{1} << 20);
+    std::istream& in = checkpoint.content;
+    const std::uint64_t size = checkpoint.digest.size_bytes;
+    auto provide = [&in, chunk, size](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+        // httplib asks for the rest from `offset`; give it one chunk at a time, in order.
+        const std::size_t n = std::min<std::size_t>({length, chunk->size(), static_cast<std::size_t>(size - offset)});
+        if (static_cast<std::uint64_t>(in.tellg()) != offset) in.seekg(static_cast<std::streamoff>(offset));
+        in.read(chunk->data(), static_cast<std::streamsize>(n));
+        if (static_cast<std::size_t>(in.gcount()) != n) return false;  // the file got shorter: abandoned
+        return sink.write(chunk->data(), n);
+    };
     std::lock_guard lock(mutex_);
-    auto res = client_->Post(path.c_str(), headers, checkpoint.content, "application/octet-stream");
+    auto res = client_->Post(path.c_str(), headers, static_cast<std::size_t>(size), provide, "application/octet-stream");
     if (!res) throw SourceUnavailable(url_ + path + ": " + httplib::to_string(res.error()));
     if (res->status >= 500) throw SourceUnavailable(url_ + path + ": HTTP " + std::to_string(res->status));
     json body = json::parse(res->body, nullptr, false);
@@ -135,27 +153,63 @@ LeaseOutcome HttpJobSource::store_checkpoint(const std::string& token, const Che
     return out;
 }
 
-LeaseOutcome HttpJobSource::fetch_checkpoint(const std::string& token, std::optional<CheckpointBlob>& checkpoint) {
-    checkpoint.reset();
+// The body goes to the file as it arrives (a 200); an error's body (short) is kept for its reason.
+LeaseOutcome HttpJobSource::fetch_checkpoint(const std::string& token, const std::string& file_path,
+                                             std::uint64_t max_bytes, bool& found) {
+    found = false;
     const std::string path = "/api/worker/checkpoint/fetch";
-    std::lock_guard lock(mutex_);
-    auto res = client_->Post(path.c_str(), json{{"lease_token", token}}.dump(), "application/json");
-    if (!res) throw SourceUnavailable(url_ + path + ": " + httplib::to_string(res.error()));
-    if (res->status >= 500) throw SourceUnavailable(url_ + path + ": HTTP " + std::to_string(res->status));
+    std::ofstream file;
+    std::string error_body;
+    std::uint64_t received = 0;
+    int status = 0;
+    httplib::Request req;
+    req.method = "POST";
+    req.path = path;
+    req.headers = {{"Content-Type", "application/json"}};
+    req.body = json{{"lease_token", token}}.dump();
+    req.response_handler = [&](const httplib::Response& r) {
+        status = r.status;
+        if (status == 200) file.open(file_path, std::ios::binary | std::ios::trunc);
+        return status != 200 || file.good();
+    };
+    req.content_receiver = [&](const char* data, std::size_t n, std::uint64_t, std::uint64_t) {
+        received += n;
+        if (status != 200) {
+            if (error_body.size() < 4096) error_body.append(data, std::min<std::size_t>(n, 4096 - error_body.size()));
+            return true;
+        }
+        if (received > max_bytes) return false;  // more than the claim announced: abandoned
+        file.write(data, static_cast<std::streamsize>(n));
+        return file.good();
+    };
+    httplib::Response res;
+    httplib::Error error = httplib::Error::Success;
+    bool sent;
+    {
+        std::lock_guard lock(mutex_);
+        sent = client_->send(req, res, error);
+    }
+    file.close();
+    if (!sent) {
+        std::error_code ec;
+        std::filesystem::remove(file_path, ec);
+        if (status == 200 && received > max_bytes)
+            throw SourceRefused(url_ + path + ": the checkpoint is longer than the " + std::to_string(max_bytes) +
+                                " bytes its claim announced");
+        if (status == 200 && error == httplib::Error::Canceled) throw std::runtime_error("cannot write " + file_path);
+        throw SourceUnavailable(url_ + path + ": " + httplib::to_string(error));
+    }
+    if (status >= 500) throw SourceUnavailable(url_ + path + ": HTTP " + std::to_string(status));
     LeaseOutcome out;
-    out.held = res->status != 409;
-    if (res->status == 409) {
-        json body = json::parse(res->body, nullptr, false);
+    out.held = status != 409;
+    if (status == 409) {
+        json body = json::parse(error_body, nullptr, false);
         out.reason = body.is_object() && body.contains("error") ? body["error"].value("reason", "lease lost") : "lease lost";
         return out;
     }
-    if (res->status == 404) return out;   // the job has no checkpoint
-    if (res->status != 200) throw SourceRefused(url_ + path + ": HTTP " + std::to_string(res->status));
-    CheckpointBlob blob;
-    blob.sha256 = res->get_header_value("X-Granary-Sha256");
-    blob.size_bytes = res->body.size();
-    blob.content = std::move(res->body);
-    checkpoint = std::move(blob);
+    if (status == 404) return out;   // the job has no checkpoint
+    if (status != 200) throw SourceRefused(url_ + path + ": HTTP " + std::to_string(status));
+    found = true;
     return out;
 }
 

@@ -24,8 +24,9 @@ public:
     LeaseOutcome complete(const std::string& lease_token, const silo::SiloResult& result) override;
     LeaseOutcome store_vtk(const std::string& lease_token, const VtkArchive& archive) override;
     bool keeps_checkpoints() const override { return true; }
-    LeaseOutcome store_checkpoint(const std::string& lease_token, const CheckpointBlob& checkpoint) override;
-    LeaseOutcome fetch_checkpoint(const std::string& lease_token, std::optional<CheckpointBlob>& checkpoint) override;
+    LeaseOutcome store_checkpoint(const std::string& lease_token, const CheckpointUpload& checkpoint) override;
+    LeaseOutcome fetch_checkpoint(const std::string& lease_token, const std::string& path, std::uint64_t max_bytes,
+                                  bool& found) override;
     LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) override;
     LeaseOutcome release(const std::string& lease_token) override;
     std::optional<std::string> mesh(const std::string& sha256) override;

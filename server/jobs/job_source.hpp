@@ -1,10 +1,13 @@
 #pragma once
 // Where a worker gets jobs and reports back: a local database file or a server over HTTP.
 // The worker loop is the same for both.
+#include <cstdint>
+#include <istream>
 #include <optional>
 #include <stdexcept>
 #include <string>
 
+#include "common/sha256.hpp"
 #include "store/queue.hpp"
 #include "silo/silo_result.hpp"
 
@@ -17,6 +20,14 @@ struct SourceUnavailable : std::runtime_error {
 // The source refused the request (bad token, malformed request): retrying will not help.
 struct SourceRefused : std::runtime_error {
     using std::runtime_error::runtime_error;
+};
+
+// A checkpoint as a worker uploads it: read in chunks from a file opened once (the engine may
+// replace the file by a rename meanwhile: this one stays whole), never held in memory whole; a
+// thesis-scale checkpoint is some 60 MB, half as much again as the run it belongs to holds.
+struct CheckpointUpload {
+    std::istream& content;  // at its start
+    FileDigest digest;      // of content
 };
 
 // A claim, or none and how many jobs are still queued (backing off) or running elsewhere:
@@ -43,15 +54,17 @@ public:
     // another machine). A source that does not leaves them in the worker's checkpoint directory.
     virtual bool keeps_checkpoints() const { return false; }
     // Replaces the job's stored checkpoint. SourceRefused when it is refused (too large, bad hash).
-    virtual LeaseOutcome store_checkpoint(const std::string& lease_token, const CheckpointBlob& checkpoint) {
+    virtual LeaseOutcome store_checkpoint(const std::string& lease_token, const CheckpointUpload& checkpoint) {
         (void)lease_token;
         (void)checkpoint;
         return {true, describe() + " keeps no checkpoints", ""};
     }
-    // The job's stored checkpoint, unchecked (the worker checks the hash); nullopt when none.
-    virtual LeaseOutcome fetch_checkpoint(const std::string& lease_token, std::optional<CheckpointBlob>& checkpoint) {
-        (void)lease_token;
-        checkpoint.reset();
+    // Writes the job's stored checkpoint to `path` as it arrives, unchecked (the worker checks the
+    // hash), at most `max_bytes` of it; found = false when there is none.
+    virtual LeaseOutcome fetch_checkpoint(const std::string& lease_token, const std::string& path,
+                                          std::uint64_t max_bytes, bool& found) {
+        (void)lease_token, (void)path, (void)max_bytes;
+        found = false;
         return {true, "", ""};
     }
     virtual LeaseOutcome fail(const std::string& lease_token, const std::string& error, bool deterministic) = 0;

@@ -153,16 +153,18 @@ private:
         if (uploaded_ && *uploaded_ == *written) return true;
         const std::string label = job_label(claim_);
         try {
+            // Opened once: hashed, then sent from the same file (the engine may rename a newer
+            // one in its place meanwhile).
             std::ifstream in(checkpoint_, std::ios::binary);
-            std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-            if (!in.good() && !in.eof()) throw std::runtime_error("cannot read " + checkpoint_);
-            CheckpointBlob blob{std::move(content), "", 0};
-            blob.size_bytes = blob.content.size();
-            blob.sha256 = sha256_hex(blob.content);
+            if (!in) throw std::runtime_error("cannot read " + checkpoint_);
+            const FileDigest digest = sha256_of_stream(in);
+            in.clear();
+            in.seekg(0);
             const auto started = std::chrono::steady_clock::now();
             LeaseOutcome out;
-            if (!worker_.report("checkpoint upload",
-                                [&] { out = worker_.source_.store_checkpoint(claim_.lease_token, blob); }))
+            if (!worker_.report("checkpoint upload", [&] {
+                    out = worker_.source_.store_checkpoint(claim_.lease_token, CheckpointUpload{in, digest});
+                }))
                 return false;
             if (!out.held) {
                 worker_.log(label + ": checkpoint refused, " + out.reason);
@@ -171,7 +173,7 @@ private:
             uploaded_ = written;
             char line[160];
             std::snprintf(line, sizeof line, ": checkpoint uploaded (%llu bytes, %.2f s)",
-                          static_cast<unsigned long long>(blob.size_bytes),
+                          static_cast<unsigned long long>(digest.size_bytes),
                           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
             worker_.log(label + line);
             return true;
@@ -356,33 +358,29 @@ void Worker::fetch_checkpoint(const Claim& claim, const std::string& path) {
     const std::string& expected = claim.checkpoint->sha256;
     {
         std::ifstream in(path, std::ios::binary);
-        if (in) {
-            std::string local((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-            if (sha256_hex(local) == expected) return;
-        }
+        if (in && sha256_of_stream(in).sha256 == expected) return;
     }
+    const std::string tmp = path + ".fetched";
     try {
-        std::optional<CheckpointBlob> blob;
-        LeaseOutcome out = source_.fetch_checkpoint(claim.lease_token, blob);
-        if (!out.held || !blob) {
+        bool found = false;
+        LeaseOutcome out = source_.fetch_checkpoint(claim.lease_token, tmp, claim.checkpoint->size_bytes, found);
+        if (!out.held || !found) {
             log(label + ": the announced checkpoint could not be fetched" + (out.held ? "" : ": " + out.reason));
             return;
         }
-        if (sha256_hex(blob->content) != expected) {
+        const FileDigest fetched = sha256_of_file(tmp);
+        if (fetched.sha256 != expected) {
+            std::error_code ec;
+            fs::remove(tmp, ec);
             log(label + ": the fetched checkpoint does not match its SHA-256 " + expected + "; not used");
             return;
         }
-        const std::string tmp = path + ".fetched";
-        {
-            std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
-            file.write(blob->content.data(), static_cast<std::streamsize>(blob->content.size()));
-            file.flush();
-            if (!file) throw std::runtime_error("cannot write " + tmp);
-        }
         fs::rename(tmp, path);
-        log(label + ": fetched its checkpoint (" + std::to_string(blob->content.size()) + " bytes) from " +
+        log(label + ": fetched its checkpoint (" + std::to_string(fetched.size_bytes) + " bytes) from " +
             source_.describe());
     } catch (const std::exception& e) {
+        std::error_code ec;
+        fs::remove(tmp, ec);
         log(label + ": checkpoint not fetched: " + e.what());
     }
 }

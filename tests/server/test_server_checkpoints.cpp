@@ -7,8 +7,12 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <random>
 
 #include "common/digest.hpp"
+#include "common/sha256.hpp"
+#include "jobs/http_job_source.hpp"
 #include "store/file_system_check.hpp"
 #include "store/result_store.hpp"
 #include "silo/silo_run.hpp"
@@ -102,6 +106,56 @@ TEST(ServerCheckpoints, RouteKeepsTheLatestPerJobChecksLeaseHashAndSizeAndForget
                   ->status,
               200);
     EXPECT_EQ(db_count(db, "SELECT COUNT(*) FROM job_checkpoints"), 0);
+}
+
+// The worker's side of the route: a checkpoint of several 1 MiB chunks goes up from an open file
+// and comes back into a file, byte for byte; a download longer than its claim announced is
+// abandoned and leaves no file; a wrong hash is refused and keeps the stored one.
+TEST(ServerCheckpoints, TheWorkersSourceStreamsACheckpointBothWaysAndRefusesMoreThanAnnounced) {
+    TempDir dir;
+    const std::string db = dir.file("q.db");
+    submit_to_db(db, small_study("ck", 1));
+    server::ApiConfig config = InProcessServer::default_config();
+    config.max_checkpoint_bytes = 8 << 20;
+    InProcessServer srv(db, config);
+    server::HttpJobSource source(srv.url(), InProcessServer::kToken, 20);
+    std::optional<server::Claim> c = source.claim(server::WorkerIdentity{"w1", "node7", "v"}).claim;
+    ASSERT_TRUE(c);
+
+    std::string bytes((std::size_t{5} << 20) / 2 + 777, '\0');
+    std::mt19937 random(5);
+    for (char& b : bytes) b = static_cast<char>(random());
+    const std::string upload_path = dir.file("up.ckpt"), fetched_path = dir.file("down.ckpt");
+    {
+        std::ofstream out(upload_path, std::ios::binary);
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    }
+    std::ifstream in(upload_path, std::ios::binary);
+    const server::FileDigest digest = server::sha256_of_stream(in);
+    ASSERT_EQ(digest.size_bytes, bytes.size());
+    in.clear();
+    in.seekg(0);
+    EXPECT_TRUE(source.store_checkpoint(c->lease_token, server::CheckpointUpload{in, digest}).held);
+    json job = body_json(srv.reader().Get("/api/jobs/" + std::to_string(c->job_id)));
+    EXPECT_EQ(job["checkpoint"]["size_bytes"].get<std::uint64_t>(), bytes.size());
+    EXPECT_EQ(job["checkpoint"]["sha256"], server::sha256_hex(bytes));
+
+    server::FileDigest wrong = digest;
+    wrong.sha256 = server::sha256_hex("other");
+    in.clear();
+    in.seekg(0);
+    EXPECT_THROW(source.store_checkpoint(c->lease_token, server::CheckpointUpload{in, wrong}), server::SourceRefused);
+    job = body_json(srv.reader().Get("/api/jobs/" + std::to_string(c->job_id)));
+    EXPECT_EQ(job["checkpoint"]["sha256"], server::sha256_hex(bytes));
+
+    bool found = false;
+    EXPECT_TRUE(source.fetch_checkpoint(c->lease_token, fetched_path, bytes.size(), found).held);
+    ASSERT_TRUE(found);
+    EXPECT_EQ(server::sha256_of_file(fetched_path).sha256, server::sha256_hex(bytes));
+
+    std::remove(fetched_path.c_str());
+    EXPECT_THROW(source.fetch_checkpoint(c->lease_token, fetched_path, bytes.size() - 1, found), server::SourceRefused);
+    EXPECT_FALSE(std::ifstream(fetched_path).good()) << "a partial download was left behind";
 }
 
 TEST(ServerCheckpoints, ClaimStoresWhereTheAttemptRanAndRefusesValuesOutOfBounds) {

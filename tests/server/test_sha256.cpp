@@ -3,7 +3,10 @@
 
 #include <openssl/evp.h>
 
+#include <cstdio>
+#include <fstream>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "common/sha256.hpp"
@@ -39,5 +42,42 @@ TEST(Sha256, AgreesWithLibcryptoAtEveryLengthUpTo300Bytes) {
         std::string data(n, '\0');
         for (char& c : data) c = static_cast<char>(random());
         EXPECT_EQ(granary::server::sha256_hex(data), openssl_sha256_hex(data)) << n << " bytes";
+    }
+}
+
+// Fed in pieces of every size from 1 to 130 bytes (so that updates start and end anywhere in a
+// block), the digest is the one of the whole.
+TEST(Sha256, GivesTheSameDigestFedInPiecesOfAnySize) {
+    std::mt19937 random(11);
+    std::string data(1000, '\0');
+    for (char& c : data) c = static_cast<char>(random());
+    const std::string whole = granary::server::sha256_hex(data);
+    for (std::size_t piece = 1; piece <= 130; ++piece) {
+        granary::server::Sha256 hash;
+        for (std::size_t at = 0; at < data.size(); at += piece) hash.update(std::string_view(data).substr(at, piece));
+        EXPECT_EQ(hash.hex(), whole) << "pieces of " << piece << " bytes";
+    }
+}
+
+// A file larger than the 1 MiB chunks it is read in: its digest and size, and a clear error for
+// a file that is not there.
+TEST(Sha256, HashesAFileInChunksAndNamesAFileItCannotRead) {
+    const std::string path = testing::TempDir() + "sha256_of_file.bin";
+    std::string data((std::size_t{1} << 20) * 2 + 12345, '\0');
+    std::mt19937 random(3);
+    for (char& c : data) c = static_cast<char>(random());
+    {
+        std::ofstream out(path, std::ios::binary);
+        out.write(data.data(), static_cast<std::streamsize>(data.size()));
+    }
+    const granary::server::FileDigest d = granary::server::sha256_of_file(path);
+    EXPECT_EQ(d.sha256, openssl_sha256_hex(data));
+    EXPECT_EQ(d.size_bytes, data.size());
+    std::remove(path.c_str());
+    try {
+        granary::server::sha256_of_file(path);
+        FAIL() << "a missing file was hashed";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     }
 }
