@@ -68,10 +68,12 @@ target_link_libraries(granary_server PUBLIC granary_mesh_files granary_diagnosis
                                             Threads::Threads ${GRANARY_HTTPLIB} OpenSSL::Crypto
                                             granary_command_line)
 
-# PNG renderings of the plots (svg_png.cpp): librsvg and cairo, through pkg-config.
+# PNG renderings of the plots (svg_png.cpp): librsvg and cairo, through pkg-config for their
+# headers; the library itself is loaded at the first rendering (dlopen), not linked.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBRSVG REQUIRED IMPORTED_TARGET librsvg-2.0)
-target_link_libraries(granary_server PRIVATE PkgConfig::LIBRSVG)
+target_include_directories(granary_server PRIVATE ${LIBRSVG_INCLUDE_DIRS})
+target_link_libraries(granary_server PRIVATE ${CMAKE_DL_LIBS})
 
 add_executable(granary-server server_main.cpp)
 target_link_libraries(granary-server PRIVATE granary_server)

@@ -23,9 +23,8 @@ constexpr std::size_t kPage = 4096;
 // The same rule for every other array (std::vector's): glibc raises its mmap threshold to the size
 // of each mapped block that is freed (up to 32 MB), after which blocks up to that size come from
 // the heap, and a freed one (a particle array outgrown during the fill, a rebuild's temporary)
-// leaves a hole there that stays resident. Set once, the threshold stays at 128 KB. On thesis
-// case A's fill and settle this keeps the whole process at 0.97 KB per particle, where the moving
-// threshold gave 0.98-1.13 from one run to the next.
+// leaves a hole there that stays resident, more or less from one run to the next (the order of
+// the threads' frees decides). Set once, the threshold stays at 128 KB.
 [[maybe_unused]] const bool mmap_threshold_pinned = mallopt(M_MMAP_THRESHOLD, static_cast<int>(kThreshold)) == 1;
 #endif
 

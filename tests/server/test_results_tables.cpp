@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <sstream>
 
@@ -351,6 +352,21 @@ TEST_F(ResultTables, AFinishedStudyNeverSaysNoResultsYet) {
     const std::string flow = report(jammed).plot(store_, "flowrate", "svg");
     EXPECT_EQ(flow.find("no results yet"), std::string::npos) << flow;
     EXPECT_NE(flow.find("every run jammed or failed"), std::string::npos) << flow;
+}
+
+// librsvg and its tree of libraries (about 11 MB resident) are loaded at the first rendering:
+// the programs that run jobs do not depend on them.
+TEST(PngRendering, NoProgramLinksLibrsvgItLoadsItWhenItRenders) {
+    for (const std::string& program : {testing::client_binary(), testing::worker_binary(), testing::server_binary()}) {
+        FILE* pipe = popen(("ldd '" + program + "' 2>&1").c_str(), "r");
+        ASSERT_TRUE(pipe);
+        std::string listed;
+        char line[512];
+        while (fgets(line, sizeof line, pipe)) listed += line;
+        ASSERT_EQ(pclose(pipe), 0) << listed;
+        EXPECT_NE(listed.find("libstdc++"), std::string::npos) << listed;  // ldd did list its libraries
+        EXPECT_EQ(listed.find("librsvg"), std::string::npos) << program << " links librsvg:\n" << listed;
+    }
 }
 
 TEST_F(ResultTables, PlotsComeAsPngAndTheFormatIsChecked) {
