@@ -26,6 +26,11 @@ constexpr std::size_t kPage = 4096;
 // leaves a hole there that stays resident, more or less from one run to the next (the order of
 // the threads' frees decides). Set once, the threshold stays at 128 KB.
 [[maybe_unused]] const bool mmap_threshold_pinned = mallopt(M_MMAP_THRESHOLD, static_cast<int>(kThreshold)) == 1;
+// And one heap for all threads: glibc gives each thread that allocates an arena of its own, whose
+// touched pages and free chunks stay resident, some 170 KB a thread (DR 3 flowing bed, 16 threads:
+// 37.3 MB against 34.8 MB in one arena). The threads allocate only at rebuilds (their share of the
+// pair lists), so sharing the heap's lock costs nothing measurable.
+[[maybe_unused]] const bool one_arena = mallopt(M_ARENA_MAX, 1) == 1;
 #endif
 
 // Only whole 2 MB extents become huge pages. The last, partial one is rounded up to a whole one
