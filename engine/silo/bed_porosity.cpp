@@ -36,9 +36,14 @@ public:
             lo = lo.cwiseMin(p.position[i]);
             hi = hi.cwiseMax(p.position[i]);
         }
+        // Cells of at least one diameter, coarser where a stray grain spreads the box: at most
+        // 8 cells a sphere, so the grid's size is bounded by the particle count.
         cell_ = 2.0 * r_max;
         origin_ = lo;
-        for (int d = 0; d < 3; ++d) n_[d] = static_cast<std::int64_t>((hi[d] - lo[d]) / cell_) + 1;
+        const double max_cells = 8.0 * static_cast<double>(p.size()) + 64.0;
+        const dem::Vec3 extent = hi - lo;
+        while ((extent.x() / cell_ + 1) * (extent.y() / cell_ + 1) * (extent.z() / cell_ + 1) > max_cells) cell_ *= 1.25;
+        for (int d = 0; d < 3; ++d) n_[d] = static_cast<std::int64_t>(extent[d] / cell_) + 1;
         start_.assign(static_cast<std::size_t>(n_[0] * n_[1] * n_[2]) + 1, 0);
         std::vector<std::int64_t> cell_of(p.size());
         for (std::size_t i = 0; i < p.size(); ++i) {

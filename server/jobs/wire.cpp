@@ -74,6 +74,13 @@ Claim claim_from_json(const json& j) {
     c.lease_s = r.number("lease_s");
     c.case_json = r.object("case");
     c.checkpoint_name = r.string("checkpoint_name", 255);
+    // A file name in the worker's checkpoint folder, never a path: the worker writes and reads it.
+    const bool plain_name = !c.checkpoint_name.empty() && c.checkpoint_name.front() != '.' &&
+                            c.checkpoint_name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                                "0123456789._-") == std::string::npos;
+    if (!plain_name)
+        throw bad_request(r.where("checkpoint_name"), "must be a plain file name (letters, digits, '.', '_', '-'; not "
+                                                      "starting with '.')");
     if (r.present("checkpoint")) {
         FieldReader k(r.object("checkpoint"), "/checkpoint");
         CheckpointInfo info;

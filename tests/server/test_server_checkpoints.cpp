@@ -12,7 +12,9 @@
 
 #include "common/digest.hpp"
 #include "common/sha256.hpp"
+#include "common/errors.hpp"
 #include "jobs/http_job_source.hpp"
+#include "jobs/wire.hpp"
 #include "store/file_system_check.hpp"
 #include "store/result_store.hpp"
 #include "silo/silo_run.hpp"
@@ -156,6 +158,24 @@ TEST(ServerCheckpoints, TheWorkersSourceStreamsACheckpointBothWaysAndRefusesMore
     std::remove(fetched_path.c_str());
     EXPECT_THROW(source.fetch_checkpoint(c->lease_token, fetched_path, bytes.size() - 1, found), server::SourceRefused);
     EXPECT_FALSE(std::ifstream(fetched_path).good()) << "a partial download was left behind";
+}
+
+// A claim names the worker's checkpoint file; one from a hostile server that names a path
+// (outside the checkpoint folder) is refused, naming the field.
+TEST(ServerCheckpoints, AClaimWhoseCheckpointNameIsAPathIsRefused) {
+    json claim_json{{"job_id", 1},        {"study_id", 1},        {"attempt_id", 1},
+                    {"attempt", 1},       {"lease_token", "t"},   {"lease_s", 30.0},
+                    {"case", json::object()}, {"checkpoint_name", "abc-job1.ckpt"}, {"checkpoint", nullptr}};
+    EXPECT_EQ(server::wire::claim_from_json(claim_json).checkpoint_name, "abc-job1.ckpt");
+    for (const char* name : {"../../etc/cron.d/x", "/etc/passwd", "..", ".hidden", "a/b.ckpt", "", "a\\b"}) {
+        claim_json["checkpoint_name"] = name;
+        try {
+            server::wire::claim_from_json(claim_json);
+            ADD_FAILURE() << "accepted checkpoint_name " << name;
+        } catch (const server::ServiceError& e) {
+            EXPECT_NE(e.field.find("checkpoint_name"), std::string::npos) << e.field;
+        }
+    }
 }
 
 TEST(ServerCheckpoints, ClaimStoresWhereTheAttemptRanAndRefusesValuesOutOfBounds) {
