@@ -18,7 +18,7 @@ set(GRANARY_unit_SUITES
     StlReader ThreadGovernor VtkWriter YieldingBarrier
     # the study format and the diagnosis's decisions on a synthetic engine
     BadStudy StudyCost StudyFiles StudyMatrix StudyPayload StudyValidation TimeStepCheck CandidateEffects CompareWithMeasured
-    LocalRunCache ScaleTransfer
+    LocalRunCache ScaleTransfer BedPorosity
     DiagnosisLogic DiagnosisFigures DiagnosisStages
     DiagnosisSequential DiagnosisPower
     # test_server's tests of one piece without a database or a socket
