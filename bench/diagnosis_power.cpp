@@ -11,7 +11,9 @@
 // configuration (options and measured runs) is skipped.
 //
 // --fill-factor F runs the experiments in the twin silo grown to F times its fill (bin and fill
-// region x F^(1/3), the outlet kept, the time limits x F): F = 6 is about 4 000-6 600 particles.
+// region x F^(1/3), the outlet kept, the time limits x F): F = 8 is about 5 600-8 800 particles.
+// Each record has the measured runs' particle counts. The hidden effects and the grown twin
+// are bench/hidden_effects.hpp's; bench/effect_size measures how large each effect is.
 //
 // usage: diagnosis_power [--experiments K] [--hidden baseline,hopper_roughness,a+b,...] [--jobs J]
 //                        [--fill-factor F]
@@ -29,11 +31,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../tests/diagnosis/test_diagnosis_support.hpp"
 #include "command_line.hpp"
 #include "diagnosis/diagnosis.hpp"
 #include "diagnosis/options.hpp"
 #include "diagnosis_power_tally.hpp"
+#include "hidden_effects.hpp"
 #include "silo/local_runner.hpp"
 
 using namespace granary::silo;
@@ -41,50 +43,6 @@ using namespace granary::diagnosis;
 using nlohmann::json;
 
 namespace {
-
-// The hidden effects, set on the case fields directly (not through the candidate code), at the
-// twin tests' values where they have one.
-const std::map<std::string, std::function<void(SiloCase&)>>& hidden_effects() {
-    static const std::map<std::string, std::function<void(SiloCase&)>> effects = {
-        {granary::bench::kNothingHidden, [](SiloCase&) {}},
-        {"hopper_roughness",   // hopper sliding friction 0.85 (baseline 0.4), rolling friction x 1.8
-         [](SiloCase& c) {
-             c.contact.coarse_hopper.sliding_friction = c.contact.fines_hopper.sliding_friction = 0.85;
-             c.contact.coarse_hopper.rolling_friction *= 1.8;
-             c.contact.fines_hopper.rolling_friction *= 1.8;
-         }},
-        {"lab_filling",   // one pour through a region of 0.2 x the bin radius on the axis
-         [](SiloCase& c) {
-             c.filling.protocol = FillingProtocol::batches;
-             c.filling.region_radius_m = 0.2 * 0.5 * c.geometry.bin_diameter_m;
-         }},
-        {"size_spread",   // diameters uniform within +-15 % of each species' nominal one
-         [](SiloCase& c) {
-             for (SpeciesSpec& s : c.species) {
-                 s.distribution = SizeDistribution::uniform_diameter;
-                 s.diameter_min_m = 0.85 * s.diameter_m;
-                 s.diameter_max_m = 1.15 * s.diameter_m;
-             }
-         }},
-        {"pair_rolling",   // fines-coarse rolling friction coefficient 1.5
-         [](SiloCase& c) { c.contact.coarse_fines.rolling_friction = 1.5; }},
-    };
-    return effects;
-}
-
-// A hidden name: one of hidden_effects(), or "a+b" of two of them, both switched on; nullopt
-// when a name is unknown.
-std::optional<std::function<void(SiloCase&)>> hidden_effect(const std::string& name) {
-    std::vector<std::function<void(SiloCase&)>> parts;
-    for (const std::string& e : granary::bench::hidden_effects_of(name)) {
-        const auto it = hidden_effects().find(e);
-        if (it == hidden_effects().end() || (e == granary::bench::kNothingHidden && name != e)) return std::nullopt;
-        parts.push_back(it->second);
-    }
-    return [parts](SiloCase& c) {
-        for (const auto& f : parts) f(c);
-    };
-}
 
 std::vector<json> read_records(const std::string& path) {
     std::vector<json> out;
@@ -102,23 +60,6 @@ std::vector<json> read_records(const std::string& path) {
     return out;
 }
 
-// The twin mixtures grown to `factor` times their fill (see the header comment).
-std::vector<SiloCase> experiment_cases(double factor) {
-    std::vector<SiloCase> cases = granary::diagnosis::test::twin_cases();
-    const double f = std::cbrt(factor);
-    for (SiloCase& c : cases) {
-        c.fill_mass_kg *= factor;
-        c.geometry.bin_diameter_m *= f;
-        c.geometry.bin_height_m *= f;
-        c.filling.region_radius_m *= f;
-        c.filling.region_z_min_m *= f;
-        c.filling.region_z_max_m *= f;
-        c.run.max_fill_time_s *= factor;
-        c.run.max_discharge_time_s *= factor;
-    }
-    return cases;
-}
-
 // Experiment k: the measured runs with seed 10001 + 100 k, the model's replicates with
 // 1 + 100 k + r: no two experiments (and no measured and model run) share a seed.
 std::uint64_t measured_seed(int k) { return 10001 + 100 * static_cast<std::uint64_t>(k); }
@@ -128,14 +69,17 @@ json run_experiment(const std::string& hidden, int k, double fill_factor, const 
                     const std::string& config, const BatchRunner& runner) {
     using granary::diagnosis::test::seconds_since;
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<SiloCase> cases = experiment_cases(fill_factor);
+    const std::vector<SiloCase> cases = granary::bench::twin_cases_grown(fill_factor);
     std::vector<SiloCase> truth;
     for (SiloCase c : cases) {
-        (*hidden_effect(hidden))(c);
+        (*granary::bench::hidden_effect(hidden))(c);
         c.run.seed = measured_seed(k);
         truth.push_back(c);
     }
-    const granary::analysis::MeasuredDataset measured = granary::diagnosis::test::measured_from_runs(cases, runner(truth));
+    const std::vector<SiloResult> truth_runs = runner(truth);
+    const granary::analysis::MeasuredDataset measured = granary::diagnosis::test::measured_from_runs(cases, truth_runs);
+    json particles = json::object();   // of each measured run, by mixture
+    for (const SiloResult& t : truth_runs) particles[t.case_name] = t.particle_count;
     const double measured_seconds = seconds_since(t0);
     DiagnosisOptions options = base_options;
     options.seed = model_seed(k);
@@ -158,6 +102,7 @@ json run_experiment(const std::string& hidden, int k, double fill_factor, const 
             {"runs", r.runs},
             {"wall_seconds", r.wall_seconds},
             {"measured_seconds", measured_seconds},
+            {"measured_particles", particles},
             {"best_vs_second_z", report["best_vs_second_z"]},
             {"decisions", report["decisions"]},
             {"sequential_stop", r.sequential_stop},
@@ -189,13 +134,10 @@ int main(int argc, char** argv) {
 
     const std::vector<std::string> hidden = granary::cli::split_list(hidden_list, ',');
     for (const std::string& h : hidden)
-        if (!hidden_effect(h)) {
-            std::string known;
-            for (const auto& [name, f] : hidden_effects()) known += (known.empty() ? "" : ", ") + name;
-            return granary::cli::report_usage_error(granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + known +
-                                                                             ", or two of them as a+b"),
-                                                    "diagnosis_power");
-        }
+        if (!granary::bench::hidden_effect(h))
+            return granary::cli::report_usage_error(
+                granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + granary::bench::known_hidden_effects()),
+                "diagnosis_power");
     DiagnosisOptions options;
     try {
         options = options_from_json(json::parse(options_text));
@@ -209,8 +151,7 @@ int main(int argc, char** argv) {
     // them (seed aside: each experiment sets its own) and the measured data's make-up.
     json config_json = options_to_json(options);
     config_json.erase("seed");
-    const std::string scale = fill_factor == 1.0 ? "twin scale" : "twin silo x " + json(fill_factor).dump() + " fill";
-    const std::string config = scale + ", 1 measured run per mixture; options " + config_json.dump();
+    const std::string config = granary::bench::scale_name(fill_factor) + ", 1 measured run per mixture; options " + config_json.dump();
 
     std::vector<json> records = read_records(out_path);
     if (!tally_only) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <string>
 
 #include "diagnosis/fit.hpp"
 #include "diagnosis/held_out.hpp"
@@ -100,6 +101,13 @@ Baseline run_baseline(const CaseSplit& split, const MeasuredDataset& measured, c
     return b;
 }
 
+// The baseline agrees with the measured data: the candidates are left unfitted, and say so.
+void leave_unfitted(std::vector<CandidateState>& states, std::size_t baseline_replicates) {
+    for (CandidateState& s : states)
+        s.res.note = "not fitted: the baseline agrees with the measured data within noise at " +
+                     std::to_string(baseline_replicates) + " replicates";
+}
+
 }  // namespace
 
 DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases, const MeasuredDataset& measured,
@@ -118,11 +126,18 @@ DiagnosisReport diagnose(const std::vector<SiloCase>& baseline_cases, const Meas
 
     StageRunner stages{opt, runner, progress, 0, 0, 0.0, {}};
     stages.runs_planned = planned_runs(states, split, opt);
+    const int fit_runs = stages.runs_planned - static_cast<int>(split.matched.size()) * opt.baseline_replicates;
     Baseline baseline = run_baseline(split, measured, opt, stages, report);
-    fit_candidates(states, split, measured, baseline, opt, stages);
-    run_held_out(states, split, baseline, opt, stages);
-    conclude_from(states, unavailable, score_held_out(states, split, measured, baseline, opt), opt, report);
-    const SequentialContext context{split, measured, opt, stages, baseline, states, unavailable};
+    RunsAdded runs_added;
+    const SequentialContext context{split, measured, opt, stages, baseline, states, unavailable, runs_added};
+    if (settle_baseline(context, fit_runs, report)) {
+        leave_unfitted(states, baseline.runs.size());
+        conclude_from(states, unavailable, {}, opt, report);
+    } else {
+        fit_candidates(states, split, measured, baseline, opt, stages);
+        run_held_out(states, split, baseline, opt, stages);
+        conclude_from(states, unavailable, score_held_out(states, split, measured, baseline, opt), opt, report);
+    }
     add_replicates_where_close(context, report);
     try_two_causes(context, report);
 

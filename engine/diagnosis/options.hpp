@@ -54,6 +54,13 @@ struct DiagnosisOptions {
     // fixed stages' included) stay within run_budget; the fixed stages are never cut.
     int run_budget = 40;
     double decision_margin = 1.5;
+    // A baseline within noise is taken for agreement only from this many replicates on: with
+    // fewer, the uncertainty of the spread itself hides real discrepancies (bench/effect_size at
+    // the twin scale: a rough hopper is significant in 2 of 16 draws against 2 baseline
+    // replicates, in 16 of 16 against 6; nothing hidden, in none at any count). So the baseline
+    // gets its replicates before any candidate is fitted, and a baseline clearly within noise at
+    // this count ends the diagnosis there: no run is spent on the candidates.
+    int agreement_replicates = 6;
     // Two causes at once (two_causes.hpp): the two best candidates that beat noise tried together.
     bool two_causes = true;
     // Below 1: diagnose_across_scales (scale_transfer.hpp) fits on the cases shrunk to this

@@ -61,9 +61,9 @@ struct Replicator {
         return 2 * static_cast<int>(n_train() + n_held()) + baseline_runs_for(most + 1);
     }
 
-    void baseline_replicate(const std::string& why) {
+    void baseline_replicate(const std::string& why, const std::string& stage = "replicates") {
         const int r = static_cast<int>(ctx.baseline.runs.size());
-        ctx.baseline.runs.push_back(ctx.stages.run(as_replicate(ctx.split.matched, r, ctx.opt.seed), "replicates",
+        ctx.baseline.runs.push_back(ctx.stages.run(as_replicate(ctx.split.matched, r, ctx.opt.seed), stage,
                                                    "baseline replicate " + std::to_string(r + 1) + " (" + why + ")"));
     }
     void pair_baseline(std::size_t replicates, const std::string& why) {
@@ -114,19 +114,25 @@ void conclude_from(const std::vector<CandidateState>& states, const std::vector<
     conclude(report, std::move(evaluated), all_points, opt);
 }
 
-std::vector<Decision> current_decisions(const DiagnosisReport& report, const std::vector<CandidateState>& states,
-                                        const CaseSplit& split, const Baseline& baseline, const DiagnosisOptions& opt) {
-    std::vector<Decision> out;
+Decision baseline_decision(const DiagnosisReport& report, const CaseSplit& split, const Baseline& baseline,
+                           const DiagnosisOptions& opt) {
     const ModelComparison& b = report.baseline;
     Decision base;
     base.name = "baseline_discrepancy";
     base.subject = "baseline";
     base.threshold = opt.compare.discrepancy_z;
-    // The chi^2 excess over its mean, in units that put the threshold at discrepancy_z.
     const double n = b.effective_points;
     base.z = b.chi_square_threshold > n ? opt.compare.discrepancy_z * (b.chi_square - n) / (b.chi_square_threshold - n) : kNaN;
     base.replicates = static_cast<int>(baseline.runs.size());
     base.runs_per_replicate = static_cast<int>(split.matched.size());
+    return base;
+}
+
+std::vector<Decision> current_decisions(const DiagnosisReport& report, const std::vector<CandidateState>& states,
+                                        const CaseSplit& split, const Baseline& baseline, const DiagnosisOptions& opt) {
+    std::vector<Decision> out;
+    const ModelComparison& b = report.baseline;
+    const Decision base = baseline_decision(report, split, baseline, opt);
     out.push_back(base);
     // The candidates matter once the baseline is off, or may be.
     if (!b.discrepancy_significant && !is_marginal(base, opt.decision_margin)) return out;
@@ -167,10 +173,32 @@ int runs_to_clear(const Decision& d, double margin) {
     return static_cast<int>(std::ceil(needed - d.replicates - 1e-9)) * d.runs_per_replicate;
 }
 
+bool settle_baseline(const SequentialContext& ctx, int reserved_runs, DiagnosisReport& report) {
+    const DiagnosisOptions& opt = ctx.opt;
+    Replicator rep{ctx};
+    for (;;) {
+        const Decision d = baseline_decision(report, ctx.split, ctx.baseline, opt);
+        if (report.baseline.discrepancy_significant) return false;   // off already: the candidates decide
+        const bool marginal = is_marginal(d, opt.decision_margin);
+        const bool too_few = d.replicates < opt.agreement_replicates;
+        if (!too_few && !marginal) return true;
+        const int cost = d.runs_per_replicate;
+        if (!too_few && ctx.stages.runs_done + cost + reserved_runs > opt.run_budget) return false;
+        ctx.stages.runs_planned += cost;
+        const std::string why = too_few ? "within noise at " + std::to_string(d.replicates) + " of the " +
+                                              std::to_string(opt.agreement_replicates) + " replicates agreement needs"
+                                        : d.name + " z " + fixed(d.z, 2) + ", threshold " + fixed(d.threshold, 2);
+        const int before = ctx.stages.runs_done;
+        rep.baseline_replicate(why, "baseline");
+        ctx.runs_added[{d.name, d.subject}] += ctx.stages.runs_done - before;
+        score_baseline(ctx.baseline, ctx.split, ctx.measured, opt, report);
+    }
+}
+
 void add_replicates_where_close(const SequentialContext& ctx, DiagnosisReport& report) {
     const DiagnosisOptions& opt = ctx.opt;
     const int fixed_runs = ctx.stages.runs_done;
-    std::map<std::pair<std::string, std::string>, int> added;   // runs spent per decision and subject
+    RunsAdded& added = ctx.runs_added;
     Replicator rep{ctx};
     std::vector<Decision> decisions;
     for (;;) {

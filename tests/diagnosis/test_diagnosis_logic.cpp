@@ -669,26 +669,35 @@ TEST(DiagnosisSequential, AWeakEffectGetsBaselineReplicatesAndTheReportNamesWhat
     // A hopper barely rougher than the baseline's: in most draws of the measured data (19 of 20
     // seeds measured) the baseline's discrepancy is within the margin of its threshold after the
     // fixed stages, so baseline replicates are added until it is clear or the budget is spent.
+    // Agreement at 2 replicates, so that the baseline comes to the fixed stages unsettled.
     const std::vector<SiloCase> truth = with_rough_hopper(0.75, 1.0);
+    DiagnosisOptions tight = lean_options(1), roomy = lean_options(40);
+    tight.agreement_replicates = roomy.agreement_replicates = 2;
     int marginal_draws = 0, baseline_replicated = 0;
     for (std::uint64_t seed = 900; seed < 910; ++seed) {
-        const DiagnosisReport fixed_only = diagnose_synthetic(truth, lean_options(1), seed);
+        const DiagnosisReport fixed_only = diagnose_synthetic(truth, tight, seed);
         const Decision* before = decision(fixed_only, "baseline_discrepancy");
         ASSERT_NE(before, nullptr);
         if (!before->marginal) continue;
         ++marginal_draws;
         EXPECT_EQ(fixed_only.sequential_stop, "the fixed stages left too little of the run budget");
 
-        const DiagnosisReport r = diagnose_synthetic(truth, lean_options(40), seed);
+        const DiagnosisReport r = diagnose_synthetic(truth, roomy, seed);
         EXPECT_TRUE(r.sequential_stop == "the run budget is spent" || r.sequential_stop == "every decision is clear")
             << to_text(r);
         EXPECT_LE(r.runs, 40);
         EXPECT_GT(r.runs, fixed_only.runs);
         // The replicates go to the decision closest to its threshold: the baseline's, unless
         // another came closer.
-        int added = 0;
+        // (A baseline replicate added before the fit can change how many refinements the fit
+        // makes, so the added runs are counted from r's own stages.)
+        int added = 0, beyond_fixed = 0;
         for (const Decision& d : r.decisions) added += d.runs_added;
-        EXPECT_EQ(added, r.runs - fixed_only.runs) << "seed " << seed;
+        for (const StageSpend& st : r.stages)
+            beyond_fixed += st.stage == "replicates" || st.stage == "two_causes" ? st.runs
+                            : st.stage == "baseline"                           ? st.runs - 2 * roomy.baseline_replicates
+                                                                               : 0;
+        EXPECT_EQ(added, beyond_fixed) << "seed " << seed;
         const Decision* after = decision(r, "baseline_discrepancy");
         ASSERT_NE(after, nullptr);
         baseline_replicated += after->runs_added > 0;
@@ -701,6 +710,51 @@ TEST(DiagnosisSequential, AWeakEffectGetsBaselineReplicatesAndTheReportNamesWhat
     }
     EXPECT_GE(marginal_draws, 7) << "of 10 draws";
     EXPECT_GE(baseline_replicated, marginal_draws / 2) << "the baseline's decision got replicates in most marginal draws";
+}
+
+TEST(DiagnosisSequential, ABaselineWithinNoiseIsSettledBeforeAnyCandidateIsFitted) {
+    const DiagnosisOptions o;
+    for (std::uint64_t seed : {900u, 901u, 902u, 903u, 904u}) {
+        const DiagnosisReport r = diagnose_synthetic(two_cases(), o, seed);
+        ASSERT_EQ(r.verdict, Verdict::no_significant_discrepancy) << "seed " << seed << "\n" << to_text(r);
+        ASSERT_EQ(r.stages.size(), 1u) << to_text(r);
+        EXPECT_EQ(r.stages.front().stage, "baseline");
+        const Decision* d = decision(r, "baseline_discrepancy");
+        ASSERT_NE(d, nullptr);
+        EXPECT_GE(d->replicates, o.agreement_replicates);
+        EXPECT_FALSE(d->marginal);
+        EXPECT_EQ(r.runs, 2 * d->replicates) << "one run per mixture and replicate, nothing else";
+        EXPECT_EQ(d->runs_added, r.runs - 2 * o.baseline_replicates);
+        for (const CandidateResult& c : r.candidates) {
+            EXPECT_FALSE(c.evaluated) << c.name;
+            EXPECT_NE(c.note.find("not fitted"), std::string::npos) << c.note;
+        }
+    }
+}
+
+TEST(DiagnosisSequential, AgreementReplicatesFindDiscrepanciesThatTwoReplicatesHide) {
+    // Over 100 draws of the measured data (one run per mixture): a hopper a little rougher than
+    // the baseline's, and the baseline itself. Against 2 baseline replicates the spread's own
+    // uncertainty hides much of the discrepancy; against agreement_replicates (6) more of it is
+    // found, with no false alarm. (Draws from seeds 1000, 2000 and 3000 on: 23 -> 47, 37 -> 55,
+    // 33 -> 43 found; no false alarm in any.)
+    const std::vector<SiloCase> rough = with_rough_hopper(0.6, 1.0);
+    DiagnosisOptions two, six;
+    two.agreement_replicates = 2;
+    two.two_causes = six.two_causes = false;
+    int found_two = 0, found_six = 0, false_two = 0, false_six = 0;
+    const int draws = 100;
+    for (std::uint64_t seed = 1000; seed < 1000 + draws; ++seed) {
+        found_two += diagnose_synthetic(rough, two, seed).baseline.discrepancy_significant;
+        found_six += diagnose_synthetic(rough, six, seed).baseline.discrepancy_significant;
+        false_two += diagnose_synthetic(two_cases(), two, seed).baseline.discrepancy_significant;
+        false_six += diagnose_synthetic(two_cases(), six, seed).baseline.discrepancy_significant;
+    }
+    std::printf("baseline significant, of %d draws: rough hopper %d (2 replicates) -> %d (6); nothing hidden %d -> %d\n",
+                draws, found_two, found_six, false_two, false_six);
+    EXPECT_GE(found_six, found_two + 5);
+    EXPECT_GE(found_six, 30);
+    EXPECT_LE(false_six, 3);
 }
 
 // ---------------------------------------------------------------- bench/diagnosis_power's tally

@@ -25,6 +25,7 @@ json non_default_options() {
             {"jam_reruns", 1},
             {"run_budget", 25},
             {"decision_margin", 0.5},
+            {"agreement_replicates", 4},
             {"two_causes", false},
             {"fit_scale", 0.25},
             {"confirm_replicates", 3},

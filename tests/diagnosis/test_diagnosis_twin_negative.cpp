@@ -1,5 +1,6 @@
 // Negative control: "measured" data from the baseline model itself (other seeds). The diagnosis
-// must answer "no significant discrepancy" and name no cause, although it fits every candidate.
+// must answer "no significant discrepancy" and name no cause, and, the baseline agreeing at its
+// agreement replicates, spend no run on the candidates.
 #include <gtest/gtest.h>
 
 #include "test_diagnosis_support.hpp"
@@ -14,6 +15,11 @@ TEST(DiagnosisTwin, BaselineDataGiveNoSignificantDiscrepancy) {
     EXPECT_EQ(r.verdict, Verdict::no_significant_discrepancy);
     EXPECT_TRUE(r.causes.empty());
     EXPECT_FALSE(r.baseline.discrepancy_significant);
-    for (const CandidateResult& c : r.candidates) EXPECT_FALSE(c.explains) << c.name;
-    EXPECT_GT(r.runs, 20) << "the candidates were fitted and scored, not skipped";
+    for (const CandidateResult& c : r.candidates) {
+        EXPECT_FALSE(c.explains) << c.name;
+        EXPECT_FALSE(c.evaluated) << c.name;
+    }
+    ASSERT_FALSE(r.decisions.empty());
+    EXPECT_GE(r.decisions.front().replicates, DiagnosisOptions{}.agreement_replicates);
+    EXPECT_EQ(r.runs, 2 * r.decisions.front().replicates) << "baseline runs only, one per mixture and replicate";
 }

@@ -244,10 +244,11 @@ TEST_F(DiagnosisApiTest, ADiagnosisRunsItsCasesThroughTheQueueAndStoresItsReport
     json d = diagnosis(1);
     EXPECT_EQ(d["progress"]["stage"], "done");
     EXPECT_EQ(d["progress"]["fraction"], 1.0);
-    // Every run was a job of the queue, run once, with its result stored (8 baseline runs, then
-    // the candidate's probes; held-out runs only when a probe beats the baseline).
+    // Every run was a job of the queue, run once, with its result stored (8 baseline runs, then,
+    // unless the baseline agrees, the candidate's probes; held-out runs only when a probe beats
+    // the baseline).
     const int runs = d["report"]["runs"].get<int>();
-    EXPECT_GE(runs, 10);
+    EXPECT_GE(runs, 8);
     EXPECT_EQ(d["progress"]["runs_done"], runs);
     EXPECT_TRUE(d["verdict"].is_string());
     EXPECT_EQ(d["report"]["verdict"], d["verdict"]);

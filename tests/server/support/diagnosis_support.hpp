@@ -29,12 +29,13 @@ inline std::string small_measured_csv() {
     return out;
 }
 
-// The cheapest diagnosis that still fits and scores one candidate: 4 cases x 2 baseline
-// replicates, then one probe on the 2 training cases (and 2 held-out runs if it beats the
-// baseline): 10 or 12 runs.
+// The cheapest diagnosis: 4 cases x 2 baseline replicates (agreement at those 2), then, unless
+// the baseline agrees, one probe of one candidate on the 2 training cases (and 2 held-out runs
+// if it beats the baseline): 8, 10 or 12 runs, more where the baseline is marginal.
 inline nlohmann::json quick_diagnosis_options() {
     return {{"candidates", {"pair_rolling"}},
             {"baseline_replicates", 2},
+            {"agreement_replicates", 2},
             {"fit_replicates", 1},
             {"probes_per_parameter", 1},
             {"refine_steps", 0}};

@@ -1,0 +1,92 @@
+#pragma once
+// The effects bench/diagnosis_power and bench/effect_size hide in twin "measured" data, set on
+// the case fields directly (not through the candidate code), at the twin tests' values where
+// they have one; and the twin mixtures those benches run, grown to a larger fill.
+#include <cmath>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "../tests/diagnosis/test_diagnosis_support.hpp"
+#include "diagnosis_power_tally.hpp"
+
+namespace granary::bench {
+
+using HiddenEffect = std::function<void(silo::SiloCase&)>;
+
+inline const std::map<std::string, HiddenEffect>& hidden_effects() {
+    using silo::SiloCase;
+    static const std::map<std::string, HiddenEffect> effects = {
+        {kNothingHidden, [](SiloCase&) {}},
+        {"hopper_roughness",   // hopper sliding friction 0.85 (baseline 0.4), rolling friction x 1.8
+         [](SiloCase& c) {
+             c.contact.coarse_hopper.sliding_friction = c.contact.fines_hopper.sliding_friction = 0.85;
+             c.contact.coarse_hopper.rolling_friction *= 1.8;
+             c.contact.fines_hopper.rolling_friction *= 1.8;
+         }},
+        {"lab_filling",   // one pour through a region of 0.2 x the bin radius on the axis
+         [](SiloCase& c) {
+             c.filling.protocol = silo::FillingProtocol::batches;
+             c.filling.region_radius_m = 0.2 * 0.5 * c.geometry.bin_diameter_m;
+         }},
+        {"size_spread",   // diameters uniform within +-15 % of each species' nominal one
+         [](SiloCase& c) {
+             for (silo::SpeciesSpec& s : c.species) {
+                 s.distribution = silo::SizeDistribution::uniform_diameter;
+                 s.diameter_min_m = 0.85 * s.diameter_m;
+                 s.diameter_max_m = 1.15 * s.diameter_m;
+             }
+         }},
+        {"pair_rolling",   // fines-coarse rolling friction coefficient 1.5
+         [](SiloCase& c) { c.contact.coarse_fines.rolling_friction = 1.5; }},
+    };
+    return effects;
+}
+
+// A hidden name: one of hidden_effects(), or "a+b" of two of them, both switched on; nullopt
+// when a name is unknown.
+inline std::optional<HiddenEffect> hidden_effect(const std::string& name) {
+    std::vector<HiddenEffect> parts;
+    for (const std::string& e : hidden_effects_of(name)) {
+        const auto it = hidden_effects().find(e);
+        if (it == hidden_effects().end() || (e == kNothingHidden && name != e)) return std::nullopt;
+        parts.push_back(it->second);
+    }
+    return [parts](silo::SiloCase& c) {
+        for (const auto& f : parts) f(c);
+    };
+}
+
+// The names hidden_effect() knows, for a usage error.
+inline std::string known_hidden_effects() {
+    std::string known;
+    for (const auto& [name, f] : hidden_effects()) known += (known.empty() ? "" : ", ") + name;
+    return known + ", or two of them as a+b";
+}
+
+// The twin mixtures (two, about 700 and 1 100 particles) grown to `factor` times their fill:
+// bin and fill region x factor^(1/3), the outlet kept, the time limits x factor.
+inline std::vector<silo::SiloCase> twin_cases_grown(double factor) {
+    std::vector<silo::SiloCase> cases = diagnosis::test::twin_cases();
+    const double f = std::cbrt(factor);
+    for (silo::SiloCase& c : cases) {
+        c.fill_mass_kg *= factor;
+        c.geometry.bin_diameter_m *= f;
+        c.geometry.bin_height_m *= f;
+        c.filling.region_radius_m *= f;
+        c.filling.region_z_min_m *= f;
+        c.filling.region_z_max_m *= f;
+        c.run.max_fill_time_s *= factor;
+        c.run.max_discharge_time_s *= factor;
+    }
+    return cases;
+}
+
+// The scale a record was made at, as the records' "config" names it.
+inline std::string scale_name(double fill_factor) {
+    return fill_factor == 1.0 ? "twin scale" : "twin silo x " + nlohmann::json(fill_factor).dump() + " fill";
+}
+
+}  // namespace granary::bench
