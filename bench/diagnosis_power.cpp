@@ -113,31 +113,23 @@ json run_experiment(const std::string& hidden, int k, double fill_factor, const 
 }  // namespace
 
 int main(int argc, char** argv) {
-    int experiments = 2, jobs = 2;
-    double fill_factor = 1.0;
-    std::string hidden_list = "baseline,hopper_roughness,lab_filling";
+    int experiments = 2;
+    granary::bench::TwinBenchOptions o;
+    o.hidden_list = "baseline,hopper_roughness,lab_filling";
+    o.out_path = "bench/results/diagnosis_power.jsonl";
     // A lean start (two baseline replicates, one per probe) that the sequential design adds to
     // where a decision is close, within the issue's budget of 40 runs per diagnosis.
     std::string options_text = R"({"baseline_replicates": 2, "fit_replicates": 1, "run_budget": 40})";
-    std::string out_path = "bench/results/diagnosis_power.jsonl";
-    bool tally_only = false;
     CLI::App app("The diagnosis's power: confusion matrix over independent twin experiments per hidden effect.");
     granary::cli::apply_conventions(app, "diagnosis_power");
     granary::cli::add_integer(app, "--experiments", experiments, 1, 1000, "twin experiments per hidden effect (K)");
-    granary::cli::add_number(app, "--fill-factor", fill_factor, 1.0, 64.0, "the twin silo grown to this many times its fill");
-    granary::cli::add_integer(app, "--jobs", jobs, 1, 1024, "runs at a time");
-    app.add_option("--hidden", hidden_list, "hidden effects, comma-separated; baseline: none")->type_name("baseline,NAME");
     app.add_option("--options", options_text, "diagnosis options (JSON object, as POST .../diagnose takes)")->type_name("JSON");
-    app.add_option("--out", out_path, "results, one JSON line per experiment (appended; resumed)")->type_name("FILE.jsonl");
-    app.add_flag("--tally-only", tally_only, "print the table of --out and run nothing");
+    granary::bench::add_twin_bench_options(app, o, "experiment");
     if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
-
-    const std::vector<std::string> hidden = granary::cli::split_list(hidden_list, ',');
-    for (const std::string& h : hidden)
-        if (!granary::bench::hidden_effect(h))
-            return granary::cli::report_usage_error(
-                granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + granary::bench::known_hidden_effects()),
-                "diagnosis_power");
+    if (auto code = granary::bench::check_hidden(o, "diagnosis_power")) return *code;
+    const std::vector<std::string>& hidden = o.hidden;
+    const double fill_factor = o.fill_factor;
+    const std::string& out_path = o.out_path;
     DiagnosisOptions options;
     try {
         options = options_from_json(json::parse(options_text));
@@ -154,11 +146,11 @@ int main(int argc, char** argv) {
     const std::string config = granary::bench::scale_name(fill_factor) + ", 1 measured run per mixture; options " + config_json.dump();
 
     std::vector<json> records = read_records(out_path);
-    if (!tally_only) {
+    if (!o.tally_only) {
         std::set<std::pair<std::string, int>> done;
         for (const json& r : records)
             if (r.value("config", "") == config) done.insert({r.value("hidden", ""), r.value("experiment", -1)});
-        const BatchRunner runner = make_local_runner(jobs, 1);
+        const BatchRunner runner = make_local_runner(o.jobs, 1);
         for (int k = 0; k < experiments; ++k)
             for (const std::string& h : hidden) {
                 if (done.count({h, k})) {

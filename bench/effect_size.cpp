@@ -192,33 +192,25 @@ void print_table(const std::vector<json>& records, const std::string& config) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    int replicates = 8, jobs = 2;
-    double fill_factor = 1.0;
-    std::string hidden_list = "baseline,hopper_roughness,lab_filling,size_spread,pair_rolling";
-    std::string out_path = "bench/results/effect_size.jsonl";
-    bool tally_only = false;
+    int replicates = 8;
+    granary::bench::TwinBenchOptions o;
+    o.hidden_list = "baseline,hopper_roughness,lab_filling,size_spread,pair_rolling";
+    o.out_path = "bench/results/effect_size.jsonl";
     CLI::App app("How large each hidden effect is against the scatter of one measured discharge per mixture.");
     granary::cli::apply_conventions(app, "effect_size");
     granary::cli::add_integer(app, "--replicates", replicates, 2, 200, "truth runs per effect and baseline runs, per mixture (R)");
-    granary::cli::add_number(app, "--fill-factor", fill_factor, 1.0, 64.0, "the twin silo grown to this many times its fill");
-    granary::cli::add_integer(app, "--jobs", jobs, 1, 1024, "runs at a time");
-    app.add_option("--hidden", hidden_list, "hidden effects, comma-separated; baseline: none")->type_name("baseline,NAME");
-    app.add_option("--out", out_path, "results, one JSON line per hidden effect (appended; resumed)")->type_name("FILE.jsonl");
-    app.add_flag("--tally-only", tally_only, "print the table of --out and run nothing");
+    granary::bench::add_twin_bench_options(app, o, "hidden effect");
     if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
-
-    const std::vector<std::string> hidden = granary::cli::split_list(hidden_list, ',');
-    for (const std::string& h : hidden)
-        if (!granary::bench::hidden_effect(h))
-            return granary::cli::report_usage_error(
-                granary::cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + granary::bench::known_hidden_effects()),
-                "effect_size");
+    if (auto code = granary::bench::check_hidden(o, "effect_size")) return *code;
+    const std::vector<std::string>& hidden = o.hidden;
+    const double fill_factor = o.fill_factor;
+    const std::string& out_path = o.out_path;
     const std::string config = granary::bench::scale_name(fill_factor) + ", 1 measured run per mixture against " +
                                std::to_string(replicates) + " baseline runs";
     std::vector<json> records = read_records(out_path);
-    if (!tally_only) {
+    if (!o.tally_only) {
         const std::vector<SiloCase> cases = granary::bench::twin_cases_grown(fill_factor);
-        const BatchRunner runner = make_local_runner(jobs, 1);
+        const BatchRunner runner = make_local_runner(o.jobs, 1);
         std::vector<SiloResult> baseline;
         for (const std::string& h : hidden) {
             if (std::any_of(records.begin(), records.end(),

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "../tests/diagnosis/test_diagnosis_support.hpp"
+#include "command_line.hpp"
 #include "diagnosis_power_tally.hpp"
 
 namespace granary::bench {
@@ -87,6 +88,34 @@ inline std::vector<silo::SiloCase> twin_cases_grown(double factor) {
 // The scale a record was made at, as the records' "config" names it.
 inline std::string scale_name(double fill_factor) {
     return fill_factor == 1.0 ? "twin scale" : "twin silo x " + nlohmann::json(fill_factor).dump() + " fill";
+}
+
+// The command-line options both benches take, and the hidden effects named.
+struct TwinBenchOptions {
+    double fill_factor = 1.0;
+    int jobs = 2;
+    std::string hidden_list;
+    std::string out_path;
+    bool tally_only = false;
+    std::vector<std::string> hidden;   // hidden_list, checked by check_hidden()
+};
+
+inline void add_twin_bench_options(CLI::App& app, TwinBenchOptions& o, const std::string& one_line_per) {
+    cli::add_number(app, "--fill-factor", o.fill_factor, 1.0, 64.0, "the twin silo grown to this many times its fill");
+    cli::add_integer(app, "--jobs", o.jobs, 1, 1024, "runs at a time");
+    app.add_option("--hidden", o.hidden_list, "hidden effects, comma-separated; baseline: none")->type_name("baseline,NAME");
+    app.add_option("--out", o.out_path, "results, one JSON line per " + one_line_per + " (appended; resumed)")->type_name("FILE.jsonl");
+    app.add_flag("--tally-only", o.tally_only, "print the table of --out and run nothing");
+}
+
+// Splits --hidden into o.hidden; a usage error's exit code when a name is unknown.
+inline std::optional<int> check_hidden(TwinBenchOptions& o, const std::string& program) {
+    o.hidden = cli::split_list(o.hidden_list, ',');
+    for (const std::string& h : o.hidden)
+        if (!hidden_effect(h))
+            return cli::report_usage_error(cli::UsageError("--hidden: unknown effect '" + h + "'; known: " + known_hidden_effects()),
+                                           program);
+    return std::nullopt;
 }
 
 }  // namespace granary::bench
