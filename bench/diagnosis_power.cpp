@@ -17,7 +17,7 @@
 //
 // usage: diagnosis_power [--experiments K] [--hidden baseline,hopper_roughness,a+b,...] [--jobs J]
 //                        [--fill-factor F]
-//                        [--options JSON] [--out FILE.jsonl] [--tally-only]
+//                        [--options JSON] [--out FILE.jsonl] [--report-dir DIR] [--tally-only]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,6 +34,7 @@
 #include "command_line.hpp"
 #include "diagnosis/diagnosis.hpp"
 #include "diagnosis/options.hpp"
+#include "diagnosis/report.hpp"
 #include "diagnosis_power_tally.hpp"
 #include "hidden_effects.hpp"
 #include "silo/local_runner.hpp"
@@ -66,7 +67,7 @@ std::uint64_t measured_seed(int k) { return 10001 + 100 * static_cast<std::uint6
 std::uint64_t model_seed(int k) { return 1 + 100 * static_cast<std::uint64_t>(k); }
 
 json run_experiment(const std::string& hidden, int k, double fill_factor, const DiagnosisOptions& base_options,
-                    const std::string& config, const BatchRunner& runner) {
+                    const std::string& config, const BatchRunner& runner, const std::string& report_dir) {
     using granary::diagnosis::test::seconds_since;
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<SiloCase> cases = granary::bench::twin_cases_grown(fill_factor);
@@ -91,6 +92,10 @@ json run_experiment(const std::string& hidden, int k, double fill_factor, const 
         std::fflush(stdout);
     });
     const json report = to_json(r);
+    if (!report_dir.empty()) {
+        const std::string path = report_dir + "/" + hidden + "_" + std::to_string(k) + ".txt";
+        std::ofstream(path) << to_text(r);
+    }
     return {{"hidden", hidden},
             {"experiment", k},
             {"config", config},
@@ -124,6 +129,10 @@ int main(int argc, char** argv) {
     granary::cli::apply_conventions(app, "diagnosis_power");
     granary::cli::add_integer(app, "--experiments", experiments, 1, 1000, "twin experiments per hidden effect (K)");
     app.add_option("--options", options_text, "diagnosis options (JSON object, as POST .../diagnose takes)")->type_name("JSON");
+    std::string report_dir;
+    app.add_option("--report-dir", report_dir, "also write each diagnosis's text report there, as HIDDEN_K.txt")
+        ->type_name("DIR")
+        ->check(CLI::ExistingDirectory);
     granary::bench::add_twin_bench_options(app, o, "experiment");
     if (auto code = granary::cli::parse_main(app, argc, argv)) return *code;
     if (auto code = granary::bench::check_hidden(o, "diagnosis_power")) return *code;
@@ -160,7 +169,7 @@ int main(int argc, char** argv) {
                 std::printf("%s #%d: measured seed %llu, model seeds from %llu\n", h.c_str(), k,
                             static_cast<unsigned long long>(measured_seed(k)), static_cast<unsigned long long>(model_seed(k)));
                 std::fflush(stdout);
-                const json record = run_experiment(h, k, fill_factor, options, config, runner);
+                const json record = run_experiment(h, k, fill_factor, options, config, runner, report_dir);
                 std::ofstream out(out_path, std::ios::app);
                 out << record.dump() << "\n";
                 if (!out) {

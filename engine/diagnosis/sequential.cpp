@@ -137,17 +137,22 @@ std::vector<Decision> current_decisions(const DiagnosisReport& report, const std
     // The candidates matter once the baseline is off, or may be.
     if (!b.discrepancy_significant && !is_marginal(base, opt.decision_margin)) return out;
 
-    const CandidateResult* best = report.candidates.empty() ? nullptr : &report.candidates.front();
-    const CandidateState* best_state = best ? state_named(states, best->name) : nullptr;
-    if (best_state && !best_state->fitted_held_out.empty() && std::isfinite(best->improvement_z)) {
+    // Whether each candidate beats noise: the best's always decides the verdict. While no
+    // candidate explains the discrepancy, so does another's within the margin of its threshold:
+    // one replicate of a single held-out case leaves its z uncertain, and a hidden cause whose
+    // first replicate fell short would otherwise be left for "unexplained".
+    const bool none_explains = explaining(report).empty();
+    for (const CandidateResult& c : report.candidates) {
+        const CandidateState* state = state_named(states, c.name);
+        if (!state || state->fitted_held_out.empty() || !std::isfinite(c.improvement_z)) continue;
         Decision imp;
         imp.name = "held_out_improvement";
-        imp.subject = best->name;
-        imp.z = best->improvement_z;
+        imp.subject = c.name;
+        imp.z = c.improvement_z;
         imp.threshold = opt.improvement_z;
-        imp.replicates = static_cast<int>(best_state->fitted_held_out.size());
+        imp.replicates = static_cast<int>(state->fitted_held_out.size());
         imp.runs_per_replicate = static_cast<int>(split.held_out.size());
-        out.push_back(imp);
+        if (&c == &report.candidates.front() || (none_explains && is_marginal(imp, opt.decision_margin))) out.push_back(imp);
     }
     const std::vector<std::string> two = explaining(report);
     if (two.size() >= 2 && std::isfinite(report.best_vs_second_z)) {

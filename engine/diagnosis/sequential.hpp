@@ -2,8 +2,8 @@
 // The sequential design: after the fixed stages (baseline, fit, held-out), each decision of the
 // verdict is measured as a z against its threshold (Decision):
 //   baseline_discrepancy  is the baseline off beyond noise?          more baseline replicates
-//   held_out_improvement  does the best candidate beat noise?         more replicates of it on the
-//                                                                     held-out cases (and of the
+//   held_out_improvement  does the best candidate beat noise? (while  more replicates of it on the
+//                         none explains: any within the margin)       held-out cases (and of the
 //                                                                     baseline where a seed lacks one)
 //   best_vs_second        can the two best explaining ones be told apart?  more replicates of both
 //                                                                     at their fitted points, every case
