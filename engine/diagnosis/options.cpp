@@ -26,7 +26,7 @@ codec::Table<DiagnosisOptions> options_table() {
             field<O>("/jam_reruns", GRANARY_AT(jam_reruns), between(0, 8)),
             field<O>("/run_budget", GRANARY_AT(run_budget), between(1, 1000)),
             field<O>("/decision_margin", GRANARY_AT(decision_margin), interval(0, 10, true, false)),
-            field<O>("/agreement_replicates", GRANARY_AT(agreement_replicates), between(2, 64)),
+            field<O>("/agreement_replicates", GRANARY_AT(agreement_replicates), between(2, 16)),
             field<O>("/two_causes", GRANARY_AT(two_causes)),
             field<O>("/fit_scale", GRANARY_AT(fit_scale), interval(0, 1, true, false)),
             field<O>("/confirm_replicates", GRANARY_AT(confirm_replicates), between(2, 16)),
