@@ -104,8 +104,8 @@ Baseline run_baseline(const CaseSplit& split, const MeasuredDataset& measured, c
 // The baseline agrees with the measured data: the candidates are left unfitted, and say so.
 void leave_unfitted(std::vector<CandidateState>& states, std::size_t baseline_replicates) {
     for (CandidateState& s : states)
-        s.res.note = "not fitted: the baseline agrees with the measured data within noise at " +
-                     std::to_string(baseline_replicates) + " replicates";
+        s.res.note = "the baseline agrees with the measured data within noise at " + std::to_string(baseline_replicates) +
+                     " replicates: nothing to explain";
 }
 
 }  // namespace

@@ -729,7 +729,7 @@ TEST(DiagnosisSequential, ABaselineWithinNoiseIsSettledBeforeAnyCandidateIsFitte
         EXPECT_EQ(d->runs_added, r.runs - 2 * o.baseline_replicates);
         for (const CandidateResult& c : r.candidates) {
             EXPECT_FALSE(c.evaluated) << c.name;
-            EXPECT_NE(c.note.find("not fitted"), std::string::npos) << c.note;
+            EXPECT_NE(c.note.find("nothing to explain"), std::string::npos) << c.note;
         }
     }
 }
