@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include <omp.h>
 #if defined(__GLIBC__)
@@ -67,8 +68,11 @@ struct CellGrid {
     // unmapped after it, so that it is not left as a free hole in the heap while the run steps.
     HugePageArray<std::int32_t> cell_start;
 
+    // Clamped before the conversion: a particle outside the grid's box (see make_grid) goes to
+    // an edge cell, however far out it is.
     std::int64_t coord(double v, double o, std::int64_t n) const {
-        return std::clamp<std::int64_t>(static_cast<std::int64_t>((v - o) / cell), 0, n - 1);
+        const double c = (v - o) / cell;
+        return !(c > 0.0) ? 0 : c >= static_cast<double>(n - 1) ? n - 1 : static_cast<std::int64_t>(c);
     }
     std::int64_t index(const Vec3& x) const {
         return (coord(x.z(), origin.z(), nz) * ny + coord(x.y(), origin.y(), ny)) * nx +
@@ -77,6 +81,23 @@ struct CellGrid {
 };
 
 namespace {
+
+double cell_count(const Vec3& extent, double cell) {
+    return (extent.x() / cell + 1) * (extent.y() / cell + 1) * (extent.z() / cell + 1);
+}
+
+// The box without the few particles farthest out along each axis (n / 128 + 1 a side).
+void trimmed_box(const ParticleStore& p, Vec3& lo, Vec3& hi) {
+    const std::size_t n = p.size(), k = std::min(n - 1, n / 128 + 1);
+    std::vector<double> v(n);
+    for (int d = 0; d < 3; ++d) {
+        for (std::size_t i = 0; i < n; ++i) v[i] = p.position[i][d];
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+        lo[d] = v[k];
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n - 1 - k), v.end());
+        hi[d] = v[n - 1 - k];
+    }
+}
 
 CellGrid make_grid(const ParticleStore& p, double skin) {
     CellGrid g;
@@ -94,12 +115,26 @@ CellGrid make_grid(const ParticleStore& p, double skin) {
         r_min = std::min(r_min, p.radius[i]);
     }
     g.cell = 2.0 * r_min + skin;
+    const double max_cells = 8.0 * static_cast<double>(p.size()) + 64.0;
+    // A few stray grains far out (one flung from the bed, tunnelled through a wall) would make
+    // the grid coarsen until the whole bed shares a few cells, and every build quadratic. When
+    // the box without them is much smaller, the grid covers that box only: the strays are
+    // clamped into its edge cells, and since clamping never moves two particles' cells further
+    // apart, every pair within reach is still found. (A cloud that is sparse throughout, as
+    // while filling, keeps its whole box.)
+    if (cell_count((hi - lo).cwiseMax(Vec3::Constant(g.cell)), g.cell) > max_cells) {
+        Vec3 tlo, thi;
+        trimmed_box(p, tlo, thi);
+        if (8.0 * cell_count((thi - tlo).cwiseMax(Vec3::Constant(g.cell)), g.cell) <
+            cell_count((hi - lo).cwiseMax(Vec3::Constant(g.cell)), g.cell)) {
+            lo = tlo;
+            hi = thi;
+        }
+    }
     // Never more cells than a few per particle: a sparse cloud (e.g. while filling) gets
     // bigger cells rather than a huge empty grid.
     const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(g.cell));
-    const double max_cells = 8.0 * static_cast<double>(p.size()) + 64.0;
-    while ((extent.x() / g.cell + 1) * (extent.y() / g.cell + 1) * (extent.z() / g.cell + 1) > max_cells)
-        g.cell *= 1.25;
+    while (cell_count(extent, g.cell) > max_cells) g.cell *= 1.25;
     g.origin = lo;
     g.nx = static_cast<std::int64_t>(extent.x() / g.cell) + 1;
     g.ny = static_cast<std::int64_t>(extent.y() / g.cell) + 1;
@@ -131,6 +166,7 @@ inline bool owns(const ParticleStore& p, const double* half_skin, std::int32_t i
 std::vector<std::int32_t> NeighborList::build(ParticleStore& p) {
     ++builds_;
     CellGrid grid = make_grid(p, skin_);
+    grid_cell_m_ = grid.cell;
     std::vector<std::int32_t> order = sort_by_cell(p, grid);
     set_half_skins(p);
     CarriedContacts carried;

@@ -71,6 +71,9 @@ public:
 
     std::size_t pair_count() const { return partner.size(); }
     long long builds() const { return builds_; }
+    // The cell edge of the last build's grid [m]: 2 r_min + skin, larger only for a cloud sparse
+    // throughout (a few grains far out do not coarsen it).
+    double grid_cell_m() const { return grid_cell_m_; }
 
     // Checkpoints: the list as built (live[] is not saved: recomputed by sync_live()). Without
     // half-skins (an older checkpoint), they are set to skin/2 on loading, as it was built.
@@ -80,6 +83,7 @@ private:
     double skin_;
     double speed_skin_time_s_ = 0.0, speed_skin_max_factor_ = 1.0;
     long long builds_ = 0;
+    double grid_cell_m_ = 0.0;
     // A live history of the old list, copied out during build(). Trivially constructible: the
     // buffer, allocated per build and released after it, is not zeroed before being filled.
     struct OldContact {

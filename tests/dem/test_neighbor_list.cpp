@@ -182,6 +182,32 @@ TEST(NeighborList, CarriesHistoriesOverByIdAcrossRebuildAndResorting) {
     EXPECT_EQ(carried, still_listed);
 }
 
+TEST(NeighborList, GrainsFarOutOfTheBedNeitherCoarsenTheGridNorLosePairs) {
+    const double r_min = 1e-3, skin = 0.2e-3;
+    ParticleStore p = random_cloud(3000, r_min, 4.0, 0.045, false, 11);
+    // Flung out: one 1 km above, two touching each other 500 m to the side, one at 1e25 m.
+    p.add(Vec3(0.02, 0.02, 1000.0), Vec3::Zero(), r_min, 0, 2500);
+    p.add(Vec3(-500.0, 0.01, 0.01), Vec3::Zero(), r_min, 0, 2500);
+    p.add(Vec3(-500.0 + 1.5 * r_min, 0.01, 0.01), Vec3::Zero(), r_min, 0, 2500);
+    p.add(Vec3(0.01, 1e25, 0.01), Vec3::Zero(), r_min, 0, 2500);
+    NeighborList nl(skin);
+    nl.build(p);
+    EXPECT_EQ(nl.grid_cell_m(), 2.0 * r_min + skin) << "the bed keeps cells of its own size";
+    const std::multiset<IdPair> got = listed(nl, p);
+    const std::set<IdPair> within = brute_force(p, skin);
+    EXPECT_EQ(got.size(), within.size()) << "a pair is listed twice";
+    EXPECT_EQ(std::set<IdPair>(got.begin(), got.end()), within);
+    EXPECT_EQ(got.count(key(3001, 3002)), 1u) << "the two strays touch";
+
+    // A cloud sparse throughout (a falling stream) keeps its whole box and coarser cells.
+    ParticleStore sparse = random_cloud(500, r_min, 4.0, 2.0, false, 12);
+    NeighborList wide(skin);
+    wide.build(sparse);
+    EXPECT_GT(wide.grid_cell_m(), 2.0 * r_min + skin);
+    const std::multiset<IdPair> got_sparse = listed(wide, sparse);
+    EXPECT_EQ(std::set<IdPair>(got_sparse.begin(), got_sparse.end()), brute_force(sparse, skin));
+}
+
 TEST(NeighborList, BuildsForAnEmptyStoreAndASingleParticle) {
     ParticleStore p;
     NeighborList nl(1e-3);
