@@ -6,7 +6,9 @@
 // pair is owned by its larger particle (ties: the lower id). A particle therefore only looks
 // for partners no larger than itself, within a stencil of ceil((2 r_i + skin)/h) cells: fines
 // scan 27 cells, coarse grains (few) scan a wider block. The work per particle stays bounded,
-// so a build is O(N) for any size ratio; the grid covers only the particles' bounding box.
+// so a build is O(N) for any size ratio; the grid covers only the particles' bounding box (or,
+// when a few grains far out would make that box much larger, the box without them: those are
+// clamped into its edge cells).
 //
 // A build also sorts the particles by cell (cache locality) and carries contact histories
 // over by particle id, so histories survive both rebuilds and reordering.
