@@ -45,22 +45,6 @@ using nlohmann::json;
 
 namespace {
 
-std::vector<json> read_records(const std::string& path) {
-    std::vector<json> out;
-    std::ifstream in(path);
-    int line_number = 0;
-    for (std::string line; std::getline(in, line);) {
-        ++line_number;
-        if (line.empty()) continue;
-        try {
-            out.push_back(json::parse(line));
-        } catch (const json::exception& e) {
-            std::fprintf(stderr, "%s:%d: not a JSON line, left out (%s)\n", path.c_str(), line_number, e.what());
-        }
-    }
-    return out;
-}
-
 // Experiment k: the measured runs with seed 10001 + 100 k, the model's replicates with
 // 1 + 100 k + r: no two experiments (and no measured and model run) share a seed.
 std::uint64_t measured_seed(int k) { return 10001 + 100 * static_cast<std::uint64_t>(k); }
@@ -154,7 +138,7 @@ int main(int argc, char** argv) {
     config_json.erase("seed");
     const std::string config = granary::bench::scale_name(fill_factor) + ", 1 measured run per mixture; options " + config_json.dump();
 
-    std::vector<json> records = read_records(out_path);
+    std::vector<json> records = granary::bench::read_records(out_path);
     if (!o.tally_only) {
         std::set<std::pair<std::string, int>> done;
         for (const json& r : records)

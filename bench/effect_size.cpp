@@ -154,15 +154,6 @@ json effect_record(const std::string& hidden, const std::vector<SiloCase>& cases
             {"cases", per_case}};
 }
 
-std::vector<json> read_records(const std::string& path) {
-    std::vector<json> out;
-    std::ifstream in(path);
-    for (std::string line; std::getline(in, line);)
-        if (!line.empty()) out.push_back(json::parse(line, nullptr, false));
-    out.erase(std::remove_if(out.begin(), out.end(), [](const json& j) { return j.is_discarded(); }), out.end());
-    return out;
-}
-
 // A number of a record; NaN where it was written as null (a NaN) or is missing.
 double number(const json& j, const char* key) {
     return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
@@ -207,7 +198,7 @@ int main(int argc, char** argv) {
     const std::string& out_path = o.out_path;
     const std::string config = granary::bench::scale_name(fill_factor) + ", 1 measured run per mixture against " +
                                std::to_string(replicates) + " baseline runs";
-    std::vector<json> records = read_records(out_path);
+    std::vector<json> records = granary::bench::read_records(out_path);
     if (!o.tally_only) {
         const std::vector<SiloCase> cases = granary::bench::twin_cases_grown(fill_factor);
         const BatchRunner runner = make_local_runner(o.jobs, 1);

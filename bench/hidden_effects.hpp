@@ -3,6 +3,8 @@
 // the case fields directly (not through the candidate code), at the twin tests' values where
 // they have one; and the twin mixtures those benches run, grown to a larger fill.
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <optional>
@@ -88,6 +90,24 @@ inline std::vector<silo::SiloCase> twin_cases_grown(double factor) {
 // The scale a record was made at, as the records' "config" names it.
 inline std::string scale_name(double fill_factor) {
     return fill_factor == 1.0 ? "twin scale" : "twin silo x " + nlohmann::json(fill_factor).dump() + " fill";
+}
+
+// The records of a results file, one JSON object a line; a line that is not JSON is left out,
+// and said so on stderr.
+inline std::vector<nlohmann::json> read_records(const std::string& path) {
+    std::vector<nlohmann::json> out;
+    std::ifstream in(path);
+    int line_number = 0;
+    for (std::string line; std::getline(in, line);) {
+        ++line_number;
+        if (line.empty()) continue;
+        try {
+            out.push_back(nlohmann::json::parse(line));
+        } catch (const nlohmann::json::exception& e) {
+            std::fprintf(stderr, "%s:%d: not a JSON line, left out (%s)\n", path.c_str(), line_number, e.what());
+        }
+    }
+    return out;
 }
 
 // The command-line options both benches take, and the hidden effects named.

@@ -21,5 +21,9 @@ TEST(DiagnosisTwin, BaselineDataGiveNoSignificantDiscrepancy) {
     }
     ASSERT_FALSE(r.decisions.empty());
     EXPECT_GE(r.decisions.front().replicates, DiagnosisOptions{}.agreement_replicates);
-    EXPECT_EQ(r.runs, 2 * r.decisions.front().replicates) << "baseline runs only, one per mixture and replicate";
+    ASSERT_EQ(r.stages.size(), 1u);
+    EXPECT_EQ(r.stages.front().stage, "baseline");
+    EXPECT_EQ(r.runs, r.stages.front().runs);
+    EXPECT_EQ(r.runs - r.stages.front().jam_reruns, 2 * r.decisions.front().replicates)
+        << "baseline runs only, one per mixture and replicate (and any jam's rerun)";
 }
